@@ -1,0 +1,570 @@
+"""Weighted digraphs and their matrices (Sec. 2 of the paper).
+
+Conventions (those of the paper, used throughout edgeagree):
+
+* An edge ``e_k = (j, i)`` points from the **tail** ``j`` to the **head** ``i``. Agent ``i``
+  (the head) measures ``x_j - x_i``; the adjacency entry is ``a_ij = w_k > 0``.
+* Incidence ``E`` (N x L): ``E[j, k] = +1`` at the tail, ``E[i, k] = -1`` at the head. So
+  ``E^T x`` is the vector of edge states ``x_tail - x_head``. NetworkX's oriented incidence
+  matrix has the opposite sign (-1 at the tail); :func:`incidence_from_networkx_sign` converts.
+* In-incidence ``E_odot`` (N x L): ``E_odot[i, k] = -1`` at the head, 0 elsewhere; weighted
+  ``E_odot^w = E_odot W`` with ``W = diag(w)``.
+* Graph Laplacian ``L_G = E_odot^w E^T = Delta - A`` (in-degree Laplacian, ``Delta_ii =
+  sum_j a_ij``) and edge Laplacian ``L_e = E^T E_odot^w`` (Eq. (1) of the paper).
+
+Every matrix is a pure function of an immutable :class:`Digraph`. Each comes dense
+(``numpy.ndarray``) or sparse (``scipy.sparse.csr_array``, ``sparse=True``); the sparse forms
+cost memory linear in the edges and are built in seconds for millions of edges.
+"""
+
+from __future__ import annotations
+
+import csv
+from collections.abc import Hashable, Iterable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, TypeAlias
+
+import networkx as nx
+import numpy as np
+import scipy.sparse as sp
+from numpy.typing import ArrayLike, NDArray
+from scipy.sparse.csgraph import breadth_first_order, connected_components
+
+from .errors import ConfigError, GraphError, NotQuasiStronglyConnectedError, TooLargeError
+
+__all__ = [
+    "DENSE_MAX_BYTES",
+    "Digraph",
+    "adjacency",
+    "bfs_tree_edges",
+    "check_dense_size",
+    "edge_laplacian",
+    "in_incidence",
+    "incidence",
+    "incidence_from_networkx_sign",
+    "is_quasi_strongly_connected",
+    "laplacian",
+    "reachable",
+    "require_quasi_strongly_connected",
+    "roots",
+    "weight_matrix",
+    "weighted_in_incidence",
+]
+
+#: Largest dense matrix (in bytes) that the library builds before refusing with TooLargeError.
+DENSE_MAX_BYTES = 2 * 1024**3
+
+#: A dense ``ndarray`` or, with ``sparse=True``, a ``scipy.sparse.csr_array``.
+Matrix: TypeAlias = "NDArray[np.float64] | sp.csr_array"
+
+
+def _frozen(a: NDArray[Any]) -> NDArray[Any]:
+    a = np.ascontiguousarray(a)
+    a.setflags(write=False)
+    return a
+
+
+@dataclass(frozen=True, eq=False)
+class Digraph:
+    """An immutable weighted digraph with edges ``e_k = (tail, head)``.
+
+    Build one with :meth:`from_edges`, :meth:`from_adjacency`, :meth:`from_networkx` or
+    :meth:`from_csv` rather than calling the constructor directly.
+
+    Attributes
+    ----------
+    nodes : tuple of hashable
+        Node labels in their fixed order (row order of ``E``).
+    tails, heads : (L,) ndarray of int64
+        Positions in ``nodes`` of each edge's tail ``j`` and head ``i``; read-only.
+    weights : (L,) ndarray of float64
+        Positive finite edge weights ``w_k = a_ij``; read-only.
+
+    Examples
+    --------
+    >>> g = Digraph.from_edges([(1, 2), (2, 3), (3, 1)], weights=[1.0, 2.0, 0.5])
+    >>> g.num_nodes, g.num_edges
+    (3, 3)
+    >>> g.edges[1]
+    (2, 3)
+    """
+
+    nodes: tuple[Hashable, ...]
+    tails: NDArray[np.int64]
+    heads: NDArray[np.int64]
+    weights: NDArray[np.float64]
+
+    def __post_init__(self) -> None:
+        _validate_arrays(self.nodes, self.tails, self.heads, self.weights)
+        object.__setattr__(self, "tails", _frozen(np.asarray(self.tails, dtype=np.int64)))
+        object.__setattr__(self, "heads", _frozen(np.asarray(self.heads, dtype=np.int64)))
+        object.__setattr__(self, "weights", _frozen(np.asarray(self.weights, dtype=np.float64)))
+
+    # ----------------------------------------------------------------- constructors
+    @classmethod
+    def from_edges(
+        cls,
+        edges: Iterable[Sequence[Hashable]],
+        weights: ArrayLike | None = None,
+        nodes: Sequence[Hashable] | None = None,
+    ) -> Digraph:
+        """Build a digraph from ``(tail, head)`` pairs.
+
+        Parameters
+        ----------
+        edges : iterable of (tail, head)
+            Edge ``k`` is ``e_k = (j, i)``: head ``i`` measures relative to tail ``j``.
+        weights : (L,) array_like of float, optional
+            Positive finite weights; all ones when omitted.
+        nodes : sequence of hashable, optional
+            The node order. When omitted: the labels sorted if they are mutually comparable,
+            else in order of first appearance.
+
+        Raises
+        ------
+        GraphError
+            On self-loops, duplicate edges, unknown node labels, or bad weights.
+        """
+        pairs = [tuple(e) for e in edges]
+        for k, e in enumerate(pairs):
+            if len(e) != 2:
+                raise GraphError(
+                    f"edges[{k}]: expected a (tail, head) pair, got {e!r}; "
+                    "write each edge as [tail, head]"
+                )
+        if nodes is None:
+            nodes = _default_node_order(pairs)
+        node_tuple = tuple(nodes)
+        index = _node_index(node_tuple)
+        tails = np.empty(len(pairs), dtype=np.int64)
+        heads = np.empty(len(pairs), dtype=np.int64)
+        for k, (j, i) in enumerate(pairs):
+            for end, label in (("tail", j), ("head", i)):
+                if label not in index:
+                    raise GraphError(
+                        f"edges[{k}]: unknown {end} node {label!r}; known nodes are "
+                        f"{_short(node_tuple)}"
+                    )
+            tails[k], heads[k] = index[j], index[i]
+        w = np.ones(len(pairs)) if weights is None else _as_weights(weights, len(pairs))
+        return cls(node_tuple, tails, heads, w)
+
+    @classmethod
+    def from_adjacency(
+        cls, A: ArrayLike | sp.sparray | sp.spmatrix, nodes: Sequence[Hashable] | None = None
+    ) -> Digraph:
+        """Build a digraph from the paper's adjacency matrix ``A = [a_ij]``.
+
+        ``a_ij > 0`` means an edge ``(j, i)`` of weight ``a_ij``: row ``i`` lists whom agent
+        ``i`` listens to. Edges are ordered by head, then tail (row-major order of ``A``).
+
+        Parameters
+        ----------
+        A : (N, N) array_like or sparse matrix of float
+            Nonnegative, finite, zero diagonal.
+        nodes : sequence of hashable, optional
+            Node labels; ``0 .. N-1`` when omitted.
+        """
+        if sp.issparse(A):
+            coo = sp.coo_array(A)
+            shape = coo.shape
+            heads, tails, vals = coo.row, coo.col, coo.data
+        else:
+            dense = np.asarray(A, dtype=np.float64)
+            shape = dense.shape
+            if dense.ndim != 2:
+                raise GraphError(f"A: expected a square (N, N) matrix, got shape {shape}")
+            heads, tails = np.nonzero(dense)
+            vals = dense[heads, tails]
+        if len(shape) != 2 or shape[0] != shape[1]:
+            raise GraphError(f"A: expected a square (N, N) matrix, got shape {shape}")
+        if not np.all(np.isfinite(vals)) or np.any(vals < 0):
+            raise GraphError("A: entries must be finite and nonnegative (a_ij >= 0)")
+        keep = vals != 0
+        heads, tails, vals = heads[keep], tails[keep], vals[keep]
+        order = np.lexsort((tails, heads))
+        node_tuple = tuple(range(shape[0])) if nodes is None else tuple(nodes)
+        if len(node_tuple) != shape[0]:
+            raise GraphError(f"nodes: expected {shape[0]} labels, got {len(node_tuple)}")
+        return cls(node_tuple, tails[order], heads[order], vals[order])
+
+    @classmethod
+    def from_networkx(cls, G: nx.DiGraph, weight: str = "weight") -> Digraph:
+        """Build a digraph from a ``networkx.DiGraph``.
+
+        NetworkX's edge ``(u, v)`` becomes ``e_k = (u, v)``: tail ``u``, head ``v``. Edge order
+        and node order are those of ``G``; a missing ``weight`` attribute counts as 1.
+        """
+        if not isinstance(G, nx.DiGraph) or G.is_multigraph():
+            raise GraphError(
+                f"G: expected a networkx.DiGraph, got {type(G).__name__}; convert with "
+                "networkx.DiGraph(G)"
+            )
+        edges = list(G.edges(data=weight, default=1.0))
+        return cls.from_edges(
+            [(u, v) for u, v, _ in edges], [w for _, _, w in edges], nodes=list(G.nodes)
+        )
+
+    @classmethod
+    def from_csv(cls, path: str | Path) -> Digraph:
+        """Read an edge list: one ``tail,head[,weight]`` row per edge, optional header.
+
+        Labels that look like integers become ints. A header row is recognised when its
+        first two fields are ``tail`` and ``head`` (any case).
+        """
+        path = Path(path)
+        try:
+            text = path.read_text()
+        except OSError as exc:
+            raise ConfigError(f"cannot read edge list: {exc.strerror}", source=str(path)) from exc
+        rows = [r for r in csv.reader(text.splitlines()) if r and not r[0].startswith("#")]
+        if rows and [c.strip().lower() for c in rows[0][:2]] == ["tail", "head"]:
+            rows = rows[1:]
+        edges, weights = [], []
+        for n, row in enumerate(rows, start=1):
+            if len(row) not in (2, 3):
+                raise ConfigError(
+                    f"row {n}: expected 'tail,head' or 'tail,head,weight', got {row!r}",
+                    source=str(path),
+                )
+            edges.append((_label(row[0]), _label(row[1])))
+            try:
+                weights.append(float(row[2]) if len(row) == 3 else 1.0)
+            except ValueError:
+                raise ConfigError(
+                    f"row {n}: weight {row[2]!r} is not a number", source=str(path)
+                ) from None
+        if not edges:
+            raise ConfigError("the edge list has no edges", source=str(path))
+        try:
+            return cls.from_edges(edges, weights)
+        except GraphError as exc:
+            raise ConfigError(str(exc), source=str(path)) from exc
+
+    def to_networkx(self) -> nx.DiGraph:
+        """Return a ``networkx.DiGraph`` with the same nodes, edges (tail -> head) and weights."""
+        G = nx.DiGraph()
+        G.add_nodes_from(self.nodes)
+        G.add_weighted_edges_from(
+            (self.nodes[j], self.nodes[i], float(w))
+            for j, i, w in zip(self.tails, self.heads, self.weights, strict=True)
+        )
+        return G
+
+    # ----------------------------------------------------------------- properties
+    @property
+    def num_nodes(self) -> int:
+        """N, the number of nodes."""
+        return len(self.nodes)
+
+    @property
+    def num_edges(self) -> int:
+        """L, the number of edges."""
+        return int(self.tails.shape[0])
+
+    @property
+    def edges(self) -> list[tuple[Hashable, Hashable]]:
+        """The edges as ``(tail, head)`` label pairs, in edge order."""
+        return [(self.nodes[j], self.nodes[i]) for j, i in zip(self.tails, self.heads, strict=True)]
+
+    def with_weights(self, weights: ArrayLike) -> Digraph:
+        """Return the same digraph with new edge weights."""
+        return Digraph(self.nodes, self.tails, self.heads, _as_weights(weights, self.num_edges))
+
+    def reversed(self) -> Digraph:
+        """Return the digraph with every edge reversed (same order and weights)."""
+        return Digraph(self.nodes, self.heads, self.tails, self.weights)
+
+    def __repr__(self) -> str:
+        return f"Digraph(N={self.num_nodes}, L={self.num_edges})"
+
+
+# --------------------------------------------------------------------- validation helpers
+def _validate_arrays(nodes: tuple[Hashable, ...], tails: Any, heads: Any, weights: Any) -> None:
+    N = len(nodes)
+    if N == 0:
+        raise GraphError("nodes: a digraph needs at least one node")
+    if len(set(nodes)) != N:
+        raise GraphError("nodes: labels must be unique")
+    tails, heads = np.asarray(tails), np.asarray(heads)
+    w = np.asarray(weights, dtype=np.float64)
+    if not (tails.ndim == heads.ndim == w.ndim == 1 and tails.shape == heads.shape == w.shape):
+        raise GraphError(
+            f"tails, heads, weights: expected three (L,) arrays, got shapes "
+            f"{tails.shape}, {heads.shape}, {w.shape}"
+        )
+    if tails.size and (min(tails.min(), heads.min()) < 0 or max(tails.max(), heads.max()) >= N):
+        raise GraphError(f"tails, heads: node positions must lie in [0, {N})")
+    loops = np.flatnonzero(tails == heads)
+    if loops.size:
+        k = int(loops[0])
+        raise GraphError(
+            f"edges[{k}]: self-loop at node {nodes[int(tails[k])]!r}; a node does not measure "
+            "itself, remove the edge"
+        )
+    _check_weights(w)
+    _check_duplicates(nodes, tails, heads)
+
+
+def _check_weights(w: NDArray[np.float64]) -> None:
+    bad = np.flatnonzero(~np.isfinite(w) | (w <= 0))
+    if bad.size:
+        k = int(bad[0])
+        raise GraphError(
+            f"weights[{k}]: expected a positive finite number, got {w[k]!r}; every edge "
+            "weight a_ij must be > 0"
+        )
+
+
+def _check_duplicates(nodes: tuple[Hashable, ...], tails: Any, heads: Any) -> None:
+    key = tails.astype(np.int64) * len(nodes) + heads.astype(np.int64)
+    uniq, counts = np.unique(key, return_counts=True)
+    if uniq.size != key.size:
+        dup = int(uniq[np.argmax(counts > 1)])
+        ks = np.flatnonzero(key == dup)
+        raise GraphError(
+            f"edges[{int(ks[1])}]: duplicate of edges[{int(ks[0])}] "
+            f"({nodes[dup // len(nodes)]!r} -> {nodes[dup % len(nodes)]!r}); merge them into one "
+            "edge with the summed weight"
+        )
+
+
+def _as_weights(weights: ArrayLike, L: int) -> NDArray[np.float64]:
+    try:
+        w = np.asarray(weights, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise GraphError(f"weights: expected {L} numbers, got {weights!r}") from None
+    if w.shape != (L,):
+        raise GraphError(f"weights: expected shape ({L},) (one per edge), got {w.shape}")
+    _check_weights(w)
+    return w
+
+
+def _default_node_order(pairs: list[tuple[Hashable, ...]]) -> list[Hashable]:
+    seen = list(dict.fromkeys(label for e in pairs for label in e))
+    try:
+        return sorted(seen)  # type: ignore[type-var]
+    except TypeError:
+        return seen
+
+
+def _node_index(nodes: tuple[Hashable, ...]) -> dict[Hashable, int]:
+    index = {label: n for n, label in enumerate(nodes)}
+    if len(index) != len(nodes):
+        raise GraphError("nodes: labels must be unique")
+    return index
+
+
+def _label(text: str) -> Hashable:
+    text = text.strip()
+    try:
+        return int(text)
+    except ValueError:
+        return text
+
+
+def _short(items: Sequence[Any], n: int = 8) -> str:
+    shown = ", ".join(repr(x) for x in items[:n])
+    return f"[{shown}{', ...' if len(items) > n else ''}]"
+
+
+# --------------------------------------------------------------------- matrices
+def check_dense_size(rows: int, cols: int, what: str, max_bytes: int | None = None) -> None:
+    """Refuse a dense float64 ``rows x cols`` matrix that would exceed ``max_bytes``.
+
+    Raises
+    ------
+    TooLargeError
+        Naming the object, the memory it would need and the limit.
+    """
+    limit = DENSE_MAX_BYTES if max_bytes is None else max_bytes
+    need = rows * cols * 8
+    if need > limit:
+        raise TooLargeError(
+            f"{what}: a dense {rows} x {cols} matrix needs {need / 2**30:.1f} GiB, over the "
+            f"limit of {limit / 2**30:.1f} GiB; use sparse=True, or a smaller graph"
+        )
+
+
+def _build(
+    rows: NDArray[Any],
+    cols: NDArray[Any],
+    vals: NDArray[Any],
+    shape: tuple[int, int],
+    sparse: bool,
+    what: str,
+) -> Matrix:
+    if sparse:
+        return sp.csr_array((vals, (rows, cols)), shape=shape)
+    check_dense_size(*shape, what)
+    M = np.zeros(shape)
+    np.add.at(M, (rows, cols), vals)
+    return M
+
+
+def incidence(g: Digraph, sparse: bool = False) -> Matrix:
+    """Incidence matrix ``E`` (N x L): +1 at the tail, -1 at the head of each edge.
+
+    >>> g = Digraph.from_edges([(1, 2)])
+    >>> incidence(g)
+    array([[ 1.],
+           [-1.]])
+    """
+    L = g.num_edges
+    k = np.arange(L)
+    rows = np.concatenate([g.tails, g.heads])
+    cols = np.concatenate([k, k])
+    vals = np.concatenate([np.ones(L), -np.ones(L)])
+    return _build(rows, cols, vals, (g.num_nodes, L), sparse, "E")
+
+
+def in_incidence(g: Digraph, sparse: bool = False) -> Matrix:
+    """In-incidence matrix ``E_odot`` (N x L): -1 at the head of each edge, 0 elsewhere."""
+    L = g.num_edges
+    return _build(g.heads, np.arange(L), -np.ones(L), (g.num_nodes, L), sparse, "E_odot")
+
+
+def weighted_in_incidence(g: Digraph, sparse: bool = False) -> Matrix:
+    """Weighted in-incidence ``E_odot^w = E_odot W`` (N x L): ``-w_k`` at the head of edge k."""
+    L = g.num_edges
+    return _build(g.heads, np.arange(L), -g.weights, (g.num_nodes, L), sparse, "E_odot^w")
+
+
+def weight_matrix(g: Digraph, sparse: bool = False) -> Matrix:
+    """Weight matrix ``W = diag(w_1, ..., w_L)`` (L x L)."""
+    k = np.arange(g.num_edges)
+    return _build(k, k, g.weights, (g.num_edges, g.num_edges), sparse, "W")
+
+
+def adjacency(g: Digraph, sparse: bool = False) -> Matrix:
+    """Adjacency matrix ``A = [a_ij]`` (N x N): ``a_ij = w_k`` for ``e_k = (j, i)``."""
+    N = g.num_nodes
+    return _build(g.heads, g.tails, g.weights, (N, N), sparse, "A")
+
+
+def laplacian(g: Digraph, sparse: bool = False) -> Matrix:
+    """Graph Laplacian ``L_G = E_odot^w E^T = Delta - A`` (N x N), the in-degree Laplacian.
+
+    Notes
+    -----
+    .. math:: [L_G]_{ii} = \\sum_j a_{ij}, \\qquad [L_G]_{ij} = -a_{ij}
+
+    so that ``L_G 1 = 0`` and ``(L_G x)_i = sum_j a_ij (x_i - x_j)``.
+    """
+    N = g.num_nodes
+    rows = np.concatenate([g.heads, g.heads])
+    cols = np.concatenate([g.heads, g.tails])
+    vals = np.concatenate([g.weights, -g.weights])
+    return _build(rows, cols, vals, (N, N), sparse, "L_G")
+
+
+def edge_laplacian(g: Digraph, sparse: bool = False) -> Matrix:
+    """Edge Laplacian ``L_e = E^T E_odot^w`` (L x L), Eq. (1) of the paper.
+
+    Notes
+    -----
+    ``[L_e]_{kl} = E[head(l), k] (-w_l)``: ``+w_l`` when edges k and l share their head,
+    ``-w_l`` when the head of ``l`` is the tail of ``k``.
+    """
+    if sparse:
+        return sp.csr_array(incidence(g, True).T @ weighted_in_incidence(g, True))
+    check_dense_size(g.num_edges, g.num_edges, "L_e")
+    E = incidence(g)
+    Ew = weighted_in_incidence(g)
+    return E.T @ Ew
+
+
+def incidence_from_networkx_sign(M: ArrayLike | sp.sparray | sp.spmatrix) -> Matrix:
+    """Convert NetworkX's oriented incidence (-1 at the tail) to the paper's ``E`` (+1 at tail).
+
+    ``networkx.incidence_matrix(G, oriented=True)`` puts -1 at the source and +1 at the
+    target, the opposite of the paper; the conversion is a sign flip.
+    """
+    if sp.issparse(M):
+        return sp.csr_array(-sp.csr_array(M))
+    return -np.asarray(M, dtype=np.float64)
+
+
+# --------------------------------------------------------------------- connectivity
+def _out_csr(g: Digraph) -> sp.csr_array:
+    N = g.num_nodes
+    return sp.csr_array((np.ones(g.num_edges), (g.tails, g.heads)), shape=(N, N))
+
+
+def _root_positions(g: Digraph) -> tuple[NDArray[np.int64], list[NDArray[np.int64]]]:
+    """Positions of all roots, and the source components of the condensation."""
+    A = _out_csr(g)
+    ncomp, label = connected_components(A, directed=True, connection="strong")
+    cross = label[g.tails] != label[g.heads]
+    has_in = np.zeros(ncomp, dtype=bool)
+    has_in[label[g.heads[cross]]] = True
+    sources = np.flatnonzero(~has_in)
+    comps = [np.flatnonzero(label == c) for c in sources]
+    if len(sources) == 1:
+        return comps[0], comps
+    return np.empty(0, dtype=np.int64), comps
+
+
+def roots(g: Digraph) -> tuple[Hashable, ...]:
+    """The nodes from which every node is reachable by a directed path (empty if none).
+
+    They are the nodes of the unique source strongly connected component; a directed
+    spanning tree may be rooted at any of them.
+    """
+    pos, _ = _root_positions(g)
+    return tuple(g.nodes[int(n)] for n in pos)
+
+
+def is_quasi_strongly_connected(g: Digraph) -> bool:
+    """True when the digraph has a directed spanning tree (some node reaches all others)."""
+    return bool(_root_positions(g)[0].size)
+
+
+def require_quasi_strongly_connected(g: Digraph) -> tuple[Hashable, ...]:
+    """Return the roots, or raise an error that says which parts of the graph no root reaches.
+
+    Raises
+    ------
+    NotQuasiStronglyConnectedError
+        Listing the source components of the condensation: no node of one reaches the other.
+    """
+    pos, comps = _root_positions(g)
+    if pos.size:
+        return tuple(g.nodes[int(n)] for n in pos)
+    groups = "; ".join(_short([g.nodes[int(n)] for n in c], 5) for c in comps[:4])
+    more = f" and {len(comps) - 4} more" if len(comps) > 4 else ""
+    raise NotQuasiStronglyConnectedError(
+        f"the digraph is not quasi-strongly connected: no single node reaches every other. "
+        f"It has {len(comps)} groups of nodes that nothing outside the group reaches: "
+        f"{groups}{more}. Add an edge from one group into each other group"
+    )
+
+
+def reachable(g: Digraph, source: int) -> NDArray[np.int64]:
+    """Positions of the nodes reachable from node position ``source`` (itself included)."""
+    return np.asarray(
+        breadth_first_order(_out_csr(g), source, directed=True, return_predecessors=False),
+        dtype=np.int64,
+    )
+
+
+def bfs_tree_edges(g: Digraph, root: int) -> NDArray[np.int64]:
+    """Edge positions of a breadth-first directed spanning tree rooted at node position ``root``.
+
+    The tree's edges point away from the root; they are returned ordered by the breadth-first
+    discovery order of their heads, so that a parent's edge precedes its children's.
+    """
+    N = g.num_nodes
+    # edge id + 1 stored in the CSR data so that the predecessor edge can be looked up
+    A = sp.csr_array(
+        (np.arange(1, g.num_edges + 1, dtype=np.float64), (g.tails, g.heads)), shape=(N, N)
+    )
+    order, pred = breadth_first_order(A, root, directed=True, return_predecessors=True)
+    if order.size != N:
+        raise NotQuasiStronglyConnectedError(
+            f"node {g.nodes[root]!r} does not reach every node; choose a root from {roots(g)}"
+        )
+    children = order[1:]
+    eid = np.asarray(A[pred[children], children]).ravel().astype(np.int64) - 1
+    return eid
