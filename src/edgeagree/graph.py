@@ -312,7 +312,7 @@ def _check_weights(w: NDArray[np.float64]) -> None:
     if bad.size:
         k = int(bad[0])
         raise GraphError(
-            f"weights[{k}]: expected a positive finite number, got {w[k]!r}; every edge "
+            f"weights[{k}]: expected a positive finite number, got {float(w[k])!r}; every edge "
             "weight a_ij must be > 0"
         )
 

@@ -1,0 +1,154 @@
+"""Tests of edgeagree.edgespace against the paper's printed matrices and closed forms."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from edgeagree.edgespace import _lemma1, check_lemmas, decompose
+from edgeagree.errors import ConfigError, NotQuasiStronglyConnectedError
+from edgeagree.graph import Digraph, edge_laplacian, incidence
+
+PAPER_EDGES = [(1, 2), (2, 3), (3, 4), (3, 5), (5, 1)]
+PAPER_W = [0.12, 0.24, 0.44, 0.43, 0.09]
+
+# Sec. 4 of the paper, printed to two decimals.
+PRINTED_L_HAT_E = np.array(
+    [
+        [0.21, 0.09, 0.00, 0.09],
+        [-0.12, 0.24, 0.00, 0.00],
+        [0.00, -0.24, 0.44, 0.00],
+        [0.00, -0.24, 0.00, 0.43],
+    ]
+)
+PRINTED_L_HAT_O = np.array(
+    [
+        [0.12, 0.00, 0.00, 0.00, -0.09],
+        [-0.12, 0.24, 0.00, 0.00, 0.00],
+        [0.00, -0.24, 0.44, 0.00, -0.00],
+        [0.00, -0.24, 0.00, 0.43, 0.00],
+    ]
+)
+
+
+@pytest.fixture
+def paper():
+    return decompose(Digraph.from_edges(PAPER_EDGES, PAPER_W))
+
+
+def test_paper_matrices_to_printed_precision(paper) -> None:
+    assert paper.tree_edges.tolist() == [0, 1, 2, 3]
+    assert paper.cotree_edges.tolist() == [4]
+    np.testing.assert_allclose(paper.L_hat_e, PRINTED_L_HAT_E, atol=0.005 + 1e-12)
+    np.testing.assert_allclose(paper.L_hat_O, PRINTED_L_HAT_O, atol=0.005 + 1e-12)
+    # exact values: row 1 of L_hat_e is w1 + w5, w5, 0, w5
+    np.testing.assert_allclose(paper.L_hat_e[0], [0.21, 0.09, 0.0, 0.09], rtol=1e-14)
+
+
+def test_paper_T_and_R(paper) -> None:
+    # e5 = (5, 1): x5 - x1 = -(e1 + e2 + e4), so T = [-1, -1, 0, -1]^T.
+    np.testing.assert_array_equal(paper.T.ravel(), [-1, -1, 0, -1])
+    np.testing.assert_array_equal(paper.R, np.hstack([np.eye(4), paper.T]))
+    np.testing.assert_allclose(paper.E_T @ paper.T, paper.E_C, atol=0)
+    np.testing.assert_allclose(paper.E_T @ paper.R, paper.E, atol=0)
+
+
+def test_T_matches_formula_of_eq2() -> None:
+    rng = np.random.default_rng(5)
+    from tests.strategies import random_qsc_digraph
+
+    g = random_qsc_digraph(rng, 12, 15)
+    es = decompose(g)
+    ET, EC = es.E_T, es.E_C
+    T_formula = np.linalg.solve(ET.T @ ET, ET.T @ EC)
+    np.testing.assert_allclose(es.T, T_formula, atol=1e-10)
+
+
+def test_flow_and_cut_spaces(paper) -> None:
+    np.testing.assert_allclose(paper.E @ paper.flow_basis.T, 0, atol=1e-15)
+    np.testing.assert_allclose(paper.E @ paper.theta_e, 0, atol=1e-14)
+    np.testing.assert_allclose(paper.theta_e.T @ paper.theta_e, np.eye(1), atol=1e-14)
+    np.testing.assert_allclose(paper.S_e_inv @ paper.S_e, np.eye(5), atol=1e-14)
+    # The cut space (column space of E^T) is spanned by the rows of R.
+    E = paper.E
+    proj = paper.R.T @ np.linalg.solve(paper.R @ paper.R.T, paper.R)
+    np.testing.assert_allclose(proj @ E.T, E.T, atol=1e-14)
+
+
+def test_permuted_edge_laplacian(paper) -> None:
+    g = paper.graph
+    o = paper.order
+    np.testing.assert_allclose(paper.L_e, np.asarray(edge_laplacian(g))[np.ix_(o, o)])
+    np.testing.assert_allclose(paper.E, np.asarray(incidence(g))[:, o])
+
+
+def test_lemmas_hold_on_paper(paper) -> None:
+    checks = {c.name: c for c in check_lemmas(paper)}
+    assert set(checks) == {"lemma1", "lemma2", "lemma3", "simtrans"}
+    assert all(c.holds for c in checks.values())
+    assert checks["lemma2"].details["zero_eigenvalues"] == 1
+    # Eigenvalues of L_hat_e in the open right half-plane (Lemma 1)
+    assert checks["lemma1"].details["min_real_part"] == pytest.approx(0.2063, abs=1e-4)
+
+
+def test_lemma_check_can_fail() -> None:
+    a = np.array([1.0, 2.0 + 1j, 2.0 - 1j])
+    assert not _lemma1(a, a + 1e-3, 1e-8).holds
+    assert not _lemma1(a - 1.5, a - 1.5, 1e-8).holds  # left half-plane
+    assert _lemma1(a, a[::-1], 1e-8).holds
+
+
+def test_user_tree_and_order() -> None:
+    g = Digraph.from_edges(PAPER_EDGES, PAPER_W)
+    # rooted at 2: 2->3, 3->4, 3->5, 5->1 (edges 2, 3, 4, 5; 1-based)
+    es = decompose(g, tree_edges=[1, 2, 3, 4])
+    assert es.root == 2
+    assert es.cotree_edges.tolist() == [0]
+    np.testing.assert_allclose(es.E_T @ es.T, es.E_C, atol=0)
+    assert all(c.holds for c in check_lemmas(es))
+    es3 = decompose(g, root=5)
+    assert es3.root == 5
+
+
+@pytest.mark.parametrize(
+    ("tree", "match"),
+    [
+        ([0, 1, 2], "has 4 edges, got 3"),
+        ([0, 1, 2, 9], r"lie in \[0, 5\)"),
+        ([0, 0, 1, 2], "repeat"),
+        ([0, 1, 2, 4], None),  # valid: 5->1->2->3->4, wait - 5 unreached? checked below
+    ],
+)
+def test_bad_user_trees(tree, match) -> None:
+    g = Digraph.from_edges(PAPER_EDGES, PAPER_W)
+    if match is None:
+        # edges e1, e2, e3, e5 leave node 5 with no incoming edge: root 5, reaches all.
+        es = decompose(g, tree_edges=tree)
+        assert es.root == 5
+        return
+    with pytest.raises(ConfigError, match=match):
+        decompose(g, tree_edges=tree)
+
+
+def test_tree_with_two_parents_or_cycle() -> None:
+    g = Digraph.from_edges([(1, 2), (2, 3), (3, 1), (1, 3), (3, 4)])
+    with pytest.raises(ConfigError, match="head of two tree edges"):
+        decompose(g, tree_edges=[1, 3, 4])  # 3 has parents 2 and 1
+    with pytest.raises(ConfigError, match="contain a cycle"):
+        decompose(g, tree_edges=[0, 1, 2])  # the cycle 1 -> 2 -> 3 -> 1 misses node 4
+    with pytest.raises(ConfigError, match="root: expected one of the roots"):
+        decompose(g, root=4)
+
+
+def test_not_qsc_refused() -> None:
+    g = Digraph.from_edges([(1, 2), (3, 2)])
+    with pytest.raises(NotQuasiStronglyConnectedError, match="not quasi-strongly connected"):
+        decompose(g)
+
+
+def test_tree_only_graph() -> None:
+    g = Digraph.from_edges([(1, 2), (1, 3), (3, 4)], [1.0, 2.0, 3.0])
+    es = decompose(g)
+    assert es.n_cotree == 0 and es.T.shape == (3, 0)
+    assert all(c.holds for c in check_lemmas(es))
+    np.testing.assert_allclose(es.L_hat_e, es.L_e)
