@@ -1,0 +1,238 @@
+"""Quantizers of the measured relative states (Sec. 3.1 and Sec. 4 of the paper).
+
+A quantizer ``q : R -> R`` acts componentwise on a vector (``Q(nu) = [q(nu_1), ...]``). The
+paper assumes either an absolute bound ``|q_u(a) - a| <= delta_u`` (uniform) or a relative bound
+``|q_l(a) - a| <= delta_l |a|`` (logarithmic). Each :class:`Quantizer` carries its *exact*
+bounds as data (``abs_bound``, ``rel_bound``) so that the theory can use them.
+
+Kinds (``QUANTIZERS``):
+
+``"uniform"``
+    The paper's mid-rise map, Eq. (qus): ``q_u(a) = delta (floor(a / delta) + 1/2)``. Exact
+    bound ``sup |q_u(a) - a| = delta / 2`` (the paper only assumes ``<= delta_u``). Not odd:
+    ``q_u(-a) != -q_u(a)`` in general, and ``q_u(0) = delta / 2``.
+``"midtread"``
+    ``q(a) = delta * round(a / delta)``, halves rounded away from zero, so the map is odd and
+    ``q(0) = 0``. ``abs_bound = delta / 2``, ``rel_bound = 1`` (``q(a) = 0`` for
+    ``|a| < delta / 2``).
+``"logarithmic"``
+    The paper's odd map of Sec. 4.2: ``q_l(a) = sign(a) exp(q_u(ln |a|))``, ``q_l(0) = 0``, where
+    ``delta`` is the step ``delta_u`` of the mid-rise map in the log domain. Since
+    ``ln |a|`` lies within ``delta / 2`` of the cell centre, ``q_l(a) / a`` lies in
+    ``(exp(-delta/2), exp(delta/2)]`` and the exact relative bound is
+    ``rel_bound = exp(delta / 2) - 1``. The paper's relation ``delta_l = 1 - exp(-delta_u)`` is
+    kept as :attr:`Quantizer.paper_delta_l`; it is an upper bound of the true one only for
+    ``delta_u <= 2 ln(golden ratio) ~ 0.962`` (and is not tight: for ``delta_u = 0.01`` it is
+    ``0.00995`` against the exact ``0.00501``).
+``"none"``
+    Exact measurements, ``q(a) = a``.
+
+Floating point (tested in ``tests/properties/test_quantizer_bounds.py``):
+
+* ``nan`` maps to ``nan`` and ``+-inf`` to ``+-inf`` for every kind.
+* Uniform and mid-tread: where ``|a| >= 2**52 delta`` the float spacing at ``a`` exceeds
+  ``delta / 2``, the grid cannot be represented, and ``q(a) = a`` (zero error); this also keeps
+  ``a / delta`` from overflowing. A result that would overflow is clipped to ``+-float max``,
+  which moves it towards ``a``, so the bound still holds.
+* Logarithmic: zero maps to zero; subnormal inputs are quantized like any other (``ln`` of a
+  subnormal is finite) but the result is rounded to the sparse subnormal grid, so the relative
+  bound holds there only up to an absolute error of half the smallest subnormal (``2**-1075``).
+  ``exp`` of a cell centre above ``ln(float max)`` is clipped to ``float max``. Because
+  ``ln |a|`` is known only to an absolute ``~ulp(ln |a|)``, the computed relative error can
+  exceed ``rel_bound`` by a few ``ulp(|ln |a|| + delta)``: about ``1e-13`` at the ends of the
+  float range.
+
+The numba kernel evaluates the same formulas from :attr:`Quantizer.code` (see
+``edgeagree.kernel``).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from .errors import ConfigError, UnknownChoiceError
+
+__all__ = [
+    "GRID_LIMIT",
+    "QUANTIZERS",
+    "QUANTIZER_CODES",
+    "Quantizer",
+    "make_quantizer",
+]
+
+#: ``|a| / delta`` beyond which the uniform grids are finer than the floats: ``q(a) = a`` there.
+GRID_LIMIT = 2.0**52
+
+_FMAX = float(np.finfo(np.float64).max)
+_TINY = float(np.finfo(np.float64).tiny)
+
+#: Integer codes used by the compiled kernel.
+QUANTIZER_CODES: dict[str, int] = {"none": 0, "uniform": 1, "midtread": 2, "logarithmic": 3}
+
+
+def _q_none(a: NDArray[np.float64], delta: float) -> NDArray[np.float64]:
+    return a.copy()
+
+
+def _q_uniform(a: NDArray[np.float64], delta: float) -> NDArray[np.float64]:
+    with np.errstate(over="ignore", invalid="ignore"):
+        q = delta * (np.floor(a / delta) + 0.5)
+    q = np.clip(q, -_FMAX, _FMAX)
+    return np.where(np.abs(a) >= GRID_LIMIT * delta, a, q)
+
+
+def _q_midtread(a: NDArray[np.float64], delta: float) -> NDArray[np.float64]:
+    with np.errstate(over="ignore", invalid="ignore"):
+        q = delta * (np.sign(a) * np.floor(np.abs(a) / delta + 0.5))
+    q = np.clip(q, -_FMAX, _FMAX)
+    return np.where(np.abs(a) >= GRID_LIMIT * delta, a, q)
+
+
+def _q_logarithmic(a: NDArray[np.float64], delta: float) -> NDArray[np.float64]:
+    mag = np.abs(a)
+    with np.errstate(divide="ignore", over="ignore", invalid="ignore"):
+        centre = delta * (np.floor(np.log(mag) / delta) + 0.5)
+        q = np.minimum(np.exp(centre), _FMAX)
+    q = np.where(mag == 0.0, 0.0, q)
+    q = np.where(np.isinf(mag), np.inf, q)
+    return np.copysign(q, a)
+
+
+_IMPL: dict[str, Callable[[NDArray[np.float64], float], NDArray[np.float64]]] = {
+    "none": _q_none,
+    "uniform": _q_uniform,
+    "midtread": _q_midtread,
+    "logarithmic": _q_logarithmic,
+}
+
+
+@dataclass(frozen=True)
+class Quantizer:
+    """A componentwise quantizer with its exact error bounds.
+
+    Build one with :func:`make_quantizer`.
+
+    Attributes
+    ----------
+    kind : str
+        One of ``QUANTIZERS``.
+    delta : float
+        The quantization step (for ``"logarithmic"``: the step ``delta_u`` in the log domain).
+    abs_bound : float
+        ``sup_a |q(a) - a|`` (``inf`` when unbounded).
+    rel_bound : float
+        ``sup_a |q(a) - a| / |a|`` (``inf`` when unbounded).
+    paper_delta_l : float or None
+        For ``"logarithmic"``: the paper's ``delta_l = 1 - exp(-delta_u)`` (Sec. 4.2).
+    code : int
+        The integer code of ``kind`` in the compiled kernel.
+
+    Examples
+    --------
+    >>> q = make_quantizer("uniform", 1.0)
+    >>> q([0.0, 0.3, -0.3, 1.7]).tolist()
+    [0.5, 0.5, -0.5, 1.5]
+    >>> q.abs_bound
+    0.5
+    """
+
+    kind: str
+    delta: float
+    abs_bound: float
+    rel_bound: float
+    paper_delta_l: float | None
+    code: int
+
+    def __call__(self, a: ArrayLike) -> NDArray[np.float64]:
+        """Quantize ``a`` componentwise.
+
+        Parameters
+        ----------
+        a : array_like of float, any shape
+
+        Returns
+        -------
+        ndarray of float64, same shape as ``a``
+        """
+        return _IMPL[self.kind](np.asarray(a, dtype=np.float64), self.delta)
+
+    def error_bound(self, a: ArrayLike) -> NDArray[np.float64]:
+        """Pointwise bound ``min(abs_bound, rel_bound |a|)`` on ``|q(a) - a|``."""
+        mag = np.abs(np.asarray(a, dtype=np.float64))
+        with np.errstate(invalid="ignore"):
+            rel = np.where(mag == 0.0, 0.0, self.rel_bound * mag)
+        return np.minimum(self.abs_bound, rel)
+
+
+def _bounds(kind: str, delta: float) -> tuple[float, float, float | None]:
+    if kind == "none":
+        return 0.0, 0.0, None
+    if kind == "uniform":
+        return delta / 2.0, math.inf, None
+    if kind == "midtread":
+        return delta / 2.0, 1.0, None
+    return math.inf, math.expm1(delta / 2.0), -math.expm1(-delta)
+
+
+#: The registered quantizer kinds, each mapped to a short description.
+QUANTIZERS: dict[str, str] = {
+    "uniform": "mid-rise delta*(floor(a/delta)+1/2), Eq. (qus)",
+    "midtread": "delta*round(a/delta), odd",
+    "logarithmic": "sign(a)*exp(q_u(ln|a|)), Sec. 4.2",
+    "none": "exact measurements",
+}
+
+
+def _check_delta(delta: Any) -> float:
+    try:
+        d = float(delta)
+    except (TypeError, ValueError):
+        raise ConfigError(
+            f"expected a positive number, got {delta!r}", field="quantizer.delta"
+        ) from None
+    if not (math.isfinite(d) and d >= _TINY):
+        raise ConfigError(
+            f"expected a positive finite step (>= {_TINY:.3g}), got {d!r}; "
+            "set quantizer.delta to the quantization interval, e.g. 0.1",
+            field="quantizer.delta",
+        )
+    return d
+
+
+def make_quantizer(kind: str, delta: float) -> Quantizer:
+    """Return the quantizer ``kind`` with step ``delta``.
+
+    Parameters
+    ----------
+    kind : {"uniform", "midtread", "logarithmic", "none"}
+    delta : float
+        Positive finite step. For ``"logarithmic"`` it is ``delta_u`` of the mid-rise map in the
+        log domain (Sec. 4.2). Ignored (any value accepted) for ``"none"``.
+
+    Raises
+    ------
+    UnknownChoiceError
+        If ``kind`` is not registered; the message lists the valid kinds.
+    ConfigError
+        If ``delta`` is not a positive finite normal float (field ``quantizer.delta``).
+
+    Examples
+    --------
+    >>> q = make_quantizer("logarithmic", 0.01)
+    >>> round(q.rel_bound, 7), round(q.paper_delta_l, 7)
+    (0.0050125, 0.0099502)
+    """
+    if kind not in QUANTIZERS:
+        raise UnknownChoiceError(
+            f"unknown quantizer {kind!r}; valid kinds are {', '.join(sorted(QUANTIZERS))}",
+            field="quantizer.kind",
+        )
+    d = float(delta) if kind == "none" else _check_delta(delta)
+    abs_b, rel_b, paper = _bounds(kind, d)
+    return Quantizer(kind, d, abs_b, rel_b, paper, QUANTIZER_CODES[kind])
