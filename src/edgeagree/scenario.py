@@ -1,0 +1,480 @@
+"""Scenario files: one validated description of a graph, agents, protocol and simulation.
+
+A scenario is a TOML file shared by the command line and the Python API::
+
+    [graph]
+    edges = [[1, 2], [2, 3], [3, 4], [3, 5], [5, 1]]   # [tail, head]
+    weights = [0.12, 0.24, 0.44, 0.43, 0.09]
+    # edge_list = "edges.csv"      # alternative to edges/weights, relative to the file
+    # spanning_tree = [1, 2, 3, 4] # optional, 1-based edge positions
+
+    [agents]
+    dim = 3
+    model = "chua"
+    params = { zeta = 0.01, tau = 0.001, chi = 0.018, a = -1.3333333333333333, b = -0.75 }
+    # lipschitz = [0.0, 4.3871e-3] # optional (xi_1, xi_2)
+
+    [protocol]
+    sigma = 1.64                   # alpha = sigma^2, beta = sigma^3 unless given
+
+    [quantizer]
+    kind = "uniform"               # "uniform" | "midtread" | "logarithmic" | "none"
+    delta = 1.0
+
+    [initial]
+    low = -3.0                     # or explicit x = [[...]], v = [[...]] (N rows, dim columns)
+    high = 3.0
+    seed = 0
+
+    [simulation]
+    t_end = 300.0
+    dt = 0.01
+    method = "rk4"
+
+Validation is strict and happens once, here: unknown keys, NaN or infinite numbers,
+non-positive weights or steps, shapes that do not match the graph, self-loops, duplicate edges,
+unknown node labels and malformed TOML each raise :class:`~edgeagree.errors.ConfigError` naming
+the file, the dotted field, what is expected and what was found. Inside the library a
+:class:`Scenario` is trusted.
+
+The paper's scenarios ship with the package: ``load_scenario("paper-uniform")`` and
+``load_scenario("paper-logarithmic")`` (see :data:`BUILTIN_SCENARIOS`).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import tomllib
+from collections.abc import Mapping
+from importlib import resources
+from pathlib import Path
+from typing import Annotated, Any, Literal
+
+import numpy as np
+from numpy.typing import NDArray
+from pydantic import (
+    BaseModel,
+    ConfigDict,
+    Field,
+    PrivateAttr,
+    StrictInt,
+    ValidationError,
+    ValidationInfo,
+    field_validator,
+    model_validator,
+)
+
+from .edgespace import EdgeSpace, decompose
+from .errors import ConfigError, EdgeAgreeError
+from .graph import Digraph
+
+__all__ = [
+    "BUILTIN_SCENARIOS",
+    "AgentsConfig",
+    "GraphConfig",
+    "InitialConfig",
+    "ProtocolConfig",
+    "QuantizerConfig",
+    "Scenario",
+    "SimulationConfig",
+    "load_scenario",
+    "scenario_from_dict",
+]
+
+#: Names of the scenarios shipped with the package, usable wherever a path is accepted.
+BUILTIN_SCENARIOS = ("paper-uniform", "paper-logarithmic")
+
+Label = StrictInt | str
+PosFloat = Annotated[float, Field(gt=0)]
+NonNegFloat = Annotated[float, Field(ge=0)]
+
+
+class _Section(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+
+
+class GraphConfig(_Section):
+    """``[graph]``: the communication digraph, inline or from a CSV edge list."""
+
+    edges: list[tuple[Label, Label]] | None = None
+    weights: list[PosFloat] | None = None
+    nodes: list[Label] | None = None
+    edge_list: str | None = None
+    spanning_tree: list[StrictInt] | None = None
+    root: Label | None = None
+
+    @field_validator("edge_list")
+    @classmethod
+    def _resolve(cls, v: str | None, info: ValidationInfo) -> str | None:
+        if v is None:
+            return None
+        base = (info.context or {}).get("base_dir")
+        path = Path(v)
+        if not path.is_absolute() and base is not None:
+            path = Path(base) / path
+        if not path.is_file():
+            raise ValueError(f"edge list file {str(path)!r} does not exist")
+        return str(path)
+
+    @model_validator(mode="after")
+    def _check(self) -> GraphConfig:
+        if (self.edges is None) == (self.edge_list is None):
+            raise ValueError("give exactly one of 'edges' (with optional 'weights') or 'edge_list'")
+        if self.edge_list is not None and self.weights is not None:
+            raise ValueError("'weights' goes with 'edges'; an edge list carries its own weights")
+        n_edges = len(self.edges) if self.edges is not None else None
+        if self.weights is not None and n_edges is not None and len(self.weights) != n_edges:
+            raise ValueError(
+                f"weights: expected {n_edges} values (one per edge), got {len(self.weights)}"
+            )
+        return self
+
+    def digraph(self) -> Digraph:
+        """Build the :class:`Digraph` this section describes."""
+        if self.edge_list is not None:
+            return Digraph.from_csv(self.edge_list)
+        assert self.edges is not None
+        return Digraph.from_edges(self.edges, self.weights, nodes=self.nodes)
+
+
+class AgentsConfig(_Section):
+    """``[agents]``: the agent dynamics ``x' = v, v' = f(x, v, t) + u`` (Eqs. (5)-(6))."""
+
+    dim: Annotated[StrictInt, Field(ge=1)] = 3
+    model: str = "chua"
+    params: dict[str, float] = Field(default_factory=dict)
+    lipschitz: tuple[NonNegFloat, NonNegFloat] | None = None
+
+
+class ProtocolConfig(_Section):
+    """``[protocol]``: the quantized protocol (Eq. (quantizedpro)) with its gains."""
+
+    sigma: PosFloat = 1.64
+    alpha: PosFloat | None = None
+    beta: PosFloat | None = None
+    measurement: Literal["relative", "edge"] = "relative"
+
+    @property
+    def alpha_value(self) -> float:
+        """``alpha``; ``sigma^2`` unless given."""
+        return self.sigma**2 if self.alpha is None else self.alpha
+
+    @property
+    def beta_value(self) -> float:
+        """``beta``; ``sigma^3`` unless given."""
+        return self.sigma**3 if self.beta is None else self.beta
+
+
+class QuantizerConfig(_Section):
+    """``[quantizer]``: the quantizer kind and its step ``delta``.
+
+    For ``logarithmic``, ``delta`` is the step ``delta_u`` of the uniform quantizer applied
+    to ``ln|x|`` (Sec. 4.2 of the paper).
+    """
+
+    kind: str = "uniform"
+    delta: PosFloat = 1.0
+
+
+class InitialConfig(_Section):
+    """``[initial]``: uniform random initial states in ``[low, high)`` or explicit ones."""
+
+    low: float = -3.0
+    high: float = 3.0
+    seed: Annotated[StrictInt, Field(ge=0)] = 0
+    x: list[list[float]] | None = None
+    v: list[list[float]] | None = None
+
+    @model_validator(mode="after")
+    def _check(self) -> InitialConfig:
+        if not self.low < self.high:
+            raise ValueError(f"expected low < high, got low={self.low}, high={self.high}")
+        if (self.x is None) != (self.v is None):
+            raise ValueError("give both 'x' and 'v' or neither")
+        return self
+
+
+class SimulationConfig(_Section):
+    """``[simulation]``: horizon, fixed step, integrator and output thinning."""
+
+    t_end: PosFloat = 300.0
+    dt: PosFloat = 0.01
+    method: str = "rk4"
+    save_every: Annotated[StrictInt, Field(ge=1)] = 10
+    sample_period: PosFloat | None = None
+
+    @model_validator(mode="after")
+    def _check(self) -> SimulationConfig:
+        if self.t_end < self.dt:
+            raise ValueError(
+                f"expected t_end >= dt, got t_end={self.t_end}, dt={self.dt}; lengthen the "
+                "horizon or shorten the step"
+            )
+        if self.sample_period is not None and self.sample_period < self.dt:
+            raise ValueError(f"sample_period: expected >= dt={self.dt}, got {self.sample_period}")
+        return self
+
+
+class Scenario(_Section):
+    """A validated scenario. Build it with :func:`load_scenario` or :func:`scenario_from_dict`.
+
+    Examples
+    --------
+    >>> sc = load_scenario("paper-uniform")
+    >>> sc.digraph().num_nodes, sc.protocol.sigma, sc.quantizer.kind
+    (5, 1.64, 'uniform')
+    >>> sc.with_overrides({"quantizer.delta": 0.1}).quantizer.delta
+    0.1
+    """
+
+    name: str = "scenario"
+    description: str = ""
+    graph: GraphConfig
+    agents: AgentsConfig = Field(default_factory=AgentsConfig)
+    protocol: ProtocolConfig = Field(default_factory=ProtocolConfig)
+    quantizer: QuantizerConfig = Field(default_factory=QuantizerConfig)
+    initial: InitialConfig = Field(default_factory=InitialConfig)
+    simulation: SimulationConfig = Field(default_factory=SimulationConfig)
+
+    _digraph: Digraph | None = PrivateAttr(default=None)
+    _edge_space: EdgeSpace | None = PrivateAttr(default=None)
+    _base_dir: str | None = PrivateAttr(default=None)
+    _source: str | None = PrivateAttr(default=None)
+
+    @model_validator(mode="after")
+    def _check(self) -> Scenario:
+        g = _wrap("graph", self.graph.digraph)
+        self._digraph = g
+        if self.graph.spanning_tree is not None:
+            tree = [k - 1 for k in self.graph.spanning_tree]
+            self._edge_space = _wrap("graph.spanning_tree", lambda: decompose(g, tree))
+        elif self.graph.root is not None:
+            self._edge_space = _wrap("graph.root", lambda: decompose(g, root=self.graph.root))
+        self._check_initial(g.num_nodes)
+        self._check_registries()
+        return self
+
+    def _check_initial(self, N: int) -> None:
+        for key in ("x", "v"):
+            value = getattr(self.initial, key)
+            if value is None:
+                continue
+            shape = np.shape(value) if all(len(r) == len(value[0]) for r in value) else None
+            if shape != (N, self.agents.dim):
+                raise ValueError(
+                    f"initial.{key}: expected {N} rows (one per agent) of {self.agents.dim} "
+                    f"numbers (agents.dim), got shape {shape if shape else 'ragged'}"
+                )
+
+    def _check_registries(self) -> None:
+        from .integrators import METHODS
+        from .models import resolve_model
+        from .quantizers import make_quantizer
+
+        _wrap(
+            "agents", lambda: resolve_model(self.agents.model, self.agents.params, self.agents.dim)
+        )
+        _wrap("quantizer", lambda: make_quantizer(self.quantizer.kind, self.quantizer.delta))
+        if self.simulation.method not in METHODS:
+            raise ValueError(
+                f"simulation.method: expected one of {sorted(METHODS)}, got "
+                f"{self.simulation.method!r}"
+            )
+
+    # ------------------------------------------------------------------ derived objects
+    def digraph(self) -> Digraph:
+        """The scenario's :class:`Digraph` (built once, at validation)."""
+        assert self._digraph is not None
+        return self._digraph
+
+    def edge_space(self) -> EdgeSpace:
+        """The spanning-tree decomposition (the given tree, or an automatic one)."""
+        if self._edge_space is None:
+            try:
+                self._edge_space = decompose(self.digraph())
+            except EdgeAgreeError as exc:
+                raise ConfigError(str(exc), field="graph", source=self._source) from None
+        return self._edge_space
+
+    def initial_state(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Initial positions and velocities, each of shape ``(N, dim)``.
+
+        Random states are drawn as ``rng.uniform(low, high, (N, dim))`` for ``x``, then for
+        ``v``, with ``rng = numpy.random.default_rng(initial.seed)``.
+        """
+        if self.initial.x is not None and self.initial.v is not None:
+            return np.array(self.initial.x, dtype=float), np.array(self.initial.v, dtype=float)
+        shape = (self.digraph().num_nodes, self.agents.dim)
+        rng = np.random.default_rng(self.initial.seed)
+        x0 = rng.uniform(self.initial.low, self.initial.high, shape)
+        v0 = rng.uniform(self.initial.low, self.initial.high, shape)
+        return x0, v0
+
+    def model(self) -> Any:
+        """The agent model (see :func:`edgeagree.models.resolve_model`)."""
+        from .models import resolve_model
+
+        return resolve_model(self.agents.model, self.agents.params, self.agents.dim)
+
+    def make_quantizer(self) -> Any:
+        """The quantizer (see :func:`edgeagree.quantizers.make_quantizer`)."""
+        from .quantizers import make_quantizer
+
+        return make_quantizer(self.quantizer.kind, self.quantizer.delta)
+
+    # ------------------------------------------------------------------ copies and export
+    def with_overrides(self, overrides: Mapping[str, Any]) -> Scenario:
+        """Return a validated copy with dotted fields replaced.
+
+        Parameters
+        ----------
+        overrides : mapping of str to value
+            ``{"quantizer.delta": 0.1, "protocol.sigma": 2.0, "initial.seed": 3}``.
+
+        Raises
+        ------
+        ConfigError
+            If a path names no field, or the new value is invalid.
+        """
+        data = self.model_dump()
+        for path, value in overrides.items():
+            _set_path(data, path, value)
+        return scenario_from_dict(data, source=self._source or self.name, base_dir=self._base_dir)
+
+    def to_dict(self) -> dict[str, Any]:
+        """The scenario as plain data (the TOML structure; ``None`` fields dropped)."""
+        return self.model_dump(exclude_none=True)
+
+    def to_json(self) -> str:
+        """The scenario as a JSON string (sorted keys), e.g. for dataset metadata."""
+        return json.dumps(self.to_dict(), sort_keys=True)
+
+
+def _wrap(field: str, build: Any) -> Any:
+    """Run ``build()``, turning library errors into ValueErrors located at ``field``."""
+    try:
+        return build()
+    except ConfigError as exc:
+        inner = exc.field or ""
+        # an inner field under this section is kept; a Python parameter name is dropped
+        inner = inner[len(field) :].lstrip(".") if inner.startswith(field) else ""
+        loc = f"{field}.{inner}" if inner else field
+        raise ValueError(f"{loc}: {exc.message}") from None
+    except EdgeAgreeError as exc:
+        msg = str(exc)
+        sep = "." if msg[:1].isalpha() and ":" in msg.split(" ")[0] else ": "
+        raise ValueError(f"{field}{sep}{msg}") from None
+
+
+def _set_path(data: dict[str, Any], path: str, value: Any) -> None:
+    parts = path.split(".")
+    node: Any = data
+    for i, key in enumerate(parts):
+        if not isinstance(node, dict) or key not in node:
+            where = ".".join(parts[:i]) or "the scenario"
+            valid = sorted(node) if isinstance(node, dict) else []
+            raise ConfigError(f"no field {key!r} in {where}; valid fields are {valid}", field=path)
+        if i == len(parts) - 1:
+            node[key] = value
+        else:
+            node = node[key]
+
+
+# ---------------------------------------------------------------------- loading
+def scenario_from_dict(
+    data: Mapping[str, Any], source: str | None = None, base_dir: str | Path | None = None
+) -> Scenario:
+    """Validate plain data (the TOML structure) into a :class:`Scenario`.
+
+    Parameters
+    ----------
+    data : mapping
+        The scenario's sections.
+    source : str, optional
+        Where the data came from, named in errors.
+    base_dir : path, optional
+        Folder against which a relative ``graph.edge_list`` is resolved.
+    """
+    ctx = {"base_dir": str(base_dir) if base_dir is not None else None}
+    try:
+        sc = Scenario.model_validate(dict(data), context=ctx)
+    except ValidationError as exc:
+        raise _config_error(exc, source) from None
+    sc._base_dir = ctx["base_dir"]
+    sc._source = source
+    return sc
+
+
+def _config_error(exc: ValidationError, source: str | None) -> ConfigError:
+    msgs = []
+    for err in exc.errors()[:3]:
+        loc = _dotted(err["loc"])
+        text = err["msg"].removeprefix("Value error, ")
+        if "input" in err and err["type"] not in ("value_error", "assertion_error"):
+            text += f" (got {_short_repr(err['input'])})"
+        if err["type"] == "extra_forbidden":
+            text = "unknown key; check its spelling against the documented fields"
+        msgs.append(f"{loc}: {text}" if loc else text)
+    more = f" (and {exc.error_count() - 3} more errors)" if exc.error_count() > 3 else ""
+    return ConfigError("; ".join(msgs) + more, source=source)
+
+
+def _dotted(loc: tuple[Any, ...]) -> str:
+    out = ""
+    for part in loc:
+        if isinstance(part, int):
+            out += f"[{part}]"
+        else:
+            out += ("." if out else "") + str(part)
+    return out
+
+
+def _short_repr(value: Any) -> str:
+    text = repr(value)
+    if isinstance(value, float) and not math.isfinite(value):
+        return text
+    return text if len(text) <= 60 else text[:57] + "..."
+
+
+def load_scenario(path_or_name: str | Path) -> Scenario:
+    """Load a scenario from a TOML file, or a built-in one by name.
+
+    Parameters
+    ----------
+    path_or_name : str or path
+        A TOML file, or one of :data:`BUILTIN_SCENARIOS`.
+
+    Raises
+    ------
+    ConfigError
+        If the file is missing, is not valid TOML, or fails validation; the message names the
+        file and the dotted field.
+    """
+    if isinstance(path_or_name, Scenario):
+        return path_or_name
+    key = str(path_or_name)
+    path = Path(key)
+    if not path.is_file() and key in BUILTIN_SCENARIOS:
+        text = resources.files("edgeagree.scenarios").joinpath(f"{key}.toml").read_text()
+        return _parse(text, source=key, base_dir=None)
+    if not path.is_file():
+        raise ConfigError(
+            f"no such scenario file, and not a built-in scenario name; built-in names are "
+            f"{list(BUILTIN_SCENARIOS)}",
+            source=key,
+        )
+    try:
+        text = path.read_text()
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ConfigError(f"cannot read the file: {exc}", source=key) from exc
+    return _parse(text, source=key, base_dir=path.parent)
+
+
+def _parse(text: str, source: str, base_dir: str | Path | None) -> Scenario:
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"malformed TOML: {exc}", source=source) from None
+    data.setdefault("name", Path(source).stem if source not in BUILTIN_SCENARIOS else source)
+    return scenario_from_dict(data, source=source, base_dir=base_dir)

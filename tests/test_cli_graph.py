@@ -1,0 +1,84 @@
+"""In-process tests of ``edgeagree graph`` and of the CLI's error handling."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from edgeagree.cli import main
+
+
+def run(capsys: pytest.CaptureFixture[str], *args: str) -> tuple[int, str, str]:
+    code = main(list(args))
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def test_graph_json_has_the_documented_keys(capsys) -> None:
+    code, out, _ = run(capsys, "graph", "paper-uniform", "--json")
+    assert code == 0
+    data = json.loads(out)
+    for key in (
+        "essential_edge_laplacian",
+        "L_hat_O",
+        "T",
+        "tree_edges",
+        "cotree_edges",
+        "laplacian_eigenvalues",
+        "lemmas",
+    ):
+        assert key in data
+    assert data["tree_edges"] == [1, 2, 3, 4]
+    assert data["cotree_edges"] == [5]
+    assert data["T"] == [[-1.0], [-1.0], [0.0], [-1.0]]
+    np.testing.assert_allclose(data["essential_edge_laplacian"][0], [0.21, 0.09, 0, 0.09])
+    assert all(v["holds"] for v in data["lemmas"].values())
+    # L_G has a single zero eigenvalue; the others in the right half-plane (Lemma 1)
+    re = sorted(e[0] for e in data["laplacian_eigenvalues"])
+    assert abs(re[0]) < 1e-12 and re[1] > 0
+
+
+def test_graph_text_report(capsys) -> None:
+    code, out, _ = run(capsys, "graph", "paper-logarithmic")
+    assert code == 0
+    assert "essential edge Laplacian" in out
+    assert "lemma3" in out
+    assert "0.2100" in out
+
+
+def test_bad_scenario_is_one_line_exit_2(capsys, tmp_path: Path) -> None:
+    path = tmp_path / "bad.toml"
+    path.write_text("[graph]\nedges = [[1, 1]]\n")
+    code, out, err = run(capsys, "graph", str(path))
+    assert code == 2
+    assert out == ""
+    assert err.count("\n") == 1
+    assert "graph.edges[0]: self-loop at node 1" in err
+    assert "Traceback" not in err
+
+
+def test_not_qsc_one_line(capsys, tmp_path: Path) -> None:
+    path = tmp_path / "split.toml"
+    path.write_text("[graph]\nedges = [[1, 2], [3, 2]]\n")
+    code, _, err = run(capsys, "graph", str(path))
+    assert code == 2
+    assert "not quasi-strongly connected" in err
+    assert err.count("\n") == 1
+
+
+def test_unknown_scenario_name(capsys) -> None:
+    code, _, err = run(capsys, "graph", "paper-unifrom")
+    assert code == 2
+    assert "built-in names are ['paper-uniform', 'paper-logarithmic']" in err
+
+
+def test_help_and_version(capsys) -> None:
+    code, out, _ = run(capsys, "--help")
+    assert code == 0
+    assert "graph" in out
+    code, out, _ = run(capsys, "--version")
+    assert code == 0
+    assert "edgeagree" in out
