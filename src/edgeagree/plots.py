@@ -1,0 +1,267 @@
+"""Figures for papers and reports (matplotlib; plotting only, no computation).
+
+Every function takes data that was computed elsewhere and returns a ``matplotlib.figure.Figure``
+drawn with the object-oriented API (no global ``pyplot`` state), sized for a journal column
+(3.4 in) or a full width (7 in). :func:`save_figure` writes PNG and PDF side by side.
+
+The figures of the paper's Sec. 4:
+
+* :func:`plot_graph` - the digraph with its spanning tree (solid) and co-tree (dashed); it
+  replaces the paper's missing Fig. 1.
+* :func:`plot_states` - the four panels of Figs. 2 and 3: ``x(m,:)``, ``v(m,:)``, ``x_e``, ``v_e``.
+* :func:`plot_decay` - Fig. 4: ``|z_T(t)|`` on a log axis with trajectory estimates.
+* :func:`plot_error_vs_delta` - Table 1 as a figure, with the theorem's radius bound.
+* :func:`plot_rates` - measured exponential rate against the certified one, over ``delta_l``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Hashable, Mapping, Sequence
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")  # headless: figures go to files
+
+import networkx as nx
+import numpy as np
+from matplotlib.figure import Figure
+from numpy.typing import ArrayLike
+
+__all__ = [
+    "plot_decay",
+    "plot_error_vs_delta",
+    "plot_graph",
+    "plot_rates",
+    "plot_states",
+    "save_figure",
+]
+
+COMPONENT_STYLES = ("-", "--", ":")
+FULL_WIDTH = 7.0
+COLUMN_WIDTH = 3.4
+
+
+def save_figure(fig: Figure, stem: str | Path, dpi: int = 200) -> list[Path]:
+    """Write ``stem.png`` and ``stem.pdf``; return the two paths.
+
+    PDF metadata carries no creation date, so that the same figure gives the same file.
+    """
+    stem = Path(stem)
+    png, pdf = stem.with_suffix(".png"), stem.with_suffix(".pdf")
+    fig.savefig(png, dpi=dpi, bbox_inches="tight", metadata={"Software": None})
+    fig.savefig(pdf, bbox_inches="tight", metadata={"CreationDate": None, "Producer": None})
+    return [png, pdf]
+
+
+def plot_graph(
+    nodes: Sequence[Hashable],
+    edges: Sequence[tuple[Hashable, Hashable]],
+    weights: ArrayLike,
+    tree_edges: Sequence[int],
+    root: Hashable,
+) -> Figure:
+    """Draw a digraph, its directed spanning tree solid and its co-tree dashed.
+
+    Parameters
+    ----------
+    nodes : sequence of hashable
+        Node labels.
+    edges : sequence of (tail, head)
+        Edges in graph order; edge ``k`` is labelled ``e{k+1}`` with its weight.
+    weights : (L,) array_like of float
+    tree_edges : sequence of int
+        0-based positions of the tree edges.
+    root : hashable
+        Drawn with a thicker outline.
+    """
+    w = np.asarray(weights, dtype=float)
+    G = nx.DiGraph()
+    G.add_nodes_from(nodes)
+    G.add_edges_from(edges)
+    pos = nx.circular_layout(G) if len(nodes) <= 12 else nx.spring_layout(G, seed=0)
+    fig = Figure(figsize=(COLUMN_WIDTH, COLUMN_WIDTH))
+    ax = fig.add_subplot()
+    tree = set(int(k) for k in tree_edges)
+    for k, (a, b) in enumerate(edges):
+        style = "solid" if k in tree else "dashed"
+        nx.draw_networkx_edges(
+            G,
+            pos,
+            edgelist=[(a, b)],
+            ax=ax,
+            style=style,
+            arrows=True,
+            arrowsize=14,
+            node_size=500,
+            width=1.4,
+            edge_color="black" if k in tree else "tab:red",
+            connectionstyle="arc3,rad=0.08",
+        )
+    labels = {(a, b): f"e{k + 1}\n{w[k]:g}" for k, (a, b) in enumerate(edges)}
+    if len(edges) <= 30:
+        nx.draw_networkx_edge_labels(
+            G, pos, edge_labels=labels, ax=ax, font_size=7, rotate=False, label_pos=0.5
+        )
+    widths = [2.5 if n == root else 1.0 for n in G.nodes]
+    nx.draw_networkx_nodes(
+        G, pos, ax=ax, node_color="white", edgecolors="black", linewidths=widths, node_size=500
+    )
+    nx.draw_networkx_labels(G, pos, ax=ax, font_size=10)
+    ax.set_title("solid: spanning tree, dashed: co-tree", fontsize=8)
+    ax.set_axis_off()
+    return fig
+
+
+def _lines(ax, t: np.ndarray, data: np.ndarray, prefix: str) -> None:  # type: ignore[no-untyped-def]
+    """Plot ``data[time, member, component]``: colour by member, line style by component."""
+    colors = [f"C{i % 10}" for i in range(data.shape[1])]
+    for m in range(data.shape[1]):
+        for c in range(data.shape[2]):
+            ax.plot(
+                t,
+                data[:, m, c],
+                color=colors[m],
+                lw=0.9,
+                ls=COMPONENT_STYLES[c % len(COMPONENT_STYLES)],
+                label=f"{prefix}{m + 1}" if c == 0 else None,
+            )
+
+
+def plot_states(
+    t: ArrayLike,
+    x: ArrayLike,
+    v: ArrayLike,
+    x_e: ArrayLike,
+    v_e: ArrayLike,
+    title: str = "",
+) -> Figure:
+    """The four panels of Figs. 2 and 3 of the paper.
+
+    Parameters
+    ----------
+    t : (T,) array_like
+    x, v : (T, N, n) array_like
+        Node positions and velocities; component ``m`` is drawn solid, dashed, dotted for
+        ``m = 1, 2, 3`` (the paper's ``x(m,:)``), colour by agent.
+    x_e, v_e : (T, L, n) array_like
+        Edge states.
+    title : str
+        Figure title.
+    """
+    t = np.asarray(t)
+    fig = Figure(figsize=(FULL_WIDTH, 5.2), layout="constrained")
+    axes = fig.subplots(2, 2, sharex=True)
+    panels = [
+        (x, "x_i(m, t)", "agent "),
+        (v, "v_i(m, t)", "agent "),
+        (x_e, "x_e(t)", "e"),
+        (v_e, "v_e(t)", "e"),
+    ]
+    for ax, (data, label, prefix), tag in zip(axes.flat, panels, "abcd", strict=True):
+        _lines(ax, t, np.asarray(data), prefix)
+        ax.set_ylabel(label)
+        ax.set_title(f"({tag}) {label}", fontsize=9)
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=6, ncol=3, loc="upper right")
+    for ax in axes[1]:
+        ax.set_xlabel("t [s]")
+    if title:
+        fig.suptitle(title, fontsize=10)
+    fig.text(0.01, 0.005, "line style: component m = 1 solid, 2 dashed, 3 dotted", fontsize=6)
+    return fig
+
+
+def plot_decay(
+    t: ArrayLike,
+    z_T_norm: ArrayLike,
+    estimates: Mapping[str, ArrayLike],
+    title: str = "",
+) -> Figure:
+    """Fig. 4: ``|z_T(t)|`` on a log axis with trajectory estimates.
+
+    Parameters
+    ----------
+    t : (T,) array_like
+    z_T_norm : (T,) array_like
+        The simulated ``|z_T(t)|``.
+    estimates : mapping of label to (T,) array_like
+        Bounds to overlay, e.g. ``{"published Eq. (esm)": ..., "corrected": ...}``.
+    """
+    t = np.asarray(t)
+    fig = Figure(figsize=(COLUMN_WIDTH * 1.4, 3.0), layout="constrained")
+    ax = fig.add_subplot()
+    ax.semilogy(t, np.asarray(z_T_norm), color="black", lw=1.3, label="simulated |z_T(t)|")
+    for k, (label, curve) in enumerate(estimates.items()):
+        ax.semilogy(t, np.asarray(curve), lw=1.1, ls=("--", "-.", ":")[k % 3], label=label)
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("|z_T(t)|")
+    ax.grid(alpha=0.3, which="both")
+    ax.legend(fontsize=7)
+    if title:
+        ax.set_title(title, fontsize=9)
+    return fig
+
+
+def plot_error_vs_delta(
+    delta: ArrayLike,
+    mean: ArrayLike,
+    low: ArrayLike,
+    high: ArrayLike,
+    references: Mapping[str, ArrayLike],
+    ylabel: str = "steady-state agreement error",
+) -> Figure:
+    """Error against quantization step, with a spread band and reference curves.
+
+    Parameters
+    ----------
+    delta : (K,) array_like
+        Quantization steps.
+    mean, low, high : (K,) array_like
+        Monte-Carlo mean and the band (e.g. 5% and 95% quantiles).
+    references : mapping of label to (K,) array_like
+        E.g. the paper's Table 1 row and the theorem's radius bounds.
+    """
+    d = np.asarray(delta, dtype=float)
+    fig = Figure(figsize=(COLUMN_WIDTH * 1.4, 3.0), layout="constrained")
+    ax = fig.add_subplot()
+    ax.fill_between(
+        d, np.asarray(low), np.asarray(high), alpha=0.25, color="C0", label="Monte-Carlo 5-95%"
+    )
+    ax.loglog(d, np.asarray(mean), "o-", color="C0", label="Monte-Carlo mean")
+    markers = "sD^v<>"
+    for k, (label, values) in enumerate(references.items()):
+        ax.loglog(d, np.asarray(values), marker=markers[k % 6], ls="--", lw=1, label=label)
+    ax.set_xlabel("quantization step delta_u")
+    ax.set_ylabel(ylabel)
+    ax.grid(alpha=0.3, which="both")
+    ax.legend(fontsize=7)
+    return fig
+
+
+def plot_rates(
+    delta_l: ArrayLike, measured: ArrayLike, certified: Mapping[str, ArrayLike]
+) -> Figure:
+    """Measured exponential decay rate of ``|z_T|`` against the certified ones.
+
+    Parameters
+    ----------
+    delta_l : (K,) array_like
+        Logarithmic quantizer coarseness.
+    measured : (K,) array_like
+        Fitted rates from simulation.
+    certified : mapping of label to (K,) array_like
+        Certified decay rates (printed and corrected).
+    """
+    d = np.asarray(delta_l, dtype=float)
+    fig = Figure(figsize=(COLUMN_WIDTH * 1.4, 3.0), layout="constrained")
+    ax = fig.add_subplot()
+    ax.plot(d, np.asarray(measured), "o-", color="black", label="measured (fit)")
+    for k, (label, values) in enumerate(certified.items()):
+        ax.plot(d, np.asarray(values), marker="sD^"[k % 3], ls="--", label=label)
+    ax.set_yscale("log")
+    ax.set_xlabel("delta_l")
+    ax.set_ylabel("exponential rate of |z_T| [1/s]")
+    ax.grid(alpha=0.3, which="both")
+    ax.legend(fontsize=7)
+    return fig
