@@ -82,7 +82,7 @@ def plot_graph(
     pos = nx.circular_layout(G) if len(nodes) <= 12 else nx.spring_layout(G, seed=0)
     fig = Figure(figsize=(COLUMN_WIDTH, COLUMN_WIDTH))
     ax = fig.add_subplot()
-    tree = set(int(k) for k in tree_edges)
+    tree = {int(k) for k in tree_edges}
     for k, (a, b) in enumerate(edges):
         style = "solid" if k in tree else "dashed"
         nx.draw_networkx_edges(
