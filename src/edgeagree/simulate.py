@@ -1,0 +1,889 @@
+"""Simulation of the quantized closed loop, Eq. (dyn1) of the paper, and its result dataset.
+
+Three entry points, from the most to the least convenient:
+
+* :func:`simulate` - one run of a :class:`~edgeagree.scenario.Scenario`;
+* :func:`simulate_batch` - ``B`` runs of a scenario sharing its graph and model, differing in
+  initial state, quantizer step and/or gains;
+* :func:`simulate_system` - the same without a scenario: a graph, a model, a quantizer, gains
+  and initial states (what the theory, sweep and reproduce code call).
+
+Each returns a :class:`SimulationResult` wrapping an ``xarray.Dataset``:
+
+======================  ==========================================  ============================
+variable                dims                                        meaning
+======================  ==========================================  ============================
+``x``, ``v``            (run,) time, agent, component               node states
+``x_e``, ``v_e``        (run,) time, edge, component                ``E^T x``: ``x_tail - x_head``
+``z_T``                 (run,) time, part, tree_edge, component     ``[x_T; v_T]`` (Sec. 3.2)
+``z_norm``              (run,) time                                 ``|z| = |[x_e; v_e]|``
+``z_T_norm``            (run,) time                                 ``|z_T|``
+``x_e_norm, v_e_norm``  (run,) time                                 ``|x_e|``, ``|v_e|``
+``disagreement``        (run,) time                                 ``|[x - 1 xbar; v - 1 vbar]|``
+``status``              (run,)                                      ``"ok"`` or ``"diverged"``
+``stop_time``           (run,)                                      time of the stop (NaN if ok)
+``stop_agent``          (run,)                                      agent that left the bounds
+======================  ==========================================  ============================
+
+The ``run`` dimension is present for batches only. ``edge`` follows the graph's edge order;
+``tree_edge`` lists the graph positions of the spanning-tree edges (coordinate
+``tree_edge``), in the order of :class:`~edgeagree.edgespace.EdgeSpace`.
+
+Fixed steps on a discontinuous right-hand side
+----------------------------------------------
+The quantized vector field jumps where a measured difference crosses a cell boundary. A fixed
+step integrates the field *as sampled by the stages*: between switches the method keeps its
+order, across a switch the local error is ``O(dt)``, and where the exact solution would slide
+along a switching surface the numerical one chatters with amplitude ``O(dt)``. The trajectory
+is therefore the one of a digital implementation that measures at the stage times, not the
+Filippov solution. :func:`step_refinement_check` reruns at ``dt/2`` and reports how much the
+quantities of interest moved; use it before trusting small differences.
+
+Sampled-data mode (``sample_period = h``): each agent measures and quantizes at ``t = m h`` and
+holds ``u_i`` constant until the next sample (zero-order hold); ``h`` must be a multiple of
+``dt``.
+
+Divergence: a run whose ``|x|`` or ``|v|`` exceeds ``threshold`` (default ``1e8``) or becomes
+NaN is stopped at that step (``status = "diverged"``, ``stop_time``, ``stop_agent``). A single
+run's dataset ends at the last saved time before the stop; in a batch, saved times after a
+run's stop hold NaN for that run only, and the time axis ends when the last run stops.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import xarray as xr
+from numpy.typing import ArrayLike, NDArray
+
+from . import kernel
+from .edgespace import EdgeSpace, decompose
+from .errors import ConfigError, SimulationError
+from .graph import Digraph
+from .integrators import ButcherTableau, get_method
+from .models import AgentModel
+from .quantizers import Quantizer
+
+__all__ = [
+    "CSR_MIN_NODES",
+    "RefinementReport",
+    "SimulationResult",
+    "load_result",
+    "simulate",
+    "simulate_batch",
+    "simulate_system",
+    "step_refinement_check",
+]
+
+Array = NDArray[np.float64]
+
+#: Single runs on graphs with at least this many agents use the CSR kernel (prange over nodes).
+CSR_MIN_NODES = 20_000
+
+_MEASUREMENTS = ("relative", "edge")
+
+
+# ============================================================================ result
+@dataclass(frozen=True, eq=False)
+class SimulationResult:
+    """The outcome of a simulation: a labelled dataset (see the module docstring).
+
+    Attributes
+    ----------
+    ds : xarray.Dataset
+    """
+
+    ds: xr.Dataset
+
+    def __getitem__(self, key: str) -> xr.DataArray:
+        return self.ds[key]
+
+    @property
+    def ok(self) -> bool:
+        """True when every run finished without diverging."""
+        return bool(np.all(np.asarray(self.ds["status"]) == "ok"))
+
+    def final(self, name: str) -> NDArray[Any]:
+        """Last valid value of variable ``name`` of each run (``(run, ...)`` or ``(...)``)."""
+        da = self.ds[name]
+        if "run" not in da.dims:
+            return np.asarray(da.isel(time=-1))
+        last = self.ds["last_index"].values
+        return np.stack([da.isel(run=r, time=int(last[r])).values for r in range(last.size)])
+
+    def to_netcdf(self, path: str) -> None:
+        """Write the dataset to netCDF-4 (engine ``h5netcdf``)."""
+        self.ds.to_netcdf(path, engine="h5netcdf")
+
+
+def load_result(path: str) -> SimulationResult:
+    """Read a result written by :meth:`SimulationResult.to_netcdf`."""
+    with xr.open_dataset(path, engine="h5netcdf") as ds:
+        return SimulationResult(ds.load())
+
+
+# ============================================================================ validation
+def _positive(name: str, value: Any) -> float:
+    try:
+        x = float(value)
+    except (TypeError, ValueError):
+        x = math.nan
+    if not (math.isfinite(x) and x > 0):
+        raise ConfigError(f"expected a positive finite number, got {value!r}", field=name)
+    return x
+
+
+def _states(name: str, a: ArrayLike, N: int, dim: int) -> Array:
+    arr = np.asarray(a, dtype=np.float64)
+    if arr.ndim == 2:
+        arr = arr[None]
+    if arr.ndim != 3 or arr.shape[1:] != (N, dim):
+        raise ConfigError(
+            f"expected shape (N, dim) = ({N}, {dim}) or (B, {N}, {dim}), got {np.shape(a)}",
+            field=name,
+        )
+    if not np.all(np.isfinite(arr)):
+        bad = np.argwhere(~np.isfinite(arr))[0].tolist()
+        raise ConfigError(
+            f"entry {bad} is {arr[tuple(bad)]}; initial states must be finite", field=name
+        )
+    return arr
+
+
+def _per_run(name: str, value: ArrayLike, B: int) -> Array:
+    arr = np.asarray(value, dtype=np.float64)
+    if arr.ndim == 0:
+        arr = np.full(B, float(arr))
+    if arr.shape != (B,):
+        raise ConfigError(f"expected a scalar or shape ({B},), got {np.shape(value)}", field=name)
+    if not np.all(np.isfinite(arr) & (arr > 0)):
+        raise ConfigError(f"expected positive finite values, got {arr.tolist()}", field=name)
+    return arr
+
+
+def _steps(t_end: float, dt: float) -> int:
+    if t_end < dt:
+        raise ConfigError(
+            f"expected t_end >= dt = {dt}, got {t_end}; lengthen the horizon or shorten the step",
+            field="simulation.t_end",
+        )
+    return math.floor(t_end / dt + 1e-9)
+
+
+def _sample_steps(sample_period: float | None, dt: float) -> int:
+    if sample_period is None:
+        return 0
+    h = _positive("simulation.sample_period", sample_period)
+    m = round(h / dt)
+    if m < 1 or abs(h / dt - m) > 1e-9 * max(1.0, h / dt):
+        raise ConfigError(
+            f"expected a multiple of dt = {dt}, got {h}; choose dt so that sample_period/dt "
+            "is an integer",
+            field="simulation.sample_period",
+        )
+    return int(m)
+
+
+# ============================================================================ engine
+@dataclass(frozen=True)
+class _Problem:
+    graph: Digraph
+    model: AgentModel
+    quantizer: Quantizer
+    tableau: ButcherTableau
+    dt: float
+    n_steps: int
+    save_every: int
+    sample_steps: int
+    threshold: float
+
+
+def _is_subdiagonal(tab: ButcherTableau) -> bool:
+    return bool(np.all(np.tril(tab.a, -2) == 0))
+
+
+def _integrate(
+    p: _Problem,
+    X: Array,
+    V: Array,
+    al: Array,
+    be: Array,
+    de: Array,
+    progress: Callable[[float], None] | None,
+) -> tuple[Array, Array, NDArray[np.int64], NDArray[np.int64], NDArray[np.int64], int]:
+    """Run the kernel. ``X``, ``V`` are (B, N, dim). Returns saved (S, B, N, dim) and status."""
+    B, N, dim = X.shape
+    S = p.n_steps // p.save_every + 1 + (1 if p.n_steps % p.save_every else 0)
+    status = np.zeros(B, dtype=np.int64)
+    stop_step = np.full(B, -1, dtype=np.int64)
+    stop_agent = np.full(B, -1, dtype=np.int64)
+    g = p.graph
+    if not p.model.compiled:
+        return _integrate_numpy(p, X, V, al, be, de, S, status, stop_step, stop_agent)
+    use_csr = B == 1 and N >= CSR_MIN_NODES and p.sample_steps == 0 and _is_subdiagonal(p.tableau)
+    if use_csr:
+        return _integrate_csr(p, X, V, al, be, de, S, status, stop_step, stop_agent)
+    out_x = np.full((S, N, dim, B), np.nan)
+    out_v = np.full((S, N, dim, B), np.nan)
+    X0 = np.ascontiguousarray(np.moveaxis(X, 0, -1))
+    V0 = np.ascontiguousarray(np.moveaxis(V, 0, -1))
+    block = max(1, min(64, -(-B // 2)))
+    chunk = p.n_steps if progress is None else _chunk_steps(p)
+    done, s0 = 0, 0
+    while done < p.n_steps:
+        n = min(chunk, p.n_steps - done)
+        n_saved = n // p.save_every + (1 if n % p.save_every else 0) + (1 if done == 0 else 0)
+        ox, ov = out_x[s0 : s0 + n_saved], out_v[s0 : s0 + n_saved]
+        before = status.copy()
+        kernel.integrate_batch(
+            X0,
+            V0,
+            g.tails,
+            g.heads,
+            g.weights,
+            al,
+            be,
+            de,
+            p.quantizer.code,
+            p.model.code,
+            p.model.param_vector,
+            p.tableau.a,
+            p.tableau.b,
+            p.dt,
+            n,
+            p.save_every,
+            p.sample_steps,
+            p.threshold,
+            block,
+            ox,
+            ov,
+            status,
+            stop_step,
+            stop_agent,
+            1 if done else 0,
+        )
+        stop_step[(status == 1) & (before == 0)] += done  # the kernel counts from the chunk
+        done += n
+        s0 += n_saved
+        if progress is not None:
+            progress(done / p.n_steps)
+    return (
+        np.moveaxis(out_x, -1, 1),
+        np.moveaxis(out_v, -1, 1),
+        status,
+        stop_step,
+        stop_agent,
+        S,
+    )
+
+
+def _chunk_steps(p: _Problem) -> int:
+    unit = math.lcm(p.save_every, max(p.sample_steps, 1))
+    target = max(1, p.n_steps // 50)
+    return max(unit, (target // unit) * unit)
+
+
+def _integrate_csr(
+    p: _Problem,
+    X: Array,
+    V: Array,
+    al: Array,
+    be: Array,
+    de: Array,
+    S: int,
+    status: NDArray[np.int64],
+    stop_step: NDArray[np.int64],
+    stop_agent: NDArray[np.int64],
+) -> tuple[Array, Array, NDArray[np.int64], NDArray[np.int64], NDArray[np.int64], int]:
+    g = p.graph
+    order = np.argsort(g.heads, kind="stable")
+    indptr = np.zeros(g.num_nodes + 1, dtype=np.int64)
+    np.cumsum(np.bincount(g.heads, minlength=g.num_nodes), out=indptr[1:])
+    tails = np.ascontiguousarray(g.tails[order])
+    w = np.ascontiguousarray(g.weights[order])
+    x, v = X[0].copy(), V[0].copy()
+    N, dim = x.shape
+    out_x, out_v = np.full((S, N, dim), np.nan), np.full((S, N, dim), np.nan)
+    st, step, agent, _ = kernel.integrate_csr(
+        x,
+        v,
+        indptr,
+        tails,
+        w,
+        float(al[0]),
+        float(be[0]),
+        float(de[0]),
+        p.quantizer.code,
+        p.model.code,
+        p.model.param_vector,
+        p.tableau.a,
+        p.tableau.b,
+        p.dt,
+        p.n_steps,
+        p.save_every,
+        p.threshold,
+        out_x,
+        out_v,
+    )
+    status[0], stop_step[0], stop_agent[0] = st, step, agent
+    return out_x[:, None], out_v[:, None], status, stop_step, stop_agent, S
+
+
+def _integrate_numpy(
+    p: _Problem,
+    X: Array,
+    V: Array,
+    al: Array,
+    be: Array,
+    de: Array,
+    S: int,
+    status: NDArray[np.int64],
+    stop_step: NDArray[np.int64],
+    stop_agent: NDArray[np.int64],
+) -> tuple[Array, Array, NDArray[np.int64], NDArray[np.int64], NDArray[np.int64], int]:
+    """User models: numpy ``f`` once per stage, compiled coupling (layout (N, dim, B))."""
+    g, tab, dt = p.graph, p.tableau, p.dt
+    x = np.ascontiguousarray(np.moveaxis(X, 0, -1))
+    v = np.ascontiguousarray(np.moveaxis(V, 0, -1))
+    B = x.shape[2]
+    out_x, out_v = np.full((S, *X.shape), np.nan), np.full((S, *X.shape), np.nan)
+    out_x[0], out_v[0] = X, V
+    alive = np.ones(B, dtype=bool)
+
+    def rhs(t: float, xs: Array, vs: Array) -> Array:
+        if p.sample_steps:
+            return f_of(t, xs, vs) + held
+        kv = f_of(t, xs, vs)
+        kernel.couple_block(xs, vs, kv, g.tails, g.heads, g.weights, al, be, de, p.quantizer.code)
+        return kv
+
+    def f_of(t: float, xs: Array, vs: Array) -> Array:
+        out = p.model.f(np.moveaxis(xs, -1, 0), np.moveaxis(vs, -1, 0), t)
+        return np.ascontiguousarray(np.moveaxis(out, 0, -1))
+
+    held = np.zeros_like(v)
+    s_idx = 1
+    for step in range(p.n_steps):
+        t = step * dt
+        if p.sample_steps and step % p.sample_steps == 0:
+            held = np.zeros_like(v)
+            kernel.couple_block(
+                x, v, held, g.tails, g.heads, g.weights, al, be, de, p.quantizer.code
+            )
+        kx: list[Array] = []
+        kv: list[Array] = []
+        for i in range(tab.stages):
+            xs, vs = x.copy(), v.copy()
+            for j in range(i):
+                if tab.a[i, j] != 0.0:
+                    xs += (dt * tab.a[i, j]) * kx[j]
+                    vs += (dt * tab.a[i, j]) * kv[j]
+            kx.append(vs)
+            kv.append(rhs(t + tab.c[i] * dt, xs, vs))
+        x = x + dt * sum((tab.b[i] * kx[i] for i in range(tab.stages)), np.zeros_like(x))
+        v = v + dt * sum((tab.b[i] * kv[i] for i in range(tab.stages)), np.zeros_like(v))
+        bad = ~(
+            np.all(np.abs(x) <= p.threshold, axis=(0, 1))
+            & np.all(np.abs(v) <= p.threshold, axis=(0, 1))
+        )
+        for b in np.flatnonzero(bad & alive):
+            alive[b] = False
+            status[b], stop_step[b] = 1, step + 1
+            rows = ~(
+                np.all(np.abs(x[:, :, b]) <= p.threshold, axis=1)
+                & np.all(np.abs(v[:, :, b]) <= p.threshold, axis=1)
+            )
+            stop_agent[b] = int(np.flatnonzero(rows)[0])
+        x[:, :, ~alive] = 0.0
+        v[:, :, ~alive] = 0.0
+        if (step + 1) % p.save_every == 0 or step + 1 == p.n_steps:
+            out_x[s_idx][alive], out_v[s_idx][alive] = (
+                np.moveaxis(x, -1, 0)[alive],
+                np.moveaxis(v, -1, 0)[alive],
+            )
+            s_idx += 1
+        if not alive.any():
+            break
+    return out_x, out_v, status, stop_step, stop_agent, S
+
+
+# ============================================================================ dataset
+def _save_steps(n_steps: int, save_every: int) -> NDArray[np.int64]:
+    steps = np.arange(0, n_steps + 1, save_every, dtype=np.int64)
+    if steps[-1] != n_steps:
+        steps = np.append(steps, n_steps)
+    return steps
+
+
+def _dataset(
+    p: _Problem,
+    es: EdgeSpace,
+    xs: Array,
+    vs: Array,
+    status: NDArray[np.int64],
+    stop_step: NDArray[np.int64],
+    stop_agent: NDArray[np.int64],
+    gains: tuple[Array, Array, Array, Array],
+    batch: bool,
+    attrs: Mapping[str, Any],
+) -> xr.Dataset:
+    g = p.graph
+    steps = _save_steps(p.n_steps, p.save_every)
+    last = np.array(
+        [
+            len(steps) - 1 if s == 0 else int(np.searchsorted(steps, st, "right")) - 1
+            for s, st in zip(status, stop_step, strict=True)
+        ]
+    )
+    keep = int(last.max()) + 1
+    xs, vs, steps = xs[:keep], vs[:keep], steps[:keep]
+    time = steps * p.dt
+    x_e = xs[:, :, g.tails] - xs[:, :, g.heads]
+    v_e = vs[:, :, g.tails] - vs[:, :, g.heads]
+    tree = es.tree_edges
+    z_T = np.stack([x_e[:, :, tree], v_e[:, :, tree]], axis=2)
+    nrm = lambda a, ax: np.sqrt(np.sum(a * a, axis=ax))  # noqa: E731 - a one-line helper
+    dis = np.concatenate(
+        [xs - xs.mean(axis=2, keepdims=True), vs - vs.mean(axis=2, keepdims=True)], axis=2
+    )
+    T, R = ("time", "run")
+    data = {
+        "x": ((T, R, "agent", "component"), xs, {"long_name": "position x_i", "units": "1"}),
+        "v": ((T, R, "agent", "component"), vs, {"long_name": "velocity v_i", "units": "1/s"}),
+        "x_e": ((T, R, "edge", "component"), x_e, {"long_name": "edge state x_tail - x_head"}),
+        "v_e": ((T, R, "edge", "component"), v_e, {"long_name": "edge state v_tail - v_head"}),
+        "z_T": (
+            (T, R, "part", "tree_edge", "component"),
+            z_T,
+            {"long_name": "spanning-tree states [x_T; v_T]"},
+        ),
+        "z_norm": (
+            (T, R),
+            np.sqrt(nrm(x_e, (2, 3)) ** 2 + nrm(v_e, (2, 3)) ** 2),
+            {"long_name": "|z| = |[x_e; v_e]|"},
+        ),
+        "z_T_norm": ((T, R), nrm(z_T, (2, 3, 4)), {"long_name": "|z_T|"}),
+        "x_e_norm": ((T, R), nrm(x_e, (2, 3)), {"long_name": "|x_e|"}),
+        "v_e_norm": ((T, R), nrm(v_e, (2, 3)), {"long_name": "|v_e|"}),
+        "disagreement": ((T, R), nrm(dis, (2, 3)), {"long_name": "|[x - 1 xbar; v - 1 vbar]|"}),
+    }
+    ds = xr.Dataset(
+        {k: (d, a, at) for k, (d, a, at) in data.items()},
+        coords={
+            "time": ("time", time, {"units": "s"}),
+            "agent": ("agent", [str(n) for n in g.nodes]),
+            "component": ("component", np.arange(xs.shape[3])),
+            "edge": ("edge", np.arange(g.num_edges)),
+            "edge_tail": ("edge", [str(g.nodes[j]) for j in g.tails]),
+            "edge_head": ("edge", [str(g.nodes[i]) for i in g.heads]),
+            "edge_weight": ("edge", np.asarray(g.weights)),
+            "tree_edge": ("tree_edge", np.asarray(tree)),
+            "part": ("part", ["x", "v"]),
+        },
+    )
+    ds = ds.transpose("run", "time", ...)
+    alpha, beta, delta, sigma = gains
+    stop_time = np.where(status == 1, stop_step * p.dt, np.nan)
+    ds["status"] = ("run", np.where(status == 1, "diverged", "ok").astype(str))
+    ds["stop_time"] = ("run", stop_time, {"units": "s"})
+    ds["stop_agent"] = ("run", [str(g.nodes[a]) if a >= 0 else "" for a in stop_agent])
+    ds["last_index"] = ("run", last)
+    for name, val in (("alpha", alpha), ("beta", beta), ("delta", delta), ("sigma", sigma)):
+        ds[name] = ("run", val)
+    ds.attrs.update(attrs)
+    ds.attrs.update(_problem_attrs(p))
+    if not batch:
+        ds = ds.isel(run=0)
+    return ds
+
+
+def _problem_attrs(p: _Problem) -> dict[str, Any]:
+    q = p.quantizer
+    return {
+        "quantizer": q.kind,
+        "quantizer_abs_bound": q.abs_bound,
+        "quantizer_rel_bound": q.rel_bound,
+        "model": p.model.name,
+        "model_params": json.dumps(dict(p.model.params)),
+        "method": p.tableau.name,
+        "dt": p.dt,
+        "t_end": p.n_steps * p.dt,
+        "save_every": p.save_every,
+        "sample_period": p.sample_steps * p.dt if p.sample_steps else 0.0,
+        "threshold": p.threshold,
+        "equation": "Eq. (dyn1) / (quantizedpro) of Zeng, Wang, Zheng",
+    }
+
+
+# ============================================================================ public API
+def simulate_system(
+    graph: Digraph,
+    model: AgentModel,
+    quantizer: Quantizer,
+    x0: ArrayLike,
+    v0: ArrayLike,
+    *,
+    t_end: float,
+    dt: float,
+    sigma: ArrayLike | None = 1.0,
+    alpha: ArrayLike | None = None,
+    beta: ArrayLike | None = None,
+    delta: ArrayLike | None = None,
+    method: str | ButcherTableau = "rk4",
+    save_every: int = 1,
+    sample_period: float | None = None,
+    measurement: str = "relative",
+    edge_space: EdgeSpace | None = None,
+    threshold: float = 1e8,
+    attrs: Mapping[str, Any] | None = None,
+    progress: Callable[[float], None] | None = None,
+) -> SimulationResult:
+    """Integrate the quantized closed loop, Eq. (dyn1), for one run or a batch.
+
+    Parameters
+    ----------
+    graph : Digraph
+    model : AgentModel
+        From :func:`edgeagree.models.resolve_model`.
+    quantizer : Quantizer
+        From :func:`edgeagree.quantizers.make_quantizer`; its kind is shared by the batch.
+    x0, v0 : (N, dim) or (B, N, dim) array_like of float
+        Initial states; a leading axis makes a batch of ``B`` runs.
+    t_end, dt : float
+        Horizon and fixed step; ``round(t_end / dt)`` steps are taken.
+    sigma : float or (B,) array_like, optional
+        ``alpha = sigma^2``, ``beta = sigma^3`` unless given.
+    alpha, beta : float or (B,) array_like, optional
+        Coupling gains of Eq. (quantizedpro).
+    delta : float or (B,) array_like, optional
+        Per-run quantizer steps (default: ``quantizer.delta``).
+    method : {"euler", "heun", "rk4"} or ButcherTableau
+    save_every : int
+        Keep every ``save_every``-th step (and the last).
+    sample_period : float, optional
+        Zero-order-hold period ``h`` (a multiple of ``dt``); ``None`` measures at every stage.
+    measurement : {"relative", "edge"}
+        ``"relative"``: agent ``i`` quantizes ``x_j - x_i`` (Eq. (quantizedpro));
+        ``"edge"``: the edge state ``x_e = E^T x`` is quantized (Eq. (dyn1)). With the paper's
+        sign convention (``E = +1`` at the tail) both are the same number, so both options
+        give identical results; it is kept so that a scenario can state its reading.
+    edge_space : EdgeSpace, optional
+        Spanning tree for ``z_T`` (default: :func:`~edgeagree.edgespace.decompose`).
+    threshold : float
+        Divergence bound on ``|x|`` and ``|v|``.
+    attrs : mapping, optional
+        Extra dataset attributes (a scenario's JSON goes here).
+    progress : callable, optional
+        Called with the finished fraction after each chunk of steps.
+
+    Returns
+    -------
+    SimulationResult
+
+    Raises
+    ------
+    ConfigError
+        Before any integration, for a non-positive ``dt``, ``t_end < dt``, initial states of
+        the wrong shape or with NaN, bad gains or steps, or an unknown method.
+
+    Notes
+    -----
+    .. math::
+
+        \\dot v_i = f(x_i, v_i, t) + \\alpha \\sum_j a_{ij} Q(x_j - x_i)
+                  + \\beta \\sum_j a_{ij} Q(v_j - v_i).
+
+    A fixed step on this discontinuous field: see the module docstring.
+
+    Examples
+    --------
+    >>> from edgeagree.models import resolve_model
+    >>> from edgeagree.quantizers import make_quantizer
+    >>> g = Digraph.from_edges([(0, 1), (1, 2), (2, 0)])
+    >>> r = simulate_system(g, resolve_model("double-integrator", {}, 1),
+    ...                     make_quantizer("none", 1.0), [[1.0], [0.0], [-1.0]],
+    ...                     np.zeros((3, 1)), t_end=20.0, dt=0.01, save_every=100)
+    >>> bool(r["z_norm"][-1] < 1e-3), str(r["status"].values)
+    (True, 'ok')
+    """
+    dt = _positive("simulation.dt", dt)
+    t_end = _positive("simulation.t_end", t_end)
+    n_steps = _steps(t_end, dt)
+    if (
+        isinstance(save_every, bool)
+        or not isinstance(save_every, int | np.integer)
+        or (save_every < 1)
+    ):
+        raise ConfigError(
+            f"expected an integer >= 1, got {save_every!r}", field="simulation.save_every"
+        )
+    if measurement not in _MEASUREMENTS:
+        raise ConfigError(
+            f"expected one of {_MEASUREMENTS}, got {measurement!r}", field="protocol.measurement"
+        )
+    N, dim = graph.num_nodes, model.dim
+    X = _states("initial.x", x0, N, dim)
+    V = _states("initial.v", v0, N, dim)
+    if X.shape != V.shape:
+        raise ConfigError(f"x0 has shape {X.shape} but v0 {V.shape}", field="initial.v")
+    batch = np.ndim(x0) == 3
+    B = X.shape[0]
+    al, be, sg = _gains(sigma, alpha, beta, B)
+    de = _per_run("quantizer.delta", quantizer.delta if delta is None else delta, B)
+    p = _Problem(
+        graph,
+        model,
+        quantizer,
+        get_method(method),
+        dt,
+        n_steps,
+        int(save_every),
+        _sample_steps(sample_period, dt),
+        _positive("threshold", threshold),
+    )
+    es = edge_space if edge_space is not None else decompose(graph)
+    xs, vs, st, stop, agent, _ = _integrate(p, X, V, al, be, de, progress)
+    all_attrs = {"measurement": measurement, **(attrs or {})}
+    ds = _dataset(p, es, xs, vs, st, stop, agent, (al, be, de, sg), batch, all_attrs)
+    return SimulationResult(ds)
+
+
+def _gains(
+    sigma: ArrayLike | None, alpha: ArrayLike | None, beta: ArrayLike | None, B: int
+) -> tuple[Array, Array, Array]:
+    if sigma is None and (alpha is None or beta is None):
+        raise ConfigError("give sigma, or both alpha and beta", field="protocol.sigma")
+    sg = np.full(B, np.nan) if sigma is None else _per_run("protocol.sigma", sigma, B)
+    al = sg**2 if alpha is None else _per_run("protocol.alpha", alpha, B)
+    be = sg**3 if beta is None else _per_run("protocol.beta", beta, B)
+    return np.ascontiguousarray(al), np.ascontiguousarray(be), sg
+
+
+def _scenario_args(sc: Any, overrides: Mapping[str, Any]) -> Any:
+    clean = {k: v for k, v in overrides.items() if v is not None}
+    return sc.with_overrides(clean) if clean else sc
+
+
+def simulate(
+    scenario: Any,
+    *,
+    delta: float | None = None,
+    sigma: float | None = None,
+    t_end: float | None = None,
+    dt: float | None = None,
+    seed: int | None = None,
+    save_every: int | None = None,
+    threshold: float = 1e8,
+    progress: Callable[[float], None] | None = None,
+) -> SimulationResult:
+    """Simulate one run of a scenario (overrides are validated through the scenario).
+
+    Parameters
+    ----------
+    scenario : Scenario or str
+        A :class:`~edgeagree.scenario.Scenario`, a path, or a built-in name such as
+        ``"paper-uniform"``.
+    delta, sigma, t_end, dt, seed, save_every : optional
+        Override ``quantizer.delta``, ``protocol.sigma`` (and drop explicit ``alpha``/``beta``
+        only if they were not given), ``simulation.t_end``, ``simulation.dt``,
+        ``initial.seed``, ``simulation.save_every``.
+    threshold : float
+        Divergence bound.
+    progress : callable, optional
+        See :func:`simulate_system`.
+
+    Returns
+    -------
+    SimulationResult
+        Its ``scenario`` attribute holds the scenario as JSON.
+    """
+    from .scenario import Scenario, load_scenario
+
+    sc = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
+    sc = _scenario_args(
+        sc,
+        {
+            "quantizer.delta": delta,
+            "protocol.sigma": sigma,
+            "simulation.t_end": t_end,
+            "simulation.dt": dt,
+            "initial.seed": seed,
+            "simulation.save_every": save_every,
+        },
+    )
+    x0, v0 = sc.initial_state()
+    return _run_scenario(sc, x0, v0, None, None, threshold, progress)
+
+
+def _run_scenario(
+    sc: Any,
+    x0: ArrayLike,
+    v0: ArrayLike,
+    delta: ArrayLike | None,
+    sigma: ArrayLike | None,
+    threshold: float,
+    progress: Callable[[float], None] | None,
+) -> SimulationResult:
+    pr, sim = sc.protocol, sc.simulation
+    if sigma is None:
+        sigma, alpha, beta = pr.sigma, pr.alpha_value, pr.beta_value
+    else:
+        alpha, beta = pr.alpha, pr.beta
+    return simulate_system(
+        sc.digraph(),
+        sc.model(),
+        sc.make_quantizer(),
+        x0,
+        v0,
+        t_end=sim.t_end,
+        dt=sim.dt,
+        sigma=sigma,
+        alpha=alpha,
+        beta=beta,
+        delta=delta,
+        method=sim.method,
+        save_every=sim.save_every,
+        sample_period=sim.sample_period,
+        measurement=getattr(pr, "measurement", "relative"),
+        edge_space=sc.edge_space(),
+        threshold=threshold,
+        attrs={"scenario": json.dumps(sc.to_dict()), "scenario_name": sc.name},
+        progress=progress,
+    )
+
+
+def simulate_batch(
+    scenario: Any,
+    *,
+    x0: ArrayLike | None = None,
+    v0: ArrayLike | None = None,
+    delta: ArrayLike | None = None,
+    sigma: ArrayLike | None = None,
+    seeds: ArrayLike | None = None,
+    n_runs: int | None = None,
+    threshold: float = 1e8,
+    progress: Callable[[float], None] | None = None,
+) -> SimulationResult:
+    """Simulate ``B`` runs of a scenario that share its graph, model and quantizer kind.
+
+    Parameters
+    ----------
+    scenario : Scenario or str
+    x0, v0 : (B, N, dim) array_like, optional
+        Initial states; default: the scenario's, repeated (or drawn per seed in ``seeds``).
+    delta : (B,) array_like, optional
+        Per-run quantizer steps.
+    sigma : (B,) array_like, optional
+        Per-run ``sigma`` (``alpha = sigma^2``, ``beta = sigma^3`` unless the scenario fixes
+        them).
+    seeds : (B,) array_like of int, optional
+        Draw run ``b``'s initial state as the scenario would with ``initial.seed = seeds[b]``.
+    n_runs : int, optional
+        ``B`` when nothing else fixes it.
+
+    Returns
+    -------
+    SimulationResult
+        With a ``run`` dimension.
+    """
+    from .scenario import Scenario, load_scenario
+
+    sc = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
+    B = _batch_size(x0, delta, sigma, seeds, n_runs)
+    if x0 is None or v0 is None:
+        if seeds is not None:
+            pairs = [
+                sc.with_overrides({"initial.seed": int(s)}).initial_state()
+                for s in np.asarray(seeds)
+            ]
+            xs, vs = np.stack([p[0] for p in pairs]), np.stack([p[1] for p in pairs])
+        else:
+            a, b = sc.initial_state()
+            xs, vs = np.repeat(a[None], B, 0), np.repeat(b[None], B, 0)
+        x0 = xs if x0 is None else x0
+        v0 = vs if v0 is None else v0
+    if np.ndim(x0) != 3 or np.ndim(v0) != 3:
+        raise ConfigError(
+            f"expected (B, N, dim) arrays for a batch, got shapes {np.shape(x0)} and "
+            f"{np.shape(v0)}; use simulate() for one run",
+            field="x0",
+        )
+    return _run_scenario(sc, x0, v0, delta, sigma, threshold, progress)
+
+
+def _batch_size(*args: Any) -> int:
+    x0, delta, sigma, seeds, n_runs = args
+    for a in (x0, delta, sigma, seeds):
+        if a is not None and np.ndim(a) >= 1:
+            return int(np.shape(a)[0])
+    if n_runs is None:
+        raise ConfigError(
+            "give x0, delta, sigma, seeds or n_runs to size the batch", field="n_runs"
+        )
+    return int(n_runs)
+
+
+# ============================================================================ refinement
+@dataclass(frozen=True)
+class RefinementReport:
+    """How much the quantities of interest moved when ``dt`` was halved.
+
+    Attributes
+    ----------
+    dt : float
+        The original step (the rerun used ``dt / 2``).
+    z_norm, z_T_norm : tuple of float
+        Final ``|z|`` and ``|z_T|`` at ``dt`` and at ``dt / 2``.
+    x_e_change : float
+        ``max |x_e(dt) - x_e(dt/2)|`` at the final time.
+    rel_change : float
+        ``max`` of the relative changes of ``|z|``, ``|z_T|`` and of ``x_e``.
+    """
+
+    dt: float
+    z_norm: tuple[float, float]
+    z_T_norm: tuple[float, float]
+    x_e_change: float
+    rel_change: float
+
+
+def step_refinement_check(run: Callable[[float], SimulationResult], dt: float) -> RefinementReport:
+    """Rerun at ``dt / 2`` and report how much the final ``|z|``, ``|z_T|``, ``x_e`` moved.
+
+    Parameters
+    ----------
+    run : callable ``dt -> SimulationResult``
+        A single-run simulation as a function of the step, e.g.
+        ``lambda h: simulate(sc, dt=h)``.
+    dt : float
+        The step to check.
+
+    Examples
+    --------
+    >>> from edgeagree.models import resolve_model
+    >>> from edgeagree.quantizers import make_quantizer
+    >>> g = Digraph.from_edges([(0, 1), (1, 2), (2, 0)])
+    >>> m, q = resolve_model("double-integrator", {}, 1), make_quantizer("none", 1.0)
+    >>> f = lambda h: simulate_system(g, m, q, [[1.0], [0.0], [-1.0]], np.zeros((3, 1)),
+    ...                               t_end=2.0, dt=h)
+    >>> step_refinement_check(f, 0.1).rel_change < 1e-5
+    True
+    """
+    a, b = run(dt), run(dt / 2)
+    if "run" in a.ds.dims:
+        raise SimulationError("step_refinement_check expects single runs, got a batch")
+    za, zb = (float(r["z_norm"][-1]) for r in (a, b))
+    ta, tb = (float(r["z_T_norm"][-1]) for r in (a, b))
+    xa, xb = (np.asarray(r["x_e"][-1]) for r in (a, b))
+    change = float(np.max(np.abs(xa - xb)))
+    rel = max(
+        abs(za - zb) / max(abs(zb), 1e-300),
+        abs(ta - tb) / max(abs(tb), 1e-300),
+        change / max(float(np.max(np.abs(xb))), 1e-300),
+    )
+    return RefinementReport(dt, (za, zb), (ta, tb), change, rel)
