@@ -871,7 +871,7 @@ def step_refinement_check(run: Callable[[float], SimulationResult], dt: float) -
     >>> m, q = resolve_model("double-integrator", {}, 1), make_quantizer("none", 1.0)
     >>> f = lambda h: simulate_system(g, m, q, [[1.0], [0.0], [-1.0]], np.zeros((3, 1)),
     ...                               t_end=2.0, dt=h)
-    >>> step_refinement_check(f, 0.1).rel_change < 1e-5
+    >>> step_refinement_check(f, 0.1).rel_change < 1e-3  # RK4 at dt = 0.1: about 1e-4
     True
     """
     a, b = run(dt), run(dt / 2)
