@@ -203,5 +203,159 @@ def _one_line(exc: BaseException) -> str:
     return " ".join(str(exc).split())
 
 
+# ============================================================================ analyze, design
+# (block owned by the stability-theory work, issue #3: edgeagree.theory / edgeagree.design)
+_ANALYZE_ROWS: tuple[tuple[str, str], ...] = (
+    ("sigma", "sigma"),
+    ("sigma_min", "sigma_min = sqrt(lambda_max(H)/2 + 1)"),
+    ("xi", "xi = (xi_1, xi_2)"),
+    ("xi_source", "xi from"),
+    ("xi_effective", "xi in the margin (max | hypot)"),
+    ("lambda_min_Q", "lambda_min(Q)"),
+    ("norm_P", "||P||"),
+    ("norm_P_LT1", "||P L_T1||"),
+    ("norm_RT", "||R^T||"),
+    ("stability_margin", "margin lambda_min(Q) - 2 xi ||P||"),
+    ("feasible", "certified"),
+    ("delta_l_max", "delta_l max, Eq. (lccond)"),
+    ("delta_u", "delta_u"),
+    ("uniform_radius", "uniform radius, Eq. (uccond)"),
+    ("delta_l", "delta_l"),
+    ("delta_l_source", "delta_l from"),
+    ("pi", "pi"),
+    ("decay_rate", "decay rate of Eq. (esm)"),
+    ("estimate_gain", "prefactor of Eq. (esm)"),
+    ("convergence_time", "convergence time (remark)"),
+)
+
+
+def _fmt(v: Any) -> str:
+    if v is None:
+        return "-"
+    if isinstance(v, bool):
+        return "yes" if v else "[red]NO[/red]"
+    if isinstance(v, float):
+        return f"{v:.6g}"
+    if isinstance(v, list | tuple):
+        return "(" + ", ".join(_fmt(x) for x in v) + ")"
+    return str(v)
+
+
+def _print_analysis(d: dict[str, Any]) -> None:
+    con = _console()
+    lyap = d["lyapunov"]
+    con.print(
+        f"Eq. (edgelyap) as printed, {lyap['printed']}: its solution has "
+        f"lambda_max = {lyap['printed_solution_max_eigenvalue']:.6g} < 0. Solved instead: "
+        f"{lyap['solved']} (residual {lyap['residual']:.2g})."
+    )
+    given, computed = d.get("xi_given"), d.get("xi_computed")
+    con.print(
+        f"xi used: printed {_fmt(d['xi'])} ({d['xi_source']}); corrected "
+        f"{_fmt(d['corrected']['xi'])} ({d['corrected']['xi_source']}). Given: {_fmt(given)}; "
+        f"computed from the model: {_fmt(computed)} ({d.get('xi_computed_source') or '-'})."
+    )
+    t = Table(title="Theorem 1: printed formulas vs corrected (docs/errata.md)")
+    t.add_column("figure")
+    t.add_column("printed", justify="right")
+    t.add_column("corrected", justify="right")
+    c = d["corrected"]
+    for key, label in _ANALYZE_ROWS:
+        if key in d or key in c:
+            t.add_row(label, _fmt(d.get(key)), _fmt(c.get(key)))
+    con.print(t)
+    for name, cert in (("printed", d), ("corrected", c)):
+        for f in cert["failing"]:
+            con.print(
+                f"[red]{name}: {f['statement']} fails[/red]: value {f['value']:.6g}, "
+                f"bound {f['required']:.6g}, short by {f['shortfall']:.6g}"
+            )
+
+
+@cli.command("analyze")
+@click.argument("scenario", metavar="SCENARIO")
+@click.option("--json", "as_json", is_flag=True, help="Print the analysis as JSON.")
+@click.option("--sigma", type=float, default=None, help="Override protocol.sigma.")
+@click.option("--delta", type=float, default=None, help="Override quantizer.delta.")
+@click.option(
+    "--delta-l", "delta_l", type=float, default=None,
+    help="Use this relative quantization bound delta_l in (0, 1) instead of the quantizer's.",
+)  # fmt: skip
+@click.option(
+    "--radius", type=float, default=1e-2, show_default=True,
+    help="Radius r of the convergence-time estimate.",
+)  # fmt: skip
+def analyze_cmd(
+    scenario: str,
+    as_json: bool,
+    sigma: float | None,
+    delta: float | None,
+    delta_l: float | None,
+    radius: float,
+) -> None:
+    """Certify the scenario with Theorem 1: printed formulas and corrected ones.
+
+    Reports sigma_min, the stability margin, the admissible delta_l (Eq. (lccond)), and for
+    the scenario's quantizer the uniform radius (Eq. (uccond)) or the rate pi, the decay rate
+    of Eq. (esm) and the convergence time. The printed Lyapunov equation has no positive
+    definite solution; the one the proof needs (+I) is solved and the output says so.
+    """
+    from .theory import analyze_scenario
+
+    overrides: dict[str, Any] = {}
+    if sigma is not None:
+        overrides["protocol.sigma"] = sigma
+    if delta is not None:
+        overrides["quantizer.delta"] = delta
+    result = analyze_scenario(_load(scenario), overrides, delta_l=delta_l, radius=radius)
+    d = result.to_dict()
+    if as_json:
+        _dump_json(d)
+    else:
+        _print_analysis(d)
+
+
+def _print_design(out: dict[str, dict[str, Any]]) -> None:
+    con = _console()
+    t = Table(title="Gain design for Theorem 1 (alpha = sigma^2, beta = sigma^3)")
+    for col in ("formulas", "objective", "feasible", "sigma", "value", "admissible sigma"):
+        t.add_column(col)
+    for variant, designs in out.items():
+        for obj, d in designs.items():
+            t.add_row(
+                variant, obj, _fmt(d["feasible"]), _fmt(d["sigma"]), _fmt(d["value"]),
+                _fmt(d["admissible_interval"]),
+            )  # fmt: skip
+    con.print(t)
+    for variant, designs in out.items():
+        for obj, d in designs.items():
+            con.print(f"{variant} / {obj}: {d['advice']}")
+
+
+@cli.command("design")
+@click.argument("scenario", metavar="SCENARIO")
+@click.option("--json", "as_json", is_flag=True, help="Print the designs as JSON.")
+@click.option(
+    "--delta-l", "delta_l", type=float, default=None,
+    help="Relative quantization bound for the sigma maximising pi (default: the quantizer's).",
+)  # fmt: skip
+def design_cmd(scenario: str, as_json: bool, delta_l: float | None) -> None:
+    """Choose sigma for the scenario: the smallest admissible one, the one maximising pi
+    (logarithmic quantizer or --delta-l) or minimising the uniform radius (uniform quantizer),
+    with the printed and the corrected formulas of Theorem 1. An infeasible design says which
+    condition fails, by how much, and the largest xi or delta_l that would work."""
+    from .design import design_scenario
+
+    res = design_scenario(_load(scenario), delta_l=delta_l)
+    out = {v: {k: d.to_dict() for k, d in ds.items()} for v, ds in res.items()}
+    if as_json:
+        _dump_json(out)
+    else:
+        _print_design(out)
+
+
+# ========================================================================== end analyze, design
+
+
 if __name__ == "__main__":  # pragma: no cover
     sys.exit(main())

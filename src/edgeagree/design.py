@@ -323,7 +323,7 @@ def _design_smallest(p: _Problem, grid: Array) -> GainDesign:
         "positive margin (the bounds are strict)"
     )
     return GainDesign(
-        "smallest_sigma", feasible=True, sigma=lo, value=float(p.margin(np.asarray(lo))),
+        "smallest_sigma", feasible=True, sigma=lo, value=max(float(p.margin(np.asarray(lo))), 0.0),
         admissible_interval=(lo, hi), best_sigma=lo, failing=None, shortfall=0.0,
         advice=advice, **c,
     )  # fmt: skip
