@@ -117,8 +117,9 @@ def _md(b: Block) -> list[str]:
     if isinstance(b, Note):
         return ["> **Note.** " + b.text]
     if isinstance(b, Table):
-        lines = ["| " + " | ".join(b.header) + " |", "|" + "---|" * len(b.header)]
-        lines += ["| " + " | ".join(r) + " |" for r in b.rows]
+        cell = lambda c: c.replace("|", "\\|")  # noqa: E731 - pipes would split the cell
+        lines = ["| " + " | ".join(map(cell, b.header)) + " |", "|" + "---|" * len(b.header)]
+        lines += ["| " + " | ".join(map(cell, r)) + " |" for r in b.rows]
         return ([f"*{b.caption}*", ""] if b.caption else []) + lines
     pdf = b.png.removesuffix(".png") + ".pdf"
     return [f"![{b.caption}]({b.png})", "", f"*{b.caption}* ([PDF]({pdf}))"]

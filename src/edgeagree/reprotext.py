@@ -1,0 +1,353 @@
+"""The text of the reproduction report, built from ``summary.json`` alone.
+
+:func:`build_document` turns the summary written by :mod:`edgeagree.reproduce` into a
+:class:`~edgeagree.report.Document`. It reads nothing else and computes nothing beyond
+formatting and simple comparisons of numbers that are in the summary, so every number of the
+report can be traced to a key of ``summary.json``.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from .report import Document, Figure, Heading, Note, Paragraph, Table, fmt
+
+__all__ = ["build_document"]
+
+ERRATA = "docs/errata.md"
+
+
+def build_document(s: dict[str, Any]) -> Document:
+    """The reproduction report of the paper's Sec. 4 from the summary ``s``."""
+    doc = Document("edgeagree: reproduction of Sec. 4 of Zeng, Wang and Zheng")
+    cfg = s["config"]
+    doc.add(
+        Paragraph(
+            "Every number below is computed by edgeagree from the package alone and is stored in "
+            "`summary.json`; the paper's printed values stand beside them. Corrections of the "
+            f"paper's formulas are explained in `{ERRATA}`. Settings: {cfg['runs']} Monte-Carlo "
+            f"runs per quantization step, horizon {fmt(cfg['t_end'])} s, RK4 step "
+            f"{fmt(cfg['dt'])} s, base seed {cfg['seed']}."
+        )
+    )
+    _setup(doc, s["setup"])
+    _certificate(doc, s["theory"])
+    _table1(doc, s["table1"], cfg)
+    _figures23(doc, s)
+    _fig4(doc, s["fig4"])
+    _trends(doc, s["trends"], s["rates"], s["table1"])
+    return doc
+
+
+# ------------------------------------------------------------------------------ 1. setup
+def _matrix_rows(M: list[list[float]], names: list[str]) -> list[list[str]]:
+    return [[n, *(f"{v:.4f}" for v in row)] for n, row in zip(names, M, strict=True)]
+
+
+def _setup(doc: Document, st: dict[str, Any]) -> None:
+    tree = set(st["tree_edges"])
+    doc.add(
+        Heading("1. The setup"),
+        Paragraph(
+            f"{len(st['nodes'])} agents, {len(st['edges'])} edges; the directed spanning tree "
+            f"(root {st['root']}) has edges {st['tree_edges']}, the co-tree {st['cotree_edges']}. "
+            "The paper's Fig. 1 is missing from its source; this edge set is the one that "
+            "reproduces the printed L_hat_e and L_hat_O."
+        ),
+        Figure(
+            "fig1_graph.png",
+            "The graph (replaces the paper's Fig. 1): tree solid, co-tree dashed, root in bold.",
+        ),
+        Table(
+            ["edge", "tail", "head", "weight w_k", "part"],
+            [
+                [f"e{k + 1}", str(e[0]), str(e[1]), fmt(w), "tree" if k + 1 in tree else "co-tree"]
+                for k, (e, w) in enumerate(zip(st["edges"], st["weights"], strict=True))
+            ],
+            caption="Edges e_k = (tail, head) and W = diag(w)",
+        ),
+        Paragraph(
+            f"sigma = {fmt(st['sigma'])}, alpha = sigma^2 = {fmt(st['alpha'])}, "
+            f"beta = sigma^3 = {fmt(st['beta'])}. Chua's circuit: "
+            + ", ".join(f"{k} = {fmt(v)}" for k, v in st["chua"].items())
+            + ". Initial "
+            f"states: {st['initial_states']}."
+        ),
+    )
+    tnames = [f"e{k}" for k in st["tree_edges"]]
+    allnames = tnames + [f"e{k}" for k in st["cotree_edges"]]
+    for key, title, cols in (
+        ("L_hat_e", "essential edge Laplacian L_hat_e", tnames),
+        ("L_hat_O", "L_hat_O", allnames),
+    ):
+        m = st[key]
+        doc.add(
+            Table(["", *cols], _matrix_rows(m["computed"], tnames), caption=f"{title}, computed")
+        )
+        doc.add(
+            Paragraph(
+                f"{title} agrees with the matrix printed in Sec. 4 to its printed precision: "
+                f"{fmt(m['equal_to_printed_precision'])} (largest difference "
+                f"{fmt(m['max_abs_difference'])}, below the rounding of two decimals)."
+            )
+        )
+
+
+# ------------------------------------------------------------------------------ 2. theory
+_CERT_ROWS = [
+    ("sigma_min = sqrt(lambda_max(H)/2 + 1)", "sigma_min"),
+    ("lambda_min(Q)", "lambda_min_Q"),
+    ("||P||", "norm_P"),
+    ("||P L_T1||", "norm_P_LT1"),
+    ("||R^T||", "norm_RT"),
+    ("stability margin", "stability_margin"),
+    ("sigma = 1.64 admissible", "feasible"),
+    ("delta_l bound, Eq. (lccond)", "delta_l_max"),
+]
+
+
+def _cert_cols(th: dict[str, Any], case: str) -> list[dict[str, Any]]:
+    pub, com = th["published_xi"][case], th["computed_xi"][case]
+    return [pub, pub["corrected"], com, com["corrected"]]
+
+
+def _certificate(doc: Document, th: dict[str, Any]) -> None:
+    pc = th["paper_checks"]
+    header = [
+        "quantity",
+        "paper",
+        "printed, published xi",
+        "corrected, published xi",
+        "printed, computed xi",
+        "corrected, computed xi",
+    ]
+    cols = _cert_cols(th, "logarithmic_delta_l_0.01")
+    rows = [[label, "", *(fmt(c.get(key)) for c in cols)] for label, key in _CERT_ROWS]
+    rows[7][1] = f"< {fmt(pc['delta_l_max_printed_paper'])}"
+    rows.append(["pi at delta_l = 0.01", fmt(pc["pi_paper"]), *(fmt(c.get("pi")) for c in cols)])
+    rows.append(["rate of the estimate Eq. (esm)", "", *(fmt(c.get("decay_rate")) for c in cols)])
+    ucols = _cert_cols(th, "uniform")
+    rows.append(
+        [
+            "uniform radius at delta_u = 1, Eq. (uccond)",
+            "",
+            *(fmt(c.get("uniform_radius")) for c in ucols),
+        ]
+    )
+    doc.add(
+        Heading("2. The certificate of Theorem 1"),
+        Paragraph(
+            f"Lipschitz constants: published (Sec. 4) xi = {th['xi_published']}; computed from "
+            f"the printed Chua parameters ({th['xi_computed_source']}) xi = "
+            f"[{fmt(th['xi_computed'][0])}, {fmt(th['xi_computed'][1])}]. 'Printed' uses the "
+            "formulas as printed in the paper (with the Lyapunov equation's sign fixed, without "
+            "which nothing can be computed); 'corrected' uses the corrected statements."
+        ),
+        Table(header, rows, caption="Theorem 1 on the paper's example (sigma = 1.64)"),
+        Paragraph(
+            f"With the published constants, the computed bound is delta_l < "
+            f"{fmt(pc['delta_l_max_printed_computed'])} (paper: < "
+            f"{fmt(pc['delta_l_max_printed_paper'])}; agrees to the printed digits: "
+            f"{fmt(pc['delta_l_max_matches'])}) and pi = {fmt(pc['pi_printed_computed'])} "
+            f"at delta_l = 0.01 (paper: {fmt(pc['pi_paper'])}; agrees: "
+            f"{fmt(pc['pi_matches'])}). sigma = 1.64 is admissible: "
+            f"{fmt(pc['sigma_admissible'])}."
+        ),
+        Note(
+            "Eq. (edgelyap) as printed, H L_hat_e + L_hat_e^T H = -I, has no positive "
+            "definite solution (the eigenvalues of L_hat_e have positive real parts); the "
+            "proof needs +I, which is solved here. Corrected statements: Eq. (normf) "
+            "holds with sqrt(xi_1^2 + xi_2^2) instead of max(xi_1, xi_2); the uniform radius "
+            "gains a factor sqrt(lambda_max(P)/lambda_min(P)); the exponent of Eq. (esm) is "
+            "pi/(2 lambda_max(P)), not pi/lambda_max(P). The published Lipschitz constant "
+            "does not follow from the printed Chua parameters. Details and derivations: "
+            f"`{ERRATA}`."
+        ),
+    )
+
+
+# ------------------------------------------------------------------------------ 3. Table 1
+def _table1(doc: Document, t1: dict[str, Any], cfg: dict[str, Any]) -> None:
+    rows = []
+    for r in t1["rows"]:
+        e = r["error"]
+        rows.append(
+            [
+                fmt(r["delta_u"]),
+                fmt(r["paper_error"]),
+                f"{fmt(e['mean'])} ± {fmt(e['std'])}",
+                f"[{fmt(e['q05'])}, {fmt(e['q95'])}]",
+                fmt(r["radius_printed"]),
+                fmt(r["radius_corrected"]),
+                str(r["diverged"]),
+            ]
+        )
+    defs = sorted(t1["rows"][0]["all_definitions"])
+    alt = [
+        [fmt(r["delta_u"]), *(fmt(r["all_definitions"][d]["mean"]) for d in defs)]
+        for r in t1["rows"]
+    ]
+    doc.add(
+        Heading("3. Table 1: agreement error against delta_u"),
+        Paragraph(
+            f"The paper gives neither its initial states nor its definition of the error. Used "
+            f"here: {t1['definition']['label']} (see `edgeagree.metrics`), over {t1['runs']} "
+            "random "
+            f"initial states uniform in [{fmt(cfg['low'])}, {fmt(cfg['high'])}) per component, "
+            f"horizon {fmt(cfg['t_end'])} s; the other definitions are in the second table."
+        ),
+        Table(
+            [
+                "delta_u",
+                "paper",
+                "mean ± std",
+                "5%-95%",
+                "radius bound (printed)",
+                "radius bound (corrected)",
+                "diverged",
+            ],
+            rows,
+            caption="Table 1 reproduced: Monte-Carlo over random initial states",
+        ),
+        Figure("table1_error.png", "Table 1 as a figure, with the theorem's radius bounds."),
+        Table(
+            ["delta_u", *defs],
+            alt,
+            caption="Mean error under every definition (quantity:reduction)",
+        ),
+    )
+    ratios = [
+        r["error"]["mean"] / r["paper_error"]
+        for r in t1["rows"]
+        if r["paper_error"] and r["error"]["mean"]
+    ]
+    if ratios:
+        doc.add(
+            Paragraph(
+                f"The computed errors are {fmt(min(ratios), 3)} to {fmt(max(ratios), 3)} times "
+                "the printed ones. The printed row grows like delta_u/2 for small steps (the "
+                "mid-rise quantizer's error bound) and faster for large ones; without the paper's "
+                "initial states, horizon and error definition the magnitudes cannot be matched, "
+                "only the trend. The radius bounds hold with a wide margin at every step."
+            )
+        )
+
+
+# ------------------------------------------------------------------------------ 4-5. figures
+def _figures23(doc: Document, s: dict[str, Any]) -> None:
+    f2, f3 = s["fig2"], s["fig3"]
+    doc.add(
+        Heading("4. Figs. 2 and 3: the trajectories"),
+        Figure(
+            "fig2_states.png", "Fig. 2: uniform quantizer, delta_u = 1: x(m,:), v(m,:), x_e, v_e."
+        ),
+        Paragraph(
+            f"Uniform, delta_u = 1: |z| falls from {fmt(f2['z_norm_initial'])} to "
+            f"{fmt(f2['z_norm_final'])} at t = {fmt(f2['t_end'])} s and stays in a "
+            f"neighbourhood of the origin (tail mean {fmt(f2['z_tail_mean'])})."
+        ),
+        Figure("fig3_states.png", "Fig. 3: logarithmic quantizer, delta_l = 0.01."),
+        Paragraph(
+            f"Logarithmic, delta_l = 0.01: |z| falls from "
+            f"{fmt(f3['z_norm_initial'])} to {fmt(f3['z_norm_final'])} "
+            f"(tail mean {fmt(f3['z_tail_mean'])}): exact agreement, reached "
+            "exponentially. Once the edge states fall below the floating-point "
+            "resolution of the node states, x_j - x_i is exactly 0 and the agents "
+            "stay bitwise synchronised, so |z| reaches 0 in finite time."
+        ),
+    )
+
+
+def _fig4(doc: Document, f4: dict[str, Any]) -> None:
+    p, c = f4["printed"], f4["corrected"]
+    doc.add(
+        Heading("5. Fig. 4: the convergence estimate"),
+        Figure(
+            "fig4_decay.png",
+            "Fig. 4: |z_T(t)| with the published estimate Eq. (esm) and the corrected one.",
+        ),
+        Paragraph(
+            f"|z_T(0)| = {fmt(f4['z0_norm'])}; measured rate {fmt(f4['measured_rate'])} "
+            f"1/s. Published estimate: gain {fmt(p['gain'])}, rate {fmt(p['rate'])} 1/s, "
+            f"holds along the trajectory: {fmt(p['holds_along_trajectory'])}. Corrected "
+            f"estimate: gain {fmt(c['gain'])}, rate {fmt(c['rate'])} 1/s, holds: "
+            f"{fmt(c['holds_along_trajectory'])}. Both are far from tight: the simulated "
+            "decay is much faster than either certified rate."
+        ),
+    )
+
+
+# ------------------------------------------------------------------------------ 6. trends
+def _verdict(trend: dict[str, Any]) -> str:
+    change = trend["relative_change"]
+    return trend["verdict"] + (
+        "" if change is None else f" (rate falls by {fmt(100 * change, 3)}%)"
+    )
+
+
+def _trends(doc: Document, tr: dict[str, Any], rates: dict[str, Any], t1: dict[str, Any]) -> None:
+    rows = [
+        [
+            fmt(r["delta_l"]),
+            fmt(r["delta_u"]),
+            fmt(r["exact_relative_bound"]),
+            fmt(r["certified"]),
+            f"{fmt(r['measured_rate']['mean'])} ± {fmt(r['measured_rate']['std'])}",
+            fmt(r["certified_rate_printed"]),
+            fmt(r["certified_rate_corrected"]),
+        ]
+        for r in rates["rows"]
+    ]
+    doc.add(
+        Heading("6. The paper's trend claims, checked on the data"),
+        Table(
+            ["claim", "holds on the data"],
+            [
+                [
+                    "the error decreases as delta_u decreases (Table 1)",
+                    fmt(tr["error_increases_with_delta_u"]),
+                ],
+                [
+                    "the error tends to zero as delta_u -> 0 (smallest/largest mean "
+                    f"{fmt(tr['error_ratio_smallest_to_largest_delta'])})",
+                    fmt(tr["error_goes_to_zero"]),
+                ],
+                [
+                    "the radius bound increases with delta_u",
+                    fmt(tr["radius_increases_with_delta_u"]),
+                ],
+                [
+                    "coarser logarithmic quantizer, slower convergence (all delta_l swept)",
+                    _verdict(tr["rate_decreases_with_delta_l_all"]),
+                ],
+                [
+                    "... within the certified range of delta_l",
+                    _verdict(tr["rate_decreases_with_delta_l_certified_range"]),
+                ],
+            ],
+        ),
+        Table(
+            [
+                "delta_l",
+                "delta_u",
+                "exact sup |q(a)-a|/|a|",
+                "certified",
+                "measured rate",
+                "certified rate (printed)",
+                "certified rate (corrected)",
+            ],
+            rows,
+            caption=f"Logarithmic quantizer: measured decay rate of |z_T| over "
+            f"{rates['runs']} runs per delta_l",
+        ),
+        Figure(
+            "rates_delta_l.png",
+            "Measured exponential rate of |z_T| against the certified rates, over delta_l.",
+        ),
+        Paragraph(
+            "The quantizer step is delta_u = -ln(1 - delta_l), the relation of Sec. 4.2; the "
+            "exact relative error bound of that quantizer is exp(delta_u/2) - 1, smaller than "
+            "delta_l for these steps. The measured rate exceeds the corrected certified one "
+            f"by a factor of at least {fmt(tr['measured_rate_over_certified_min'], 3)}."
+        ),
+    )

@@ -1,0 +1,134 @@
+"""Tests of ``edgeagree reproduce`` (the quick variant): numbers, determinism, safe output."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from edgeagree.cli import main
+from edgeagree.errors import ConfigError
+from edgeagree.reproduce import ReproduceConfig, build_report, compute_summary, reproduce
+
+TINY = ReproduceConfig.quick(
+    runs=3, t_end=40.0, rate_runs=2, delta_l_sweep=(0.01, 0.3), deltas=(0.1, 1.0, 3.0)
+)
+
+
+@pytest.fixture(scope="module")
+def quick_out(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    out = tmp_path_factory.mktemp("rq") / "out"
+    assert main(["reproduce", "--quick", "--out", str(out)]) == 0
+    return out
+
+
+def test_files(quick_out: Path) -> None:
+    names = {p.name for p in quick_out.iterdir()}
+    for stem in (
+        "fig1_graph",
+        "fig2_states",
+        "fig3_states",
+        "fig4_decay",
+        "table1_error",
+        "rates_delta_l",
+    ):
+        assert {f"{stem}.png", f"{stem}.pdf"} <= names
+    assert {"summary.json", "report.md", "report.html", "table1.csv"} <= names
+    assert not any(p.name.startswith(".") for p in quick_out.parent.iterdir())
+
+
+def test_theory_values_exact(quick_out: Path) -> None:
+    s = json.loads((quick_out / "summary.json").read_text())
+    pc = s["theory"]["paper_checks"]
+    # Sec. 4.2 of the paper: delta_l < 0.0301 and pi = 0.5387 at delta_l = 0.01
+    assert pc["delta_l_max_printed_computed"] == pytest.approx(0.030065, abs=1e-6)
+    assert pc["pi_printed_computed"] == pytest.approx(0.538717, abs=1e-6)
+    assert pc["delta_l_max_matches"] and pc["pi_matches"] and pc["sigma_admissible"]
+    assert s["setup"]["L_hat_e"]["equal_to_printed_precision"]
+    assert s["setup"]["L_hat_O"]["equal_to_printed_precision"]
+    # the corrected estimate decays at half the printed rate (docs/errata.md)
+    f4 = s["fig4"]
+    assert f4["corrected"]["rate"] == pytest.approx(f4["printed"]["rate"] / 2, rel=1e-12)
+    assert f4["printed"]["holds_along_trajectory"] and f4["corrected"]["holds_along_trajectory"]
+    # computed Chua constant differs from the published one (Sec. 4)
+    assert s["theory"]["xi_computed"][1] == pytest.approx(0.0206765, abs=1e-6)
+
+
+def test_simulated_trends(quick_out: Path) -> None:
+    s = json.loads((quick_out / "summary.json").read_text())
+    rows = s["table1"]["rows"]
+    assert [r["delta_u"] for r in rows] == [0.01, 0.1, 1.0, 2.0, 3.0]
+    means = [r["error"]["mean"] for r in rows]
+    assert means == sorted(means)  # error grows with delta_u
+    assert means[0] < 0.05 * means[-1]  # and tends to zero
+    assert all(r["diverged"] == 0 for r in rows)
+    # the uniform radius bounds hold on every run (tail max of |z_T| below the radius)
+    assert all(r["all_definitions"]["z_T:tail_max"]["q95"] < r["radius_printed"] for r in rows)
+    assert s["trends"]["error_goes_to_zero"]
+    rates = s["rates"]["rows"]
+    assert all(r["measured_rate"]["mean"] > 0.1 for r in rates)  # exponential decay
+
+
+def test_report_numbers_come_from_summary(quick_out: Path) -> None:
+    s = json.loads((quick_out / "summary.json").read_text())
+    doc = build_report(s)
+    assert (quick_out / "report.md").read_text() == doc.to_markdown()
+    md = (quick_out / "report.md").read_text()
+    assert "0.5387" in md and "0.03006" in md
+    html = (quick_out / "report.html").read_text()
+    assert "data:image/png;base64," in html and 'src="fig' not in html
+    csv_rows = (quick_out / "table1.csv").read_text().splitlines()
+    assert len(csv_rows) == 6
+    assert csv_rows[1].startswith("0.01,0.005,")
+
+
+def test_existing_folder_not_overwritten(quick_out: Path, capsys) -> None:
+    before = (quick_out / "summary.json").read_bytes()
+    assert main(["reproduce", "--quick", "--out", str(quick_out)]) == 2
+    assert "exists; pass --force" in capsys.readouterr().err
+    assert (quick_out / "summary.json").read_bytes() == before
+
+
+def test_deterministic_and_force(tmp_path: Path) -> None:
+    a, _ = compute_summary(TINY)
+    b, _ = compute_summary(TINY)
+    assert json.dumps(a) == json.dumps(b)
+    out = tmp_path / "o"
+    reproduce(out, TINY)
+    first = (out / "summary.json").read_bytes()
+    reproduce(out, TINY, force=True)
+    assert (out / "summary.json").read_bytes() == first
+
+
+def test_failure_leaves_nothing(tmp_path: Path, monkeypatch) -> None:
+    import edgeagree.reproduce as rp
+
+    def boom(*args, **kwargs):
+        raise RuntimeError("disk full")
+
+    monkeypatch.setattr(rp, "_write_figures", boom)
+    out = tmp_path / "o"
+    with pytest.raises(RuntimeError, match="disk full"):
+        reproduce(out, TINY)
+    assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        ({"runs": 0}, "runs: expected an integer >= 1"),
+        ({"error_definition": "mean"}, "error_definition: expected one of"),
+        ({"delta_l_sweep": (0.5, 1.5)}, r"delta_l_sweep: expected values in \(0, 1\)"),
+        ({"t_end": -1.0}, "t_end: expected a positive number"),
+    ],
+)
+def test_bad_config(kwargs, match) -> None:
+    with pytest.raises(ConfigError, match=match):
+        ReproduceConfig(**kwargs)
+
+
+def test_cli_bad_error_definition(tmp_path: Path, capsys) -> None:
+    assert main(["reproduce", "--quick", "--out", str(tmp_path / "x"), "--error", "z:avg"]) == 2
+    err = capsys.readouterr().err
+    assert "error_definition: expected one of" in err and err.count("\n") == 1
