@@ -230,8 +230,8 @@ def _integrate(
         return _integrate_csr(p, X, V, al, be, de, S, status, stop_step, stop_agent)
     out_x = np.full((S, N, dim, B), np.nan)
     out_v = np.full((S, N, dim, B), np.nan)
-    X0 = np.ascontiguousarray(np.moveaxis(X, 0, -1))
-    V0 = np.ascontiguousarray(np.moveaxis(V, 0, -1))
+    X0 = np.moveaxis(X, 0, -1).copy(order="C")  # the kernel overwrites it: never the caller's
+    V0 = np.moveaxis(V, 0, -1).copy(order="C")
     block = max(1, min(64, -(-B // 2)))
     chunk = p.n_steps if progress is None else _chunk_steps(p)
     done, s0 = 0, 0
@@ -348,8 +348,8 @@ def _integrate_numpy(
 ) -> tuple[Array, Array, NDArray[np.int64], NDArray[np.int64], NDArray[np.int64], int]:
     """User models: numpy ``f`` once per stage, compiled coupling (layout (N, dim, B))."""
     g, tab, dt = p.graph, p.tableau, p.dt
-    x = np.ascontiguousarray(np.moveaxis(X, 0, -1))
-    v = np.ascontiguousarray(np.moveaxis(V, 0, -1))
+    x = np.moveaxis(X, 0, -1).copy(order="C")
+    v = np.moveaxis(V, 0, -1).copy(order="C")
     B = x.shape[2]
     out_x, out_v = np.full((S, *X.shape), np.nan), np.full((S, *X.shape), np.nan)
     out_x[0], out_v[0] = X, V

@@ -1,0 +1,129 @@
+"""The compiled kernels against a plain numpy reference written here, for every quantizer,
+model and layout (batch-innermost, CSR-by-head, user-model numpy path, zero-order hold)."""
+
+from __future__ import annotations
+
+import textwrap
+
+import numpy as np
+import pytest
+
+import edgeagree.simulate as S
+from edgeagree.graph import Digraph
+from edgeagree.integrators import METHODS, rk_step
+from edgeagree.models import resolve_model
+from edgeagree.quantizers import QUANTIZERS, make_quantizer
+
+# The paper's graph of Sec. 4 (tree e1..e4, co-tree e5)
+G = Digraph.from_edges([(1, 2), (2, 3), (3, 4), (3, 5), (5, 1)], [0.12, 0.24, 0.44, 0.43, 0.09])
+MODELS = {
+    "chua": ({}, 3),
+    "double-integrator": ({}, 2),
+    "linear": ({"Ax_1_1": -0.3, "Ax_2_1": 0.2, "Av_1_2": 0.5, "Av_2_2": -0.1}, 2),
+}
+
+
+def reference_rhs(g, model, q, alpha, beta, x, v, t, u_held=None):
+    """Eq. (quantizedpro): v_i' = f + alpha sum w Q(x_j - x_i) + beta sum w Q(v_j - v_i)."""
+    u = np.zeros_like(v)
+    if u_held is not None:
+        u = u_held
+    else:
+        for k in range(g.num_edges):
+            j, i, w = g.tails[k], g.heads[k], g.weights[k]
+            u[i] += w * (alpha * q(x[j] - x[i]) + beta * q(v[j] - v[i]))
+    return v, model.f(x, v, t) + u
+
+
+def reference_run(g, model, q, alpha, beta, x, v, dt, n, method="rk4", hold=0):
+    tab = METHODS[method]
+    y = np.stack([x, v])
+    u = None
+    for step in range(n):
+        if hold and step % hold == 0:
+            u = reference_rhs(g, model, q, alpha, beta, y[0], y[1], 0.0)[1] - model.f(
+                y[0], y[1], 0.0
+            )
+        y = rk_step(
+            lambda t, z, u=u: np.stack(reference_rhs(g, model, q, alpha, beta, z[0], z[1], t, u)),
+            step * dt,
+            y,
+            dt,
+            tab,
+        )
+    return y[0], y[1]
+
+
+def _initial(dim, seed=0):
+    rng = np.random.default_rng(seed)
+    return rng.uniform(-3, 3, (5, dim)), rng.uniform(-3, 3, (5, dim))
+
+
+@pytest.mark.parametrize("kind", sorted(QUANTIZERS))
+@pytest.mark.parametrize("name", sorted(MODELS))
+def test_batch_kernel_matches_numpy_reference(kind, name):
+    params, dim = MODELS[name]
+    model, q = resolve_model(name, params, dim), make_quantizer(kind, 0.3)
+    x0, v0 = _initial(dim)
+    r = S.simulate_system(G, model, q, x0, v0, t_end=0.3, dt=0.01, sigma=1.64, save_every=30)
+    xr, vr = reference_run(G, model, q, 1.64**2, 1.64**3, x0, v0, 0.01, 30)
+    assert np.allclose(r["x"][-1], xr, rtol=0, atol=1e-12)
+    assert np.allclose(r["v"][-1], vr, rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize("method", sorted(METHODS))
+@pytest.mark.parametrize("kind", ["uniform", "logarithmic"])
+def test_csr_kernel_matches_reference_and_batch_bitwise(monkeypatch, method, kind):
+    model, q = resolve_model("chua", {}, 3), make_quantizer(kind, 0.2)
+    x0, v0 = _initial(3, seed=4)
+    kw = {"t_end": 0.2, "dt": 0.01, "sigma": 1.3, "method": method}
+    batch = S.simulate_system(G, model, q, x0, v0, **kw)
+    monkeypatch.setattr(S, "CSR_MIN_NODES", 1)
+    csr = S.simulate_system(G, model, q, x0, v0, **kw)
+    assert np.array_equal(csr["x"].values, batch["x"].values)
+    assert np.array_equal(csr["v"].values, batch["v"].values)
+    xr, _ = reference_run(G, model, q, 1.69, 1.3**3, x0, v0, 0.01, 20, method)
+    assert np.allclose(csr["x"][-1], xr, rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize("kind", ["uniform", "none"])
+def test_zero_order_hold_matches_reference(kind):
+    model, q = resolve_model("chua", {}, 3), make_quantizer(kind, 0.5)
+    x0, v0 = _initial(3, seed=2)
+    r = S.simulate_system(
+        G, model, q, x0, v0, t_end=0.4, dt=0.01, sigma=1.64, sample_period=0.05, save_every=40
+    )
+    xr, vr = reference_run(G, model, q, 1.64**2, 1.64**3, x0, v0, 0.01, 40, hold=5)
+    assert np.allclose(r["x"][-1], xr, rtol=0, atol=1e-12)
+    assert np.allclose(r["v"][-1], vr, rtol=0, atol=1e-12)
+
+
+def test_user_model_numpy_path_matches_reference(tmp_path, monkeypatch):
+    (tmp_path / "ea_kernel_user.py").write_text(
+        textwrap.dedent("""
+        import numpy as np
+        def pendulum(x, v, t, k=1.0):
+            return -k * np.sin(x) - 0.1 * v + 0.01 * t
+        """)
+    )
+    monkeypatch.syspath_prepend(str(tmp_path))
+    model, q = (
+        resolve_model("ea_kernel_user:pendulum", {"k": 0.7}, 2),
+        make_quantizer("midtread", 0.25),
+    )
+    x0, v0 = _initial(2, seed=5)
+    r = S.simulate_system(G, model, q, x0, v0, t_end=0.3, dt=0.01, sigma=1.2)
+    xr, vr = reference_run(G, model, q, 1.44, 1.728, x0, v0, 0.01, 30)
+    assert np.allclose(r["x"][-1], xr, rtol=0, atol=1e-12)
+    assert np.allclose(r["v"][-1], vr, rtol=0, atol=1e-12)
+
+
+def test_measurement_edge_equals_relative_bitwise():
+    # x_e = E^T x has entries x_tail - x_head = x_j - x_i: Eq. (dyn1) quantizes the same number
+    model, q = resolve_model("chua", {}, 3), make_quantizer("uniform", 1.0)
+    x0, v0 = _initial(3)
+    a, b = (
+        S.simulate_system(G, model, q, x0, v0, t_end=1.0, dt=0.01, measurement=m)
+        for m in ("relative", "edge")
+    )
+    assert np.array_equal(a["x"].values, b["x"].values)
