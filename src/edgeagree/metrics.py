@@ -376,15 +376,8 @@ def metrics_from_result(
 
 
 def _as_mapping(result: Any) -> Mapping[str, Any]:
-    for attr in ("dataset", "ds", "data"):
-        inner = getattr(result, attr, None)
-        if inner is not None and hasattr(inner, "__contains__") and "z_norm" in inner:
-            return _with_coords(inner)
-    return _with_coords(result)
-
-
-def _with_coords(ds: Any) -> Mapping[str, Any]:
-    if hasattr(ds, "coords"):
-        merged = {k: ds[k].values for k in ds.variables}
-        return merged
-    return dict(ds)
+    """The arrays :func:`metrics_from_result` needs, from a SimulationResult (``.ds``), an
+    ``xarray.Dataset`` or a plain mapping."""
+    ds = getattr(result, "ds", result)
+    keys = ("t", "time", "z_norm", "z_T_norm", "status")
+    return {k: np.asarray(ds[k]) for k in keys if k in ds}

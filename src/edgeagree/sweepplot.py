@@ -1,0 +1,188 @@
+"""Plots of a sweep: a metric against one grid axis, with spread bands and Theorem 1's bound.
+
+Plotting only: every number comes from the ``summary`` table of :mod:`edgeagree.sweep`
+(columns ``<metric>_median``, ``_q05``/``_q95``, ``_q25``/``_q75`` over the runs that did not
+diverge, and the bounds ``bound_zT``/``bound_z`` of Eq. (uccond), ``|z| <= ||R^T|| |z_T|``
+by Eq. (xext)). The module is the only one of the sweep machinery that imports matplotlib,
+with the non-interactive ``Agg`` backend.
+
+One figure per scenario and per combination of the other axes' values (at most
+:data:`MAX_LINES` lines per figure: the other axes beyond the first are fixed at each of their
+values in turn). Each line is the median over seeds; the light band spans the 5-95 % quantiles
+and the darker one the 25-75 % quantiles. Files: ``plot_<metric>_vs_<axis>[_<scenario>]``
+``.png`` and ``.pdf`` in the output folder.
+"""
+
+from __future__ import annotations
+
+import itertools
+import re
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+__all__ = ["MAX_LINES", "bound_column", "plot_metric", "plot_sweep"]
+
+#: Lines (values of the second axis) drawn on one figure at most.
+MAX_LINES = 8
+
+_BOUND_OF = {"z": "bound_z", "zT": "bound_zT"}
+
+
+def bound_column(metric: str) -> str | None:
+    """The summary column bounding ``metric``: ``bound_z`` for ``|z|`` metrics, ``bound_zT``
+    for ``|z_T|`` ones, ``None`` for the others (decay rate).
+
+    Examples
+    --------
+    >>> bound_column("ss_z_tail_max"), bound_column("final_zT"), bound_column("decay_rate_zT")
+    ('bound_z', 'bound_zT', None)
+    """
+    if metric.startswith("decay"):
+        return None
+    m = re.search(r"(?:^|_)(zT|z)(?:_|$)", metric)
+    return _BOUND_OF[m.group(1)] if m else None
+
+
+def _pyplot() -> Any:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def plot_metric(
+    ax: Any,
+    summary: pd.DataFrame,
+    axis: str,
+    metric: str,
+    group: str | None = None,
+    label_field: str | None = None,
+) -> None:
+    """Draw ``metric`` against ``axis`` on ``ax``: median lines, bands, the bound.
+
+    Parameters
+    ----------
+    ax : matplotlib Axes
+    summary : pandas.DataFrame
+        Rows of one scenario (and fixed values of the axes other than ``axis`` and ``group``).
+    axis : str
+        Summary column on the x axis (a grid axis' ``dim``).
+    metric : str
+        A metric of :data:`edgeagree.metrics.METRICS`.
+    group : str, optional
+        Summary column with one line per value.
+    label_field : str, optional
+        The dotted field of ``axis``, for the x label.
+    """
+    groups = [(None, summary)] if group is None else list(summary.groupby(group, sort=True))
+    for i, (value, rows) in enumerate(groups[:MAX_LINES]):
+        rows = rows.sort_values(axis)
+        x = rows[axis].to_numpy(dtype=float)
+        color = f"C{i % 10}"
+        label = "median" if group is None else f"{group} = {value:g}"
+        ax.fill_between(x, rows[f"{metric}_q05"], rows[f"{metric}_q95"], color=color, alpha=0.15,
+                        lw=0)  # fmt: skip
+        ax.fill_between(x, rows[f"{metric}_q25"], rows[f"{metric}_q75"], color=color, alpha=0.3,
+                        lw=0)  # fmt: skip
+        ax.plot(x, rows[f"{metric}_median"], "o-", color=color, label=label, ms=3)
+        _plot_bound(ax, rows, axis, metric, color, first=i == 0)
+    ax.set_xlabel(label_field or axis)
+    ax.set_ylabel(metric)
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize="small")
+
+
+def _plot_bound(
+    ax: Any, rows: pd.DataFrame, axis: str, metric: str, color: str, first: bool
+) -> None:
+    col = bound_column(metric)
+    if col is None or col not in rows or not np.any(np.isfinite(rows[col].to_numpy(float))):
+        return
+    label = "Theorem 1 bound (Eq. uccond)" if first else None
+    ax.plot(rows[axis], rows[col], "--", color=color, lw=1, label=label)
+
+
+def plot_sweep(
+    summary: pd.DataFrame,
+    axis: str,
+    metric: str,
+    out: str | Path,
+    *,
+    field: str | None = None,
+    formats: Sequence[str] = ("png", "pdf"),
+) -> list[Path]:
+    """Write the plots of ``metric`` against ``axis`` for every scenario; return the files.
+
+    Parameters
+    ----------
+    summary : pandas.DataFrame
+        The sweep's summary (:func:`edgeagree.sweep.summarize`).
+    axis : str
+        The grid axis' column (``GridAxis.dim``).
+    metric : str
+    out : path
+        Folder.
+    field : str, optional
+        The axis' dotted field (x label).
+    formats : sequence of str
+        File formats.
+    """
+    plt = _pyplot()
+    others = [c for c in _axis_columns(summary) if c != axis]
+    group, fixed = (others[0], others[1:]) if others else (None, [])
+    files: list[Path] = []
+    for scenario, rows in summary.groupby("scenario", sort=False):
+        for combo in itertools.product(*(sorted(rows[c].unique()) for c in fixed)):
+            sel = rows
+            for c, v in zip(fixed, combo, strict=True):
+                sel = sel[sel[c] == v]
+            fig, ax = plt.subplots(figsize=(6.0, 4.0), layout="constrained")
+            plot_metric(ax, sel, axis, metric, group, field)
+            ax.set_title(_title(str(scenario), fixed, combo), fontsize="medium")
+            if (sel[f"{metric}_median"].to_numpy(float) > 0).all() and metric != "decay_rate_zT":
+                ax.set_yscale("log")
+            stem = _stem(metric, axis, str(scenario), summary, fixed, combo)
+            for fmt in formats:
+                path = Path(out) / f"{stem}.{fmt}"
+                fig.savefig(path, dpi=150)
+                files.append(path)
+            plt.close(fig)
+    return files
+
+
+def _axis_columns(summary: pd.DataFrame) -> list[str]:
+    skip = {"scenario", "n_runs", "n_diverged", "fraction_diverged"}
+    return [
+        c
+        for c in summary.columns
+        if c not in skip
+        and not c.startswith("bound_")
+        and not any(c.startswith(f"{m}_") for m in _metric_prefixes(summary))
+    ]
+
+
+def _metric_prefixes(summary: pd.DataFrame) -> set[str]:
+    return {c[: -len("_median")] for c in summary.columns if c.endswith("_median")}
+
+
+def _title(scenario: str, fixed: Sequence[str], combo: Sequence[Any]) -> str:
+    extra = ", ".join(f"{c} = {v:g}" for c, v in zip(fixed, combo, strict=True))
+    return f"{scenario}" + (f" ({extra})" if extra else "")
+
+
+def _stem(
+    metric: str, axis: str, scenario: str, summary: pd.DataFrame, fixed: Sequence[str],
+    combo: Sequence[Any],
+) -> str:  # fmt: skip
+    stem = f"plot_{metric}_vs_{axis}"
+    if summary["scenario"].nunique() > 1:
+        stem += f"_{scenario}"
+    for c, v in zip(fixed, combo, strict=True):
+        stem += f"_{c}-{v:g}"
+    return re.sub(r"[^A-Za-z0-9_.+-]", "_", stem)
