@@ -416,5 +416,162 @@ def design_cmd(scenario: str, as_json: bool, delta_l: float | None) -> None:
 # ========================================================================== end analyze, design
 
 
+# ============================================================================ simulate
+@cli.command("simulate")
+@click.argument("scenario", metavar="SCENARIO")
+@click.option("--out", "out", required=True, help="Output netCDF file (.nc).")
+@click.option("--delta", type=float, default=None, help="Override quantizer.delta.")
+@click.option("--sigma", type=float, default=None, help="Override protocol.sigma.")
+@click.option("--t-end", "t_end", type=float, default=None, help="Override simulation.t_end.")
+@click.option("--seed", type=int, default=None, help="Override initial.seed.")
+@click.option("--dt", type=float, default=None, help="Override simulation.dt.")
+@click.option("--save-every", "save_every", type=int, default=None,
+              help="Override simulation.save_every.")  # fmt: skip
+@click.option("--no-progress", is_flag=True, help="No progress bar.")
+def simulate_cmd(scenario: str, out: str, delta: float | None, sigma: float | None,
+                 t_end: float | None, seed: int | None, dt: float | None,
+                 save_every: int | None, no_progress: bool) -> None:  # fmt: skip
+    """Integrate the scenario's quantized closed loop (Eq. (dyn1)) and write FILE.nc."""
+    import time
+
+    from rich.progress import Progress
+
+    from .simulate import simulate
+
+    over = {
+        "quantizer.delta": delta,
+        "protocol.sigma": sigma,
+        "simulation.t_end": t_end,
+        "initial.seed": seed,
+        "simulation.dt": dt,
+        "simulation.save_every": save_every,
+    }
+    over = {k: v for k, v in over.items() if v is not None}
+    sc = _load(scenario)
+    sc = sc.with_overrides(over) if over else sc  # validated before the progress bar opens
+    start = time.perf_counter()
+    with Progress(console=_console(err=True), disable=no_progress, transient=True) as bar:
+        task = bar.add_task("simulating", total=1.0)
+        res = simulate(sc, progress=lambda f: bar.update(task, completed=f))
+    wall = time.perf_counter() - start
+    res.to_netcdf(out)  # an OSError becomes one line and exit status 2 in main()
+    _print_sim_summary(res, out, wall)
+
+
+def _print_sim_summary(res: Any, out: str, wall: float) -> None:
+    ds = res.ds
+    t = Table(title=f"simulate {ds.attrs.get('scenario_name', '')}", show_header=False)
+    rows = [
+        ("status", str(ds["status"].values)),
+        ("stop time", _fmt_num(float(ds["stop_time"]))),
+        ("t_end, dt, method", f"{ds.attrs['t_end']:g}, {ds.attrs['dt']:g}, {ds.attrs['method']}"),
+        ("quantizer", f"{ds.attrs['quantizer']} (delta = {float(ds['delta']):g})"),
+        ("sigma", f"{float(ds['sigma']):g}"),
+        ("final |z|", _fmt_num(float(ds["z_norm"][-1]))),
+        ("final |z_T|", _fmt_num(float(ds["z_T_norm"][-1]))),
+        ("saved times", str(ds.sizes["time"])),
+        ("wall time", f"{wall:.3f} s"),
+        ("output", out),
+    ]  # fmt: skip
+    for k, v in rows:
+        t.add_row(k, v)
+    _console().print(t)
+
+
+def _fmt_num(x: float) -> str:
+    return "-" if x != x else f"{x:.6g}"
+
+
+# ============================================================================ end simulate
+
+
+# ============================================================================ sweep
+def _print_sweep(res: Any, metric: str) -> None:
+    con = _console()
+    con.print(
+        f"[bold]sweep[/bold]: {len(res.runs)} runs in {res.chunks_total} chunks "
+        f"({res.chunks_computed} computed, {res.chunks_reused} reused) on {res.executor}; "
+        f"{res.runs_per_second:.1f} runs/s"
+    )
+    dims = [a.dim for a in res.plan.axes]
+    table = Table(title=f"{metric} over seeds (runs that did not diverge)", show_edge=False)
+    for col in ("scenario", *dims, "runs", "diverged", "median", "q05", "q95", "bound"):
+        table.add_column(col, justify="left" if col == "scenario" else "right")
+    bound = "bound_zT" if "zT" in metric else "bound_z"
+    for _, row in res.summary.head(40).iterrows():
+        table.add_row(
+            str(row["scenario"]), *(f"{row[d]:g}" for d in dims), str(row["n_runs"]),
+            f"{row['fraction_diverged']:.0%}", *(f"{row[f'{metric}_{s}']:.4g}"
+            for s in ("median", "q05", "q95")), f"{row[bound]:.4g}" if bound in row else "",
+        )  # fmt: skip
+    con.print(table)
+    if len(res.diverged):
+        con.print(f"[red]{len(res.diverged)} runs diverged[/red] (see runs.csv, column diverged)")
+    con.print(f"results in {res.out}: " + ", ".join(p.name for p in res.files))
+
+
+@cli.command("sweep")
+@click.argument("scenarios", nargs=-1, required=True, metavar="SCENARIO...")
+@click.option("--grid", "grid", multiple=True, metavar="FIELD=VALUES",
+              help="A grid axis: 'quantizer.delta=0.01,0.1,1' or 'protocol.sigma=1.6:2.4:5' "
+              "(a:b:n = linspace). Repeat for more axes.")  # fmt: skip
+@click.option("--seeds", type=int, default=1, show_default=True,
+              help="Random initial states per grid point.")  # fmt: skip
+@click.option("--out", "out", required=True, help="Output folder.")
+@click.option("--scheduler", default=None, metavar="ADDRESS",
+              help="A running Dask scheduler (tcp://host:port), or 'synchronous' for no Dask. "
+              "Default: a local cluster.")  # fmt: skip
+@click.option("--workers", type=int, default=None,
+              help="Workers of the local cluster (default: the CPU cores).")  # fmt: skip
+@click.option("--threads", is_flag=True, help="Local workers as threads, not processes.")
+@click.option("--resume", is_flag=True, help="Complete the sweep stored in --out.")
+@click.option("--chunk-size", "chunk_size", type=int, default=None,
+              help="Runs per task (default 64, or the stored one on --resume).")  # fmt: skip
+@click.option("--max-runs", "max_runs", type=int, default=100_000, show_default=True,
+              help="Refuse larger sweeps unless --yes.")  # fmt: skip
+@click.option("--yes", is_flag=True, help="Run a sweep larger than --max-runs.")
+@click.option("--metric", default="ss_z_tail_mean", show_default=True,
+              help="Metric of the plots and the printed table.")  # fmt: skip
+@click.option("--plot-axis", "plot_axis", default=None, help="Grid field on the plots' x axis.")
+@click.option("--streams", type=click.Choice(["common", "independent"]), default="common",
+              show_default=True, help="Same initial states at each point, or not.")  # fmt: skip
+@click.option("--save-trajectories", "save_trajectories", type=int, default=0,
+              help="Keep each run's trajectory thinned to at most N samples.")  # fmt: skip
+@click.option("--no-plots", "no_plots", is_flag=True, help="Do not write plots.")
+@click.option("--no-progress", "no_progress", is_flag=True, help="No progress bar.")
+@click.option("--json", "as_json", is_flag=True, help="Print the summary as JSON.")
+def sweep_cmd(
+    scenarios: tuple[str, ...], grid: tuple[str, ...], seeds: int, out: str,
+    scheduler: str | None, workers: int | None, threads: bool, resume: bool,
+    chunk_size: int | None, max_runs: int, yes: bool, metric: str, plot_axis: str | None,
+    streams: str, save_trajectories: int, no_plots: bool, no_progress: bool, as_json: bool,
+) -> None:  # fmt: skip
+    """Sweep scenario fields over a grid, with SEEDS random initial states per point.
+
+    Runs go in chunks through the batched kernel on Dask; each finished chunk is stored in
+    OUT at once, so an interrupted sweep is completed with --resume. OUT gets runs.parquet,
+    runs.csv, results.nc, summary.csv and plots of --metric with Theorem 1's bound.
+    """
+    from .errors import ConfigError
+    from .sweep import run_sweep
+
+    if scheduler is not None and workers is not None:
+        raise ConfigError("give --scheduler or --workers, not both", field="workers")
+    res = run_sweep(
+        list(scenarios), list(grid), seeds, out, scheduler=scheduler, workers=workers,
+        processes=not threads, resume=resume, chunk_size=chunk_size, max_runs=max_runs,
+        yes=yes, metric=metric, plot_axis=plot_axis, plots=not no_plots,
+        streams=streams,  # type: ignore[arg-type]
+        save_trajectories=save_trajectories, progress=not no_progress and not as_json,
+    )  # fmt: skip
+    if as_json:
+        _dump_json(json.loads(res.summary.to_json(orient="records")))
+    else:
+        _print_sweep(res, metric)
+
+
+# ============================================================================ end sweep
+
+
 if __name__ == "__main__":  # pragma: no cover
     sys.exit(main())
