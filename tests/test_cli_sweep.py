@@ -1,0 +1,82 @@
+"""In-process tests of ``edgeagree sweep``: outputs, resume, and one-line errors (status 2)."""
+
+from __future__ import annotations
+
+import json
+from importlib import resources
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+from edgeagree.cli import main
+
+
+def run(capsys: pytest.CaptureFixture[str], *args: str) -> tuple[int, str, str]:
+    code = main(list(args))
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+@pytest.fixture
+def short(tmp_path: Path) -> str:
+    """The paper's uniform scenario with a 2 s horizon."""
+    text = resources.files("edgeagree.scenarios").joinpath("paper-uniform.toml").read_text()
+    path = tmp_path / "short.toml"
+    path.write_text(text.replace("t_end = 300.0", "t_end = 2.0"))
+    return str(path)
+
+
+def test_sweep_writes_the_results(capsys, short: str, tmp_path: Path) -> None:
+    out = tmp_path / "o"
+    code, text, err = run(
+        capsys, "sweep", short, "--grid", "quantizer.delta=0.5,2", "--grid",
+        "protocol.sigma=1.6:2.0:2", "--seeds", "2", "--out", str(out),
+        "--scheduler", "synchronous", "--no-progress",
+    )  # fmt: skip
+    assert code == 0, err
+    assert "8 runs in" in text and "runs.csv" in text
+    for name in ("runs.parquet", "runs.csv", "summary.csv", "results.nc", "manifest.jsonl"):
+        assert (out / name).is_file()
+    assert len(list(out.glob("plot_ss_z_tail_mean_vs_quantizer_delta*.png"))) == 1
+    runs = pd.read_csv(out / "runs.csv")
+    assert sorted(set(runs["quantizer_delta"])) == [0.5, 2.0]
+    assert sorted(set(runs["protocol_sigma"])) == [1.6, 2.0]
+    # a resume of a finished sweep computes nothing
+    code, text, _ = run(
+        capsys, "sweep", short, "--grid", "quantizer.delta=0.5,2", "--grid",
+        "protocol.sigma=1.6:2.0:2", "--seeds", "2", "--out", str(out),
+        "--scheduler", "synchronous", "--no-progress", "--resume",
+    )  # fmt: skip
+    assert code == 0 and "(0 computed, 1 reused)" in text
+
+
+def test_sweep_json(capsys, short: str, tmp_path: Path) -> None:
+    code, text, _ = run(
+        capsys, "sweep", short, "--grid", "quantizer.delta=1", "--seeds", "2",
+        "--out", str(tmp_path / "o"), "--scheduler", "synchronous", "--json", "--no-plots",
+    )  # fmt: skip
+    assert code == 0
+    rows = json.loads(text)
+    assert len(rows) == 1 and rows[0]["n_runs"] == 2 and rows[0]["quantizer_delta"] == 1.0
+
+
+@pytest.mark.parametrize(
+    ("args", "match"),
+    [
+        (["--grid", "quantizer.step=1"], "quantizer.step: unknown grid field"),
+        (["--grid", "quantizer.kind=1"], "grid axes must be numeric"),
+        (["--grid", "quantizer.delta="], "the grid axis has no values"),
+        (["--seeds", "200000"], "more than the limit of 100000; confirm with --yes"),
+        (["--scheduler", "tcp://127.0.0.1:1", "--workers", "2"], "--scheduler or --workers"),
+        (["--scheduler", "localhost"], "expected a Dask scheduler address"),
+        (["--metric", "nope"], "unknown metric 'nope'"),
+    ],
+)
+def test_bad_input_is_one_line_and_status_2(
+    capsys, short: str, tmp_path: Path, args: list[str], match: str
+) -> None:
+    code, _, err = run(capsys, "sweep", short, "--out", str(tmp_path / "o"), *args)
+    assert code == 2
+    assert err.count("\n") == 1 and err.startswith("edgeagree: error:") and match in err
+    assert not (tmp_path / "o").exists()
