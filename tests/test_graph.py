@@ -180,3 +180,40 @@ def test_dense_size_guard() -> None:
     with pytest.raises(TooLargeError, match="use sparse=True"):
         incidence(g)
     assert incidence(g, sparse=True).nnz == 2 * (n - 1)
+
+
+@pytest.mark.parametrize(
+    ("text", "match"),
+    [
+        ("tail,head,weight\n1,2,0.5\n2,3,abc\n", r"row 3: weight 'abc' is not a number"),
+        ("1,2\n2,2\n", r"edges\[1\]: self-loop at node 2"),
+        ("1,2,1\n1,2,3\n", r"edges\[1\]: duplicate of edges\[0\]"),
+        ("1,2,-1\n", r"weights\[0\]: expected a positive finite number"),
+        ("1,2,3,4\n", r"expected rows 'tail,head' or 'tail,head,weight', got 4 columns"),
+        ("a,b\n,c\n", r"row 2: missing node label"),
+        ("", r"malformed edge list"),
+    ],
+)
+def test_bad_csv_names_file_and_row(tmp_path, text, match) -> None:
+    from edgeagree.errors import ConfigError
+
+    path = tmp_path / "e.csv"
+    path.write_text(text)
+    with pytest.raises(ConfigError, match=match) as info:
+        Digraph.from_csv(path)
+    assert str(path) in str(info.value)
+
+
+def test_csv_labels_comments_and_defaults(tmp_path) -> None:
+    path = tmp_path / "e.csv"
+    path.write_text("# a comment\nTail, Head\nb, a\nc, b\n")
+    g = Digraph.from_csv(path)
+    assert g.nodes == ("a", "b", "c")
+    assert g.edges == [("b", "a"), ("c", "b")]
+    np.testing.assert_array_equal(g.weights, [1.0, 1.0])
+    path.write_text("10,2,0.5\n2,3,1e-3\n")
+    g = Digraph.from_csv(path)
+    assert g.nodes == (2, 3, 10)
+    assert g.edges == [(10, 2), (2, 3)]
+    with pytest.raises(Exception, match="cannot read edge list"):
+        Digraph.from_csv(tmp_path / "missing.csv")

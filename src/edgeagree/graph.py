@@ -19,7 +19,6 @@ cost memory linear in the edges and are built in seconds for millions of edges.
 
 from __future__ import annotations
 
-import csv
 from collections.abc import Hashable, Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -208,39 +207,70 @@ class Digraph:
 
     @classmethod
     def from_csv(cls, path: str | Path) -> Digraph:
-        """Read an edge list: one ``tail,head[,weight]`` row per edge, optional header.
+        """Read an edge list: one ``tail,head[,weight]`` row per edge.
 
-        Labels that look like integers become ints. A header row is recognised when its
-        first two fields are ``tail`` and ``head`` (any case).
+        A header row is recognised when its first two fields are ``tail`` and ``head`` (any
+        case); lines starting with ``#`` are comments. Labels become ints when every label is
+        an integer, strings otherwise; nodes are the labels in sorted order. The file is parsed
+        by pandas' C reader, so millions of edges take seconds.
+
+        Raises
+        ------
+        ConfigError
+            Naming the file and the row for unreadable files, wrong field counts, weights that
+            are not numbers, and every error of the graph itself (self-loops, duplicates, ...).
         """
+        import pandas as pd
+
         path = Path(path)
         try:
-            text = path.read_text()
+            with path.open() as fh:
+                first = next((ln for ln in fh if ln.strip() and not ln.startswith("#")), "")
+            head = [c.strip().lower() for c in first.split(",")[:2]]
+            has_header = head == ["tail", "head"]
+            opts: dict[str, Any] = {
+                "header": 0 if has_header else None,
+                "comment": "#",
+                "skipinitialspace": True,
+            }
+            df = pd.read_csv(path, **opts)
+            types = pd.api.types
+            if not all(types.is_integer_dtype(t) for t in df.dtypes.iloc[:2]) or (
+                df.shape[1] == 3 and not types.is_numeric_dtype(df.dtypes.iloc[2])
+            ):  # labels or weights that are not plain numbers: re-read as text
+                df = pd.read_csv(path, dtype=str, keep_default_na=False, **opts)
         except OSError as exc:
             raise ConfigError(f"cannot read edge list: {exc.strerror}", source=str(path)) from exc
-        rows = [r for r in csv.reader(text.splitlines()) if r and not r[0].startswith("#")]
-        if rows and [c.strip().lower() for c in rows[0][:2]] == ["tail", "head"]:
-            rows = rows[1:]
-        edges, weights = [], []
-        for n, row in enumerate(rows, start=1):
-            if len(row) not in (2, 3):
-                raise ConfigError(
-                    f"row {n}: expected 'tail,head' or 'tail,head,weight', got {row!r}",
-                    source=str(path),
-                )
-            edges.append((_label(row[0]), _label(row[1])))
-            try:
-                weights.append(float(row[2]) if len(row) == 3 else 1.0)
-            except ValueError:
-                raise ConfigError(
-                    f"row {n}: weight {row[2]!r} is not a number", source=str(path)
-                ) from None
-        if not edges:
-            raise ConfigError("the edge list has no edges", source=str(path))
+        except (pd.errors.ParserError, pd.errors.EmptyDataError) as exc:
+            msg = " ".join(str(exc).split())
+            raise ConfigError(
+                f"malformed edge list: {msg}; expected rows 'tail,head' or 'tail,head,weight'",
+                source=str(path),
+            ) from None
         try:
-            return cls.from_edges(edges, weights)
+            return cls._from_frame(df, 2 if has_header else 1)
         except GraphError as exc:
-            raise ConfigError(str(exc), source=str(path)) from exc
+            raise ConfigError(str(exc), source=str(path)) from None
+
+    @classmethod
+    def _from_frame(cls, df: Any, offset: int) -> Digraph:
+        """Digraph from a 2- or 3-column frame; ``offset`` is the file row of frame row 0."""
+        if df.shape[1] not in (2, 3) or len(df) == 0:
+            raise GraphError(
+                f"expected rows 'tail,head' or 'tail,head,weight', got "
+                f"{df.shape[1]} columns and {len(df)} rows"
+            )
+        import pandas as pd
+
+        if all(pd.api.types.is_integer_dtype(t) for t in df.dtypes.iloc[:2]):
+            labels: NDArray[Any] = df.iloc[:, :2].to_numpy(np.int64)
+        else:
+            labels = _text_labels(df.iloc[:, :2].astype(str), offset)
+        w = _csv_weights(df, offset)
+        uniq, inverse = np.unique(labels.ravel(), return_inverse=True)
+        pos = inverse.reshape(-1, 2)
+        nodes = tuple(int(u) if isinstance(u, np.integer) else str(u) for u in uniq)
+        return cls(nodes, pos[:, 0], pos[:, 1], w)
 
     def to_networkx(self) -> nx.DiGraph:
         """Return a ``networkx.DiGraph`` with the same nodes, edges (tail -> head) and weights."""
@@ -356,12 +386,35 @@ def _node_index(nodes: tuple[Hashable, ...]) -> dict[Hashable, int]:
     return index
 
 
-def _label(text: str) -> Hashable:
-    text = text.strip()
-    try:
-        return int(text)
-    except ValueError:
-        return text
+def _text_labels(ends: Any, offset: int) -> NDArray[Any]:
+    """Node labels read as text: ints when every label is an integer, else stripped strings."""
+    import pandas as pd
+
+    ends = ends.apply(lambda c: c.str.strip())
+    empty = np.array((ends == "").any(axis=1), dtype=bool)
+    if empty.any():
+        raise GraphError(
+            f"row {int(np.argmax(empty)) + offset}: missing node label; expected "
+            "'tail,head' or 'tail,head,weight'"
+        )
+    flat = ends.to_numpy().ravel()
+    as_num = pd.to_numeric(pd.Series(flat), errors="coerce")
+    if as_num.notna().all() and bool((as_num == as_num.round()).all()):
+        return np.asarray(as_num.to_numpy(), dtype=np.int64).reshape(-1, 2)
+    return np.asarray(flat, dtype=str).reshape(-1, 2)
+
+
+def _csv_weights(df: Any, offset: int) -> NDArray[np.float64]:
+    import pandas as pd
+
+    if df.shape[1] == 2:
+        return np.ones(len(df))
+    col = df.iloc[:, 2]
+    w = np.array(pd.to_numeric(col, errors="coerce"), dtype=np.float64)
+    if np.isnan(w).any():
+        n = int(np.argmax(np.isnan(w)))
+        raise GraphError(f"row {n + offset}: weight {str(col.iloc[n])!r} is not a number")
+    return w
 
 
 def _short(items: Sequence[Any], n: int = 8) -> str:
