@@ -1,0 +1,101 @@
+# Documentation site: `mkdocs build --strict` (CI) or `mkdocs serve` (live preview).
+# Install the tools with `pip install -e ".[docs]"`.
+site_name: edgeagree
+site_description: >-
+  Edge agreement of multi-agent systems with quantized measurements via the directed edge
+  Laplacian: the paper's algebra, its stability certificate, fast simulations and sweeps.
+repo_name: edgeagree
+docs_dir: docs
+site_dir: site
+strict: true
+
+theme:
+  name: material
+  features:
+    - navigation.sections
+    - navigation.top
+    - content.code.copy
+    - search.highlight
+
+validation:
+  # Pages by other engineers may link to files outside docs/ (source files, the README);
+  # mkdocs cannot check those, so they are reported at INFO level, not as warnings.
+  omitted_files: warn
+  absolute_links: info
+  unrecognized_links: info
+  anchors: warn
+
+markdown_extensions:
+  - admonition
+  - attr_list
+  - def_list
+  - footnotes
+  - tables
+  - toc:
+      permalink: true
+  - pymdownx.details
+  - pymdownx.superfences
+  - pymdownx.highlight
+  - pymdownx.inlinehilite
+  - pymdownx.arithmatex:
+      generic: true
+  - pymdownx.snippets:
+      base_path: ["."]
+      check_paths: true
+
+extra_javascript:
+  - https://cdn.jsdelivr.net/npm/mathjax@3/es5/tex-mml-chtml.js
+
+plugins:
+  - search
+  - mkdocstrings:
+      default_handler: python
+      handlers:
+        python:
+          paths: [src]
+          options:
+            docstring_style: numpy
+            show_source: false
+            show_root_heading: true
+            show_root_full_path: true
+            show_symbol_type_heading: true
+            show_signature_annotations: true
+            separate_signature: true
+            members_order: source
+            filters: ["!^_"]
+            show_if_no_docstring: true
+            merge_init_into_class: true
+            heading_level: 2
+
+nav:
+  - Home: index.md
+  - Getting started: getting-started.md
+  - Tutorials:
+      - tutorials/index.md
+  - Theory:
+      - The edge-space view: edge-space.md
+      - Conventions: conventions.md
+      - Theorem 1, computed: theory.md
+      - Errata: errata.md
+  - API reference:
+      - api/index.md
+      - errors: api/errors.md
+      - graph: api/graph.md
+      - edgespace: api/edgespace.md
+      - scenario: api/scenario.md
+      - quantizers: api/quantizers.md
+      - models: api/models.md
+      - integrators: api/integrators.md
+      - simulate: api/simulate.md
+      - metrics: api/metrics.md
+      - theory: api/theory.md
+      - design: api/design.md
+      - audit: api/audit.md
+      - sweep: api/sweep.md
+      - sweepplot: api/sweepplot.md
+      - reproduce: api/reproduce.md
+      - report: api/report.md
+      - plots: api/plots.md
+  - How-to:
+      - howto/index.md
+  - Benchmarks: benchmarks.md
