@@ -82,3 +82,17 @@ def test_help_and_version(capsys) -> None:
     code, out, _ = run(capsys, "--version")
     assert code == 0
     assert "edgeagree" in out
+
+
+def test_large_graph_report_is_brief(capsys, tmp_path: Path) -> None:
+    n = 6000  # above the spectral limit: no dense matrices, short lists
+    rows = "\n".join(f"{i},{i + 1}" for i in range(n - 1))
+    (tmp_path / "e.csv").write_text("tail,head\n" + rows + f"\n{n - 1},0\n")
+    (tmp_path / "s.toml").write_text(
+        '[graph]\nedge_list = "e.csv"\n[agents]\ndim = 1\nmodel = "double-integrator"\n'
+    )
+    code, out, _ = run(capsys, "graph", str(tmp_path / "s.toml"))
+    assert code == 0
+    assert "(5983 more)" in out.replace("\n", "")
+    assert "omitted above 4000 nodes" in out.replace("\n", " ")
+    assert len(out) < 2000

@@ -109,6 +109,14 @@ def _matrix_table(
     return table
 
 
+def _brief(items: Sequence[Any], n: int = 16) -> str:
+    """``[1, 2, ...]`` with at most ``n`` items shown and the count of the rest."""
+    if len(items) <= n:
+        return str(list(items))
+    shown = ", ".join(str(x) for x in items[:n])
+    return f"[{shown}, ... ({len(items) - n} more)]"
+
+
 def _print_graph_report(report: dict[str, Any], es: EdgeSpace) -> None:
     con = _console()
     con.print(
@@ -116,7 +124,8 @@ def _print_graph_report(report: dict[str, Any], es: EdgeSpace) -> None:
         f"L = {report['num_edges']} edges (edges numbered from 1)"
     )
     con.print(f"root of the spanning tree: {report['root']}")
-    con.print(f"tree edges: {report['tree_edges']}   co-tree edges: {report['cotree_edges']}")
+    con.print(f"tree edges: {_brief(report['tree_edges'])}   "
+              f"co-tree edges: {_brief(report['cotree_edges'])}")
     if "note" in report:
         con.print(report["note"])
         return

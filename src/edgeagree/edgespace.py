@@ -280,7 +280,9 @@ def decompose(
     parent = np.full(g.num_nodes, -1, dtype=np.int64)
     parent[g.heads[tree]] = tree
     root_pos = int(np.flatnonzero(parent < 0)[0])
-    cotree = np.setdiff1d(np.arange(g.num_edges), tree)
+    in_tree = np.zeros(g.num_edges, dtype=bool)
+    in_tree[tree] = True
+    cotree = np.flatnonzero(~in_tree)
     return EdgeSpace(g, g.nodes[root_pos], _ro(tree), _ro(cotree), _ro(parent))
 
 

@@ -349,14 +349,13 @@ def _check_weights(w: NDArray[np.float64]) -> None:
 
 def _check_duplicates(nodes: tuple[Hashable, ...], tails: Any, heads: Any) -> None:
     key = tails.astype(np.int64) * len(nodes) + heads.astype(np.int64)
-    uniq, counts = np.unique(key, return_counts=True)
-    if uniq.size != key.size:
-        dup = int(uniq[np.argmax(counts > 1)])
-        ks = np.flatnonzero(key == dup)
+    order = np.argsort(key, kind="stable")
+    same = np.flatnonzero(key[order][1:] == key[order][:-1])
+    if same.size:
+        first, second = sorted((int(order[same[0]]), int(order[same[0] + 1])))
         raise GraphError(
-            f"edges[{int(ks[1])}]: duplicate of edges[{int(ks[0])}] "
-            f"({nodes[dup // len(nodes)]!r} -> {nodes[dup % len(nodes)]!r}); merge them into one "
-            "edge with the summed weight"
+            f"edges[{second}]: duplicate of edges[{first}] ({nodes[int(tails[first])]!r} -> "
+            f"{nodes[int(heads[first])]!r}); merge them into one edge with the summed weight"
         )
 
 
@@ -609,15 +608,18 @@ def bfs_tree_edges(g: Digraph, root: int) -> NDArray[np.int64]:
     discovery order of their heads, so that a parent's edge precedes its children's.
     """
     N = g.num_nodes
-    # edge id + 1 stored in the CSR data so that the predecessor edge can be looked up
-    A = sp.csr_array(
-        (np.arange(1, g.num_edges + 1, dtype=np.float64), (g.tails, g.heads)), shape=(N, N)
-    )
-    order, pred = breadth_first_order(A, root, directed=True, return_predecessors=True)
+    order, pred = breadth_first_order(_out_csr(g), root, directed=True, return_predecessors=True)
     if order.size != N:
         raise NotQuasiStronglyConnectedError(
             f"node {g.nodes[root]!r} does not reach every node; choose a root from {roots(g)}"
         )
     children = order[1:]
-    eid = np.asarray(A[pred[children], children]).ravel().astype(np.int64) - 1
-    return eid
+    # edge id of (pred[child], child): look the pair up among the sorted edge keys
+    keys = g.tails * N + g.heads
+    sort = np.argsort(keys, kind="stable")
+    wanted = np.sort(pred[children].astype(np.int64) * N + children)
+    found = sort[np.searchsorted(keys[sort], wanted)]
+    # back to breadth-first order of the heads
+    rank = np.empty(N, dtype=np.int64)
+    rank[children] = np.arange(children.size)
+    return np.asarray(found[np.argsort(rank[g.heads[found]], kind="stable")], dtype=np.int64)
