@@ -149,12 +149,38 @@ def couple_block(X, V, KV, tails, heads, w, al, be, de, qcode):
 
 @njit(cache=True)
 def _stage_state(X, KX, A, i, h, Xs):
-    """``Xs = X + sum_j (h a_ij) K_j`` (only nonzero ``a_ij``)."""
+    """``Xs = X + sum_j (h a_ij) K_j`` (only nonzero ``a_ij``; explicit loops, no temporaries)."""
+    N, dim, nb = X.shape
     Xs[:] = X
     for jj in range(i):
-        ha = h * A[i, jj]
         if A[i, jj] != 0.0:
-            Xs += ha * KX[jj]
+            ha = h * A[i, jj]
+            K = KX[jj]
+            for n in range(N):
+                for c in range(dim):
+                    for b in range(nb):
+                        Xs[n, c, b] = Xs[n, c, b] + ha * K[n, c, b]
+
+
+@njit(cache=True)
+def _advance(X, KX, bw, h, SX):
+    """``X = X + h sum_i b_i K_i`` with the sum accumulated first (in stage order)."""
+    N, dim, nb = X.shape
+    for n in range(N):
+        for c in range(dim):
+            for b in range(nb):
+                SX[n, c, b] = 0.0
+    for i in range(bw.size):
+        bi = bw[i]
+        K = KX[i]
+        for n in range(N):
+            for c in range(dim):
+                for b in range(nb):
+                    SX[n, c, b] = SX[n, c, b] + bi * K[n, c, b]
+    for n in range(N):
+        for c in range(dim):
+            for b in range(nb):
+                X[n, c, b] = X[n, c, b] + h * SX[n, c, b]
 
 
 @njit(cache=True)
@@ -253,13 +279,8 @@ def _block(
                 KV[i] += U
             else:
                 couple_block(Xs, Vs, KV[i], tails, heads, w, al, be, de, qcode)
-        SX[:] = 0.0
-        SV[:] = 0.0
-        for i in range(s_count):
-            SX += bw[i] * KX[i]
-            SV += bw[i] * KV[i]
-        X += dt * SX
-        V += dt * SV
+        _advance(X, KX, bw, dt, SX)
+        _advance(V, KV, bw, dt, SV)
         n_alive -= _check(X, V, thr, alive, stop_step, stop_agent, status, b0, step + 1)
         if (step + 1) % save_every == 0 or step + 1 == n_steps:
             _save(X, V, alive, out_x, out_v, s_idx, b0)

@@ -271,8 +271,9 @@ def _make_chua(params: Mapping[str, float], dim: int) -> AgentModel:
 
 
 def _make_linear(params: Mapping[str, float], dim: int) -> AgentModel:
-    names = [f"{m}_{i}_{j}" for m in ("Ax", "Av") for i in range(1, dim + 1)
-             for j in range(1, dim + 1)]  # fmt: skip
+    names = [
+        f"{m}_{i}_{j}" for m in ("Ax", "Av") for i in range(1, dim + 1) for j in range(1, dim + 1)
+    ]
     p = _params("linear", params, dict.fromkeys(names, 0.0))
     vec = np.array([p[k] for k in names], dtype=np.float64)
     return AgentModel("linear", dim, p, 2, _ro(vec))

@@ -1,0 +1,256 @@
+"""Speed of the simulation kernels, as ratios against baselines timed in the same process.
+
+Run ``python benchmarks/bench_simulate.py [--quick]``. Prints a table; writes nothing unless
+``--save`` is given (then ``benchmarks/results/bench_simulate.json``, git-ignored).
+
+Baselines (all in this file):
+
+* ``numpy_loop`` - a straightforward numpy RK4 loop for one run (fancy-indexed edge gather,
+  ``np.add.at`` scatter), timed on fewer steps and scaled per step;
+* ``numpy_batch`` - the same vectorised over a leading batch axis;
+* ``solve_ivp`` - ``scipy.integrate.solve_ivp`` (RK45) with default tolerances and with
+  ``rtol=1e-6``, over the same horizon.
+
+Compile time is measured separately (first call in a fresh cache is reported as such).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+import edgeagree.simulate as S
+from edgeagree import kernel
+from edgeagree.graph import Digraph
+from edgeagree.integrators import METHODS
+from edgeagree.models import resolve_model
+from edgeagree.quantizers import make_quantizer
+from edgeagree.scenario import load_scenario
+
+SIGMA = 1.64
+AL, BE = SIGMA**2, SIGMA**3
+
+
+# ----------------------------------------------------------------------------- baselines
+def _numpy_rhs(g, model, q, x, v):
+    """Batched or single: x, v of shape (..., N, dim)."""
+    dx = x[..., g.tails, :] - x[..., g.heads, :]
+    dv = v[..., g.tails, :] - v[..., g.heads, :]
+    contrib = g.weights[:, None] * (AL * q(dx) + BE * q(dv))
+    u = np.zeros_like(v)
+    np.add.at(u, (..., g.heads, slice(None)), contrib)
+    return v, model.f(x, v, 0.0) + u
+
+
+def numpy_rk4(g, model, q, x, v, dt, n):
+    for _ in range(n):
+        k1 = _numpy_rhs(g, model, q, x, v)
+        k2 = _numpy_rhs(g, model, q, x + dt / 2 * k1[0], v + dt / 2 * k1[1])
+        k3 = _numpy_rhs(g, model, q, x + dt / 2 * k2[0], v + dt / 2 * k2[1])
+        k4 = _numpy_rhs(g, model, q, x + dt * k3[0], v + dt * k3[1])
+        x = x + dt / 6 * (k1[0] + 2 * k2[0] + 2 * k3[0] + k4[0])
+        v = v + dt / 6 * (k1[1] + 2 * k2[1] + 2 * k3[1] + k4[1])
+    return x, v
+
+
+def _timeit(fn, repeat=3):
+    best = np.inf
+    for _ in range(repeat):
+        t = time.perf_counter()
+        fn()
+        best = min(best, time.perf_counter() - t)
+    return best
+
+
+# ----------------------------------------------------------------------------- cases
+def paper_parts(kind):
+    sc = load_scenario("paper-uniform" if kind == "uniform" else "paper-logarithmic")
+    return sc.digraph(), sc.model(), sc.make_quantizer(), *sc.initial_state()
+
+
+def compile_time():
+    t = time.perf_counter()
+    g, m, q, x0, v0 = paper_parts("uniform")
+    S.simulate_system(g, m, q, x0, v0, t_end=0.02, dt=0.01, sigma=SIGMA)
+    return time.perf_counter() - t
+
+
+def bench_single(steps, base_steps):
+    g, m, q, x0, v0 = paper_parts("uniform")
+    dt = 0.01
+    comp = _timeit(
+        lambda: S.simulate_system(
+            g, m, q, x0, v0, t_end=steps * dt, dt=dt, sigma=SIGMA, save_every=steps
+        )
+    )
+    base = _timeit(lambda: numpy_rk4(g, m, q, x0, v0, dt, base_steps), repeat=1)
+    per_c, per_b = comp / steps, base / base_steps
+    return {"compiled_s_per_step": per_c, "numpy_s_per_step": per_b, "ratio": per_b / per_c}
+
+
+def bench_batch(kind, B, steps, base_steps):
+    g, m, q, x0, v0 = paper_parts(kind)
+    rng = np.random.default_rng(0)
+    X = rng.uniform(-3, 3, (B, *x0.shape))
+    V = rng.uniform(-3, 3, (B, *v0.shape))
+    dt = 0.01
+    comp = _timeit(
+        lambda: S.simulate_system(
+            g, m, q, X, V, t_end=steps * dt, dt=dt, sigma=SIGMA, save_every=steps
+        ),
+        repeat=2,
+    )
+    base = _timeit(lambda: numpy_rk4(g, m, q, X, V, dt, base_steps), repeat=1)
+    per_c, per_b = comp / (steps * B), base / (base_steps * B)
+    ns_edge_rhs = per_c / (g.num_edges * 4) * 1e9
+    return {
+        "compiled_s_per_run_step": per_c,
+        "numpy_batch_s_per_run_step": per_b,
+        "ratio": per_b / per_c,
+        "ns_per_run_edge_rhs": ns_edge_rhs,
+    }
+
+
+def bench_solve_ivp(t_end):
+    g, m, q, x0, v0 = paper_parts("uniform")
+    N, d = x0.shape
+
+    def F(t, y):
+        x, v = y[: N * d].reshape(N, d), y[N * d :].reshape(N, d)
+        a, b = _numpy_rhs(g, m, q, x, v)
+        return np.concatenate([a.ravel(), b.ravel()])
+
+    y0 = np.concatenate([x0.ravel(), v0.ravel()])
+    n = round(t_end / 0.01)
+    comp = _timeit(
+        lambda: S.simulate_system(g, m, q, x0, v0, t_end=t_end, dt=0.01, sigma=SIGMA, save_every=n)
+    )
+    out = {"t_end": t_end, "compiled_s": comp}
+    for label, kw in (("default", {}), ("rtol=1e-6", {"rtol": 1e-6})):
+        t = time.perf_counter()
+        sol = solve_ivp(F, (0, t_end), y0, method="RK45", **kw)
+        el = time.perf_counter() - t
+        out[label] = {"s": el, "nfev": int(sol.nfev), "ratio": el / comp}
+    return out
+
+
+def _big_graph(N, L, seed=0):
+    rng = np.random.default_rng(seed)
+    ring_t = np.arange(N)
+    ring_h = (ring_t + 1) % N  # a directed cycle: quasi-strongly connected
+    t = rng.integers(0, N, L - N)
+    h = rng.integers(0, N, L - N)
+    keep = t != h
+    tails, heads = np.concatenate([ring_t, t[keep]]), np.concatenate([ring_h, h[keep]])
+    key = np.unique(tails * N + heads)
+    tails, heads = key // N, key % N
+    w = rng.uniform(0.1, 1.0, tails.size)
+    return Digraph(tuple(range(N)), tails, heads, w)
+
+
+def bench_large(N, L, steps):
+    g = _big_graph(N, L)
+    m, q = resolve_model("chua", {}, 3), make_quantizer("uniform", 0.1)
+    d = 3
+    rng = np.random.default_rng(1)
+    X, V = rng.uniform(-3, 3, (N, d)), rng.uniform(-3, 3, (N, d))
+    order = np.argsort(g.heads, kind="stable")
+    indptr = np.zeros(N + 1, dtype=np.int64)
+    np.cumsum(np.bincount(g.heads, minlength=N), out=indptr[1:])
+    tails, w = np.ascontiguousarray(g.tails[order]), np.ascontiguousarray(g.weights[order])
+    tab = METHODS["rk4"]
+    ox, oy = np.empty((2, N, d)), np.empty((2, N, d))
+
+    def step():
+        kernel.integrate_csr(X, V, indptr, tails, w, AL, BE, q.delta, q.code, m.code,
+                             m.param_vector, tab.a, tab.b, 0.01, 1, 1, 1e12, ox, oy)  # fmt: skip
+
+    step()  # warm-up (compiles if needed)
+    t_step = _timeit(step, repeat=steps)
+    big = np.empty(64 * 2**20)  # 512 MB
+    dst = np.empty_like(big)
+    big[:] = 1.0
+    t_copy = _timeit(lambda: np.copyto(dst, big), repeat=3)
+    bandwidth = 2 * big.nbytes / t_copy  # read + write
+    Sz = 8 * d * N
+    Lr = tails.size
+    # Compulsory streaming traffic of the fused RK4 step (see kernel.integrate_csr): stage 1
+    # 6 Sz, stages 2-3 10 Sz each, stage 4 8 Sz, divergence check 2 Sz; graph per stage
+    # tails + weights (16 B per edge) + indptr (8 B per node). Saving the state (2 Sz read +
+    # 2 Sz write for out_x/out_v) is excluded: it is done only every save_every steps.
+    traffic = 36 * Sz + 4 * (16 * Lr + 8 * N)
+    floor = traffic / bandwidth
+    return {
+        "N": N,
+        "L": int(Lr),
+        "s_per_step": t_step,
+        "copy_bandwidth_GBps": bandwidth / 1e9,
+        "traffic_GB": traffic / 1e9,
+        "floor_s": floor,
+        "ratio_to_floor": t_step / floor,
+    }
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="fewer steps and runs (about 1 min)")
+    ap.add_argument("--save", action="store_true", help="write benchmarks/results/*.json")
+    args = ap.parse_args()
+    q = args.quick
+    res = {"compile_s (first call, may be from cache)": compile_time()}
+    res["single_paper_30000_steps"] = bench_single(30_000, 300 if q else 2000)
+    for kind, target in (("uniform", 15), ("logarithmic", 5)):
+        r = bench_batch(kind, 1000, 300 if q else 3000, 5 if q else 30)
+        r["target"] = target
+        res[f"batch1000_{kind}"] = r
+    res["solve_ivp"] = bench_solve_ivp(10.0)
+    res["large_1e6"] = bench_large(10**6, 2 * 10**6, 2 if q else 5)
+    _print(res)
+    if args.save:
+        out = Path(__file__).parent / "results"
+        out.mkdir(exist_ok=True)
+        (out / "bench_simulate.json").write_text(json.dumps(res, indent=2))
+
+
+def _print(res: dict) -> None:
+    s = res["single_paper_30000_steps"]
+    rows = [("compile (first call)", f"{res['compile_s (first call, may be from cache)']:.2f} s")]
+    rows.append((
+        "paper, 1 run, RK4 (target 200x)",
+        f"{s['compiled_s_per_step'] * 1e6:.3f} us/step vs numpy loop "
+        f"{s['numpy_s_per_step'] * 1e6:.1f} us/step: {s['ratio']:.1f}x",
+    ))  # fmt: skip
+    for kind in ("uniform", "logarithmic"):
+        b = res[f"batch1000_{kind}"]
+        rows.append((
+            f"batch 1000, {kind} (target {b['target']}x)",
+            f"{b['compiled_s_per_run_step'] * 1e9:.1f} ns/run-step vs numpy batch "
+            f"{b['numpy_batch_s_per_run_step'] * 1e9:.1f}: {b['ratio']:.1f}x; "
+            f"{b['ns_per_run_edge_rhs']:.2f} ns per run, edge, rhs",
+        ))  # fmt: skip
+    sv = res["solve_ivp"]
+    for label in ("default", "rtol=1e-6"):
+        rows.append((
+            f"solve_ivp RK45 {label}",
+            f"{sv[label]['s']:.2f} s ({sv[label]['nfev']} evals) vs compiled RK4 dt=0.01 "
+            f"{sv['compiled_s'] * 1e3:.2f} ms: {sv[label]['ratio']:.0f}x (t_end {sv['t_end']:g})",
+        ))  # fmt: skip
+    lg = res["large_1e6"]
+    rows.append((
+        f"N={lg['N']:,} L={lg['L']:,} RK4 step (target <= 2)",
+        f"{lg['s_per_step'] * 1e3:.1f} ms vs floor {lg['floor_s'] * 1e3:.1f} ms "
+        f"({lg['traffic_GB']:.2f} GB at {lg['copy_bandwidth_GBps']:.1f} GB/s): "
+        f"{lg['ratio_to_floor']:.2f}",
+    ))  # fmt: skip
+    width = max(len(k) for k, _ in rows)
+    for k, v in rows:
+        print(f"{k:<{width}} : {v}")
+
+
+if __name__ == "__main__":
+    main()
