@@ -871,6 +871,11 @@ def default_workers() -> int:
         return max(1, os.cpu_count() or 1)
 
 
+def numba_threads(workers: int) -> int:
+    """Threads of the numba kernel in each of ``workers`` local workers: the cores shared."""
+    return max(1, default_workers() // max(1, int(workers)))
+
+
 @contextlib.contextmanager
 def open_executor(
     scheduler: str | None = None,
@@ -948,10 +953,13 @@ def _local_client(workers: int, processes: bool) -> Iterator[tuple[Any, int]]:
 
     from distributed import Client, LocalCluster
 
-    dashboard = ":0" if _has_bokeh() else None
+    dashboard = ":0"  # a free port: never the 'port 8787 in use' warning of a second cluster
+    # the kernel is parallel over runs (numba prange): share the cores between the workers
+    # instead of running workers x cores threads
+    extra = {"env": {"NUMBA_NUM_THREADS": str(numba_threads(workers))}} if processes else {}
     cluster = LocalCluster(
         n_workers=int(workers), threads_per_worker=1, processes=processes,
-        dashboard_address=dashboard, silence_logs=logging.ERROR,
+        dashboard_address=dashboard, silence_logs=logging.ERROR, **extra,
     )  # fmt: skip
     client = Client(cluster, set_as_default=False)
     try:
