@@ -61,15 +61,18 @@ def main() -> None:
     args = ap.parse_args()
     t0 = time.perf_counter()
     g = random_digraph(args.nodes)
-    print(f"digraph: N = {g.num_nodes}, L = {g.num_edges}  (built in "
-          f"{time.perf_counter() - t0:.2f} s)")
+    print(
+        f"digraph: N = {g.num_nodes}, L = {g.num_edges}  (built in "
+        f"{time.perf_counter() - t0:.2f} s)"
+    )
     base = measure("baseline: argsort of heads", lambda: np.argsort(g.heads, kind="stable"))
     measure("quasi-strong connectivity check", lambda: is_quasi_strongly_connected(g), base)
     measure("E (sparse)", lambda: incidence(g, sparse=True), base)
     measure("E_odot^w (sparse)", lambda: weighted_in_incidence(g, sparse=True), base)
     measure("L_G (sparse)", lambda: laplacian(g, sparse=True), base)
     measure("L_e (sparse)", lambda: edge_laplacian(g, sparse=True), base)
-    print(f"edge arrays themselves: {(g.tails.nbytes + g.heads.nbytes + g.weights.nbytes) / 2**20:.1f} MiB")
+    edge_bytes = g.tails.nbytes + g.heads.nbytes + g.weights.nbytes
+    print(f"edge arrays themselves: {edge_bytes / 2**20:.1f} MiB")
 
 
 if __name__ == "__main__":

@@ -9,7 +9,7 @@ import pytest
 
 from edgeagree.cli import main
 from edgeagree.errors import ConfigError
-from edgeagree.reproduce import ReproduceConfig, build_report, compute_summary, reproduce
+from edgeagree.reproduce import ReproduceConfig, build_report, reproduce
 
 TINY = ReproduceConfig.quick(
     runs=3, t_end=40.0, rate_runs=2, delta_l_sweep=(0.01, 0.3), deltas=(0.1, 1.0, 3.0)
@@ -90,15 +90,31 @@ def test_existing_folder_not_overwritten(quick_out: Path, capsys) -> None:
     assert (quick_out / "summary.json").read_bytes() == before
 
 
-def test_deterministic_and_force(tmp_path: Path) -> None:
-    a, _ = compute_summary(TINY)
-    b, _ = compute_summary(TINY)
-    assert json.dumps(a) == json.dumps(b)
+def test_deterministic_and_force(tmp_path: Path, monkeypatch) -> None:
+    import edgeagree.reproduce as rp
+
+    # figures are tested above; here only the numbers and the folder swap matter
+    monkeypatch.setattr(rp, "_write_figures", lambda folder, summary, series: None)
+    monkeypatch.setattr(rp, "build_report", lambda s: _NoFigures(s))
     out = tmp_path / "o"
     reproduce(out, TINY)
     first = (out / "summary.json").read_bytes()
+    (out / "stale.txt").write_text("from the old run")
     reproduce(out, TINY, force=True)
-    assert (out / "summary.json").read_bytes() == first
+    assert (out / "summary.json").read_bytes() == first  # bit for bit, same seed
+    assert not (out / "stale.txt").exists()  # replaced whole, not merged
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["o"]
+
+
+class _NoFigures:
+    def __init__(self, summary: dict) -> None:
+        self.summary = summary
+
+    def to_markdown(self) -> str:
+        return json.dumps(self.summary)
+
+    def to_html(self, folder: Path) -> str:
+        return "<html></html>"
 
 
 def test_failure_leaves_nothing(tmp_path: Path, monkeypatch) -> None:
