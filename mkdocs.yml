@@ -72,11 +72,23 @@ nav:
   - Getting started: getting-started.md
   - Tutorials:
       - tutorials/index.md
+      - Your own graph: tutorials/own-graph.md
+      - Your own agent model: tutorials/own-model.md
+      - Choosing sigma: tutorials/choose-sigma.md
+      - Quantization-step sweep: tutorials/sweep.md
+      - Reading results with xarray: tutorials/xarray.md
   - Theory:
       - The edge-space view: edge-space.md
       - Conventions: conventions.md
       - Theorem 1, computed: theory.md
       - Errata: errata.md
+      - Simulation engine: simulation.md
+  - How-to:
+      - howto/index.md
+      - Incidence sign vs networkx and MATLAB: howto/incidence-sign.md
+      - Fixed steps on a discontinuous field: howto/fixed-step.md
+      - Reproducible runs: howto/reproducible.md
+      - Resume a killed sweep: howto/resume-sweep.md
   - API reference:
       - api/index.md
       - errors: api/errors.md
@@ -96,6 +108,4 @@ nav:
       - reproduce: api/reproduce.md
       - report: api/report.md
       - plots: api/plots.md
-  - How-to:
-      - howto/index.md
   - Benchmarks: benchmarks.md
