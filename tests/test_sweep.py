@@ -360,3 +360,18 @@ def test_real_kernel_batched_equals_one_by_one(tmp_path: Path) -> None:
     # the bound of Theorem 1 (1) grows linearly with delta_u (Eq. (uccond))
     s = a.summary.set_index("quantizer_delta")
     assert s.loc[2.0, "bound_zT"] == pytest.approx(4 * s.loc[0.5, "bound_zT"], rel=1e-12)
+
+
+def test_edge_list_scenarios_travel_as_data(tmp_path: Path) -> None:
+    csv = tmp_path / "edges.csv"
+    csv.write_text("tail,head,weight\n1,2,0.12\n2,3,0.24\n3,4,0.44\n3,5,0.43\n5,1,0.09\n")
+    data = load_scenario("paper-uniform").to_dict()
+    data["graph"] = {"edge_list": str(csv), "spanning_tree": [1, 2, 3, 4]}
+    data["simulation"]["t_end"] = 1.0
+    from edgeagree.scenario import scenario_from_dict
+
+    plan = plan_sweep(scenario_from_dict(data), ["quantizer.delta=1"], 2)
+    csv.unlink()  # a remote worker has no such file: the task carries the edges inline
+    out = compute_chunk(plan.chunks[0], fake_runner)
+    assert plan.chunks[0].scenario["graph"]["edges"][4] == [5, 1]
+    assert out.table["run_id"].tolist() == plan.runs["run_id"].tolist()

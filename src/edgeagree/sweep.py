@@ -546,7 +546,7 @@ def _chunk(
     )
     return ChunkTask(
         key=_sha("\n".join(ids))[:_ID_LEN],
-        scenario=pscs[0].to_dict(),
+        scenario=_portable(pscs[0]),
         run_ids=ids,
         delta=tuple(float(p.quantizer.delta) for p in pscs),
         sigma=tuple(float(p.protocol.sigma) for p in pscs),
@@ -556,6 +556,18 @@ def _chunk(
         tail=float(settings["tail"]),
         window=(float(window[0]), float(window[1])),
     )
+
+
+def _portable(sc: Scenario) -> dict[str, Any]:
+    """The scenario as data a remote worker can rebuild: an edge-list file is inlined."""
+    data = sc.to_dict()
+    if data["graph"].get("edge_list") is not None:
+        g = sc.digraph()
+        inline = {"edges": [list(e) for e in g.edges], "weights": g.weights.tolist(),
+                  "nodes": list(g.nodes)}  # fmt: skip
+        keep = {k: v for k, v in data["graph"].items() if k in ("spanning_tree", "root")}
+        data["graph"] = {**inline, **keep}
+    return data
 
 
 def _chunk_column(runs: pd.DataFrame, chunks: Sequence[ChunkTask]) -> list[str]:
