@@ -82,7 +82,9 @@ nav:
       - Conventions: conventions.md
       - Theorem 1, computed: theory.md
       - Errata: errata.md
+  - Engine guides:
       - Simulation engine: simulation.md
+      - Sweeps: sweeps.md
   - How-to:
       - howto/index.md
       - Incidence sign vs networkx and MATLAB: howto/incidence-sign.md

@@ -114,6 +114,55 @@ def test_03_choose_sigma(tmp_path: Path) -> None:
     assert r["cli_status"] == 0
 
 
+@pytest.mark.slow  # about 20 s: a local Dask cluster is started and stopped
+def test_04_sweep(tmp_path: Path) -> None:
+    r = run_example("04_sweep.py", tmp_path)
+    # Table 1 of the paper: the error grows with delta_u and tends to zero with it (Theorem 1
+    # (1)); with 4 runs of 40 s the means are not the paper's digits, but the smallest step
+    # gives an error over a hundred times smaller than the largest, and all stay below the
+    # corrected bound.
+    means = r["means"]
+    assert isinstance(means, list) and len(means) == 5
+    assert r["increasing"] is True and means[0] < 0.05 and means[-1] / means[0] > 100
+    assert r["diverged"] == 0 and r["below_bound"] is True
+    # The runs do not depend on the executor: in-process and Dask give the same numbers.
+    assert r["dask_equals_laptop"] is True
+    for folder in ("laptop", "dask"):
+        for name in ("runs.parquet", "summary.csv", "results.nc", "sweep.json"):
+            assert (tmp_path / folder / name).is_file()
+
+
+def test_05_xarray(tmp_path: Path) -> None:
+    r = run_example("05_xarray.py", tmp_path)
+    # Logarithmic quantizer, sigma = 1.64: exponential agreement; the measured rate of |z_T|
+    # (about 0.39 per second) is above the corrected certified rate and below 1.
+    assert r["status"] == "ok" and r["final_z"] < 1e-6
+    assert 0.2 < r["fitted_rate"] < 1.0
+    # Uniform quantizer: the mean error grows with the step (Table 1 of the paper).
+    tail = r["tail_by_delta"]
+    assert isinstance(tail, list) and tail == sorted(tail) and tail[0] < 0.3
+    assert r["figures"] == ["x_e.png", "z_norm.png"]
+    assert (tmp_path / "run.nc").stat().st_size > 0 and (tmp_path / "batch.nc").is_file()
+
+
+@pytest.mark.slow  # about 20 s: a sweep, a thread cluster and example 5
+def test_sweep_and_xarray_pages_run_in_sequence(tmp_path: Path) -> None:
+    """The sweep page writes ``table1/``; the xarray page reads it and the files of example 5."""
+    run_example("05_xarray.py", tmp_path)  # run.nc and batch.nc, as the page's commands do
+    blocks = []
+    for page in ("tutorials/sweep.md", "tutorials/xarray.md"):
+        text = (ROOT / "docs" / page).read_text()
+        found = re.findall(r"^```python\n(.*?)^```", text, re.S | re.M)
+        blocks += [b for b in found if "--8<--" not in b]
+    blocks.append('print("rate", round(rate, 2), "fig3", Path("fig3.png").is_file())')
+    script = tmp_path / "snippets.py"
+    script.write_text("from pathlib import Path\n" + "\n".join(blocks))
+    stdout = _run([str(script)], cwd=tmp_path)
+    # examples/05: the fitted rate of |z_T| on [0, 30] s is 0.39 per second
+    assert "rate 0.39 fig3 True" in stdout
+    assert (tmp_path / "table1" / "results.nc").is_file()
+
+
 @pytest.mark.parametrize("page", DOC_PAGES)
 def test_doc_snippets_run(page: str, tmp_path: Path) -> None:
     text = (ROOT / "docs" / page).read_text()
