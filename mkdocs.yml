@@ -70,6 +70,7 @@ plugins:
 nav:
   - Home: index.md
   - Getting started: getting-started.md
+  - Reproducing the paper: reproduction.md
   - Tutorials:
       - tutorials/index.md
       - Your own graph: tutorials/own-graph.md

@@ -103,7 +103,14 @@ class ReproduceConfig:
     seed : int
         Base seed; run ``r`` draws its initial state from ``SeedSequence(seed).spawn``.
     t_end : float
-        Horizon of every simulation [s].
+        Horizon of the figures' runs and of the rate sweep [s].
+    table1_t_end : float
+        Horizon of the Table 1 Monte-Carlo [s]. Under the mid-rise quantizer the error keeps
+        falling for several hundred seconds on the paper's example, so the steady state needs
+        a longer horizon than the figures.
+    checkpoints : tuple of float
+        Times at which the mean ``|z|`` of the Table 1 runs is also reported, to show how far
+        the error is from its steady state at shorter horizons.
     dt : float
         Fixed RK4 step [s].
     deltas : tuple of float
@@ -117,6 +124,11 @@ class ReproduceConfig:
         ``delta_u = -ln(1 - delta_l)``, the relation of Sec. 4.2).
     rate_runs : int
         Runs per ``delta_l`` for the measured rate.
+    refinement_runs, refinement_factors : int, tuple of int
+        Step-refinement check of Table 1: the first ``refinement_runs`` runs are repeated with
+        ``dt / f`` for each ``f`` (same sampling times), and the error reported again. The
+        mid-rise quantizer makes the right-hand side discontinuous; this shows how much of the
+        error is set by the step.
     low, high : float
         Initial states uniform in ``[low, high)`` for every component.
     """
@@ -124,12 +136,16 @@ class ReproduceConfig:
     runs: int = 100
     seed: int = 0
     t_end: float = 300.0
+    table1_t_end: float = 1000.0
+    checkpoints: tuple[float, ...] = (100.0, 300.0, 600.0, 1000.0)
     dt: float = 0.01
     deltas: tuple[float, ...] = (0.01, 0.1, 1.0, 2.0, 3.0)
     error_quantity: str = "z"
     error_definition: str = "tail_mean"
     delta_l_sweep: tuple[float, ...] = (0.005, 0.01, 0.02, 0.03, 0.1, 0.3)
     rate_runs: int = 20
+    refinement_runs: int = 8
+    refinement_factors: tuple[int, ...] = (2, 4)
     low: float = -3.0
     high: float = 3.0
     save_every: int = 50
@@ -138,11 +154,16 @@ class ReproduceConfig:
     def __post_init__(self) -> None:
         _positive_int("runs", self.runs)
         _positive_int("rate_runs", self.rate_runs)
+        _positive_int("refinement_runs", self.refinement_runs)
+        if any(not (isinstance(f, int) and f >= 2) for f in self.refinement_factors):
+            raise ConfigError(
+                f"expected integers >= 2, got {self.refinement_factors}", field="refinement_factors"
+            )
         _positive_int("save_every", self.save_every)
         _positive_int("figure_save_every", self.figure_save_every)
         if not (isinstance(self.seed, int) and self.seed >= 0):
             raise ConfigError(f"expected an integer >= 0, got {self.seed!r}", field="seed")
-        for name in ("t_end", "dt"):
+        for name in ("t_end", "table1_t_end", "dt"):
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
                 raise ConfigError(f"expected a positive number, got {value!r}", field=name)
@@ -174,7 +195,11 @@ class ReproduceConfig:
         base: dict[str, Any] = {
             "runs": 8,
             "t_end": 120.0,
+            "table1_t_end": 200.0,
+            "checkpoints": (50.0, 100.0, 200.0),
             "rate_runs": 4,
+            "refinement_runs": 2,
+            "refinement_factors": (2,),
             "delta_l_sweep": (0.005, 0.01, 0.03, 0.3),
         }
         base.update(overrides)
@@ -199,9 +224,11 @@ def _initial_states(
     return np.stack(xs), np.stack(vs)
 
 
-def _scenario(name: str, cfg: ReproduceConfig, save_every: int, **extra: Any) -> Scenario:
+def _scenario(
+    name: str, cfg: ReproduceConfig, save_every: int, t_end: float | None = None, **extra: Any
+) -> Scenario:
     overrides = {
-        "simulation.t_end": cfg.t_end,
+        "simulation.t_end": cfg.t_end if t_end is None else t_end,
         "simulation.dt": cfg.dt,
         "simulation.save_every": save_every,
         "initial.low": cfg.low,
@@ -355,9 +382,21 @@ def _table1(
     N = len(load_scenario("paper-uniform").digraph().nodes)
     x0, v0 = _initial_states(cfg, cfg.runs, (N, 3), stream=1)
     for k, delta in enumerate(cfg.deltas):
-        sc = _scenario("paper-uniform", cfg, cfg.save_every, **{"quantizer.delta": delta})
+        sc = _scenario(
+            "paper-uniform",
+            cfg,
+            cfg.save_every,
+            t_end=cfg.table1_t_end,
+            **{"quantizer.delta": delta},
+        )
         ds = _simulate_batch(sc, x0, v0).ds
         t = np.asarray(ds["time"])
+        z = np.asarray(ds["z_norm"])
+        at = {
+            f"{c:g}": float(np.nanmean(z[:, int(np.searchsorted(t, c - 1e-9))]))
+            for c in cfg.checkpoints
+            if c <= t[-1] + 1e-9
+        }
         errors: dict[str, dict[str, Any]] = {}
         for q, (var, _) in QUANTITIES.items():
             norm = np.asarray(ds[var])
@@ -373,10 +412,11 @@ def _table1(
                 "all_definitions": errors,
                 "radius_printed": _radius(theory, "printed", delta),
                 "radius_corrected": _radius(theory, "corrected", delta),
-                "z_T_tail_max_max": errors["z_T:tail_max"]["q95"],
+                "z_mean_at": at,
                 "diverged": diverged,
             }
         )
+        rows[-1]["refinement"] = _refine(cfg, delta, x0, v0, key)
         tick((k + 1) / len(cfg.deltas))
     return {
         "definition": {
@@ -385,8 +425,38 @@ def _table1(
             "label": f"{QUANTITIES[cfg.error_quantity][1]}, {cfg.error_definition}",
         },
         "runs": cfg.runs,
+        "t_end": cfg.table1_t_end,
         "rows": rows,
     }
+
+
+def _refine(
+    cfg: ReproduceConfig, delta: float, x0: np.ndarray, v0: np.ndarray, key: str
+) -> dict[str, Any]:
+    """Table 1's error on the first runs at ``dt`` and at each ``dt / f``."""
+    n = min(cfg.refinement_runs, x0.shape[0])
+    quantity, definition = key.split(":")
+    var = QUANTITIES[quantity][0]
+    out: dict[str, Any] = {"runs": n}
+    for f in (1, *cfg.refinement_factors):
+        sc = _scenario(
+            "paper-uniform",
+            cfg,
+            cfg.save_every * f,
+            t_end=cfg.table1_t_end,
+            **{"quantizer.delta": delta, "simulation.dt": cfg.dt / f},
+        )
+        ds = _simulate_batch(sc, x0[:n], v0[:n]).ds
+        t = np.asarray(ds["time"])
+        out[f"dt/{f}" if f > 1 else "dt"] = {
+            "dt": cfg.dt / f,
+            "error_mean": float(
+                np.nanmean(steady_state_error(t, np.asarray(ds[var]), definition=definition))
+            ),
+            "x_e_tail_mean": float(np.nanmean(steady_state_error(t, np.asarray(ds["x_e_norm"])))),
+            "v_e_tail_mean": float(np.nanmean(steady_state_error(t, np.asarray(ds["v_e_norm"])))),
+        }
+    return out
 
 
 # ============================================================================ steps 4-5: figures

@@ -194,7 +194,7 @@ def _table1(doc: Document, t1: dict[str, Any], cfg: dict[str, Any]) -> None:
             f"here: {t1['definition']['label']} (see `edgeagree.metrics`), over {t1['runs']} "
             "random "
             f"initial states uniform in [{fmt(cfg['low'])}, {fmt(cfg['high'])}) per component, "
-            f"horizon {fmt(cfg['t_end'])} s; the other definitions are in the second table."
+            f"horizon {fmt(t1['t_end'])} s; the other definitions are in the second table."
         ),
         Table(
             [
@@ -216,6 +216,15 @@ def _table1(doc: Document, t1: dict[str, Any], cfg: dict[str, Any]) -> None:
             caption="Mean error under every definition (quantity:reduction)",
         ),
     )
+    marks = list(t1["rows"][0]["z_mean_at"])
+    doc.add(
+        Table(
+            ["delta_u", *(f"t = {m} s" for m in marks)],
+            [[fmt(r["delta_u"]), *(fmt(r["z_mean_at"].get(m)) for m in marks)] for r in t1["rows"]],
+            caption="Mean |z(t)| of the same runs at earlier times: how long the transient lasts",
+        )
+    )
+    _refinement(doc, t1)
     ratios = [
         r["error"]["mean"] / r["paper_error"]
         for r in t1["rows"]
@@ -224,13 +233,54 @@ def _table1(doc: Document, t1: dict[str, Any], cfg: dict[str, Any]) -> None:
     if ratios:
         doc.add(
             Paragraph(
-                f"The computed errors are {fmt(min(ratios), 3)} to {fmt(max(ratios), 3)} times "
-                "the printed ones. The printed row grows like delta_u/2 for small steps (the "
-                "mid-rise quantizer's error bound) and faster for large ones; without the paper's "
-                "initial states, horizon and error definition the magnitudes cannot be matched, "
-                "only the trend. The radius bounds hold with a wide margin at every step."
+                f"At dt = {fmt(cfg['dt'])} s the computed errors are {fmt(min(ratios), 3)} to "
+                f"{fmt(max(ratios), 3)} times the printed ones. The error keeps falling for "
+                "hundreds of seconds before it settles (the table of earlier times), and what "
+                "it settles to is set by the integration step (the step-refinement table): with "
+                "a smaller step the positions stop agreeing earlier and the error comes closer "
+                "to the printed row. Without the paper's initial states, horizon, step and "
+                "error definition the magnitudes cannot be matched; the trend (error growing "
+                "with delta_u, tending to zero with it) holds at every step. The radius bounds "
+                "hold with a wide margin."
             )
         )
+
+
+def _refinement(doc: Document, t1: dict[str, Any]) -> None:
+    steps = [k for k in t1["rows"][0]["refinement"] if k != "runs"]
+    rows = []
+    for r in t1["rows"]:
+        ref = r["refinement"]
+        rows.append(
+            [
+                fmt(r["delta_u"]),
+                *(
+                    f"{fmt(ref[k]['error_mean'])} (x_e {fmt(ref[k]['x_e_tail_mean'])}, "
+                    f"v_e {fmt(ref[k]['v_e_tail_mean'])})"
+                    for k in steps
+                ),
+            ]
+        )
+    n = t1["rows"][0]["refinement"]["runs"]
+    doc.add(
+        Table(
+            ["delta_u", *(f"{k} = {fmt(t1['rows'][0]['refinement'][k]['dt'])} s" for k in steps)],
+            rows,
+            caption=f"Step refinement of Table 1 ({n} runs): error at dt and at smaller "
+            "steps, with its position and velocity parts (tail means)",
+        ),
+        Note(
+            "Under the mid-rise quantizer Q is never zero and switches sign at v_e = 0: "
+            "after the transient the velocities slide along that surface, Q switching "
+            "at every step. The residual velocity error shrinks in proportion to the step "
+            "and the position error keeps shrinking at a rate that also scales with it, so "
+            "the steady-state error of Table 1 is set by the integration step, not by the "
+            "continuous-time system alone: as dt goes to zero the positions stop agreeing "
+            "further and freeze at a disagreement set by the transient (see "
+            "`docs/reproduction.md`). The theorem's ball contains every one of these "
+            "states."
+        ),
+    )
 
 
 # ------------------------------------------------------------------------------ 4-5. figures
