@@ -96,3 +96,19 @@ def test_large_graph_report_is_brief(capsys, tmp_path: Path) -> None:
     assert "(5983 more)" in out.replace("\n", "")
     assert "omitted above 4000 nodes" in out.replace("\n", " ")
     assert len(out) < 2000
+
+
+@pytest.mark.parametrize(
+    ("out", "match"),
+    [
+        ("/nonexistent-dir/x.nc", "--out: folder '/nonexistent-dir' does not exist"),
+        ("x.txt", r"--out: expected a file name ending in \.nc"),
+    ],
+)
+def test_simulate_refuses_bad_output_before_running(capsys, out: str, match: str) -> None:
+    import re
+
+    code, _, err = run(capsys, "simulate", "paper-uniform", "--out", out, "--no-progress")
+    assert code == 2
+    assert re.search(match, err)
+    assert err.count("\n") == 1

@@ -8,6 +8,7 @@ unreadable or unwritable file) is printed as one line on stderr and the exit sta
 from __future__ import annotations
 
 import json
+import os
 import sys
 from collections.abc import Sequence
 from typing import Any
@@ -167,7 +168,7 @@ def _print_graph_report(report: dict[str, Any], es: EdgeSpace) -> None:
     con.print(lem)
 
 
-@cli.command("graph")
+@cli.command("graph", short_help="The edge-space report of the graph: tree, T, L_hat_e, lemmas.")
 @click.argument("scenario", metavar="SCENARIO")
 @click.option("--json", "as_json", is_flag=True, help="Print the report as JSON.")
 def graph_cmd(scenario: str, as_json: bool) -> None:
@@ -186,7 +187,7 @@ def graph_cmd(scenario: str, as_json: bool) -> None:
 
 
 # ============================================================================ reproduce
-@cli.command("reproduce")
+@cli.command("reproduce", short_help="Reproduce the paper's simulation section into a report.")
 @click.option("--out", "out", default="reproduce-out", show_default=True,
               type=click.Path(file_okay=False), help="Output folder (must not exist).")
 @click.option("--quick", is_flag=True,
@@ -340,7 +341,7 @@ def _print_analysis(d: dict[str, Any]) -> None:
             )
 
 
-@cli.command("analyze")
+@cli.command("analyze", short_help="Theorem 1 on the scenario: printed and corrected figures.")
 @click.argument("scenario", metavar="SCENARIO")
 @click.option("--json", "as_json", is_flag=True, help="Print the analysis as JSON.")
 @click.option("--sigma", type=float, default=None, help="Override protocol.sigma.")
@@ -400,7 +401,7 @@ def _print_design(out: dict[str, dict[str, Any]]) -> None:
             con.print(f"{variant} / {obj}: {d['advice']}")
 
 
-@cli.command("design")
+@cli.command("design", short_help="Choose sigma: smallest admissible, fastest, tightest.")
 @click.argument("scenario", metavar="SCENARIO")
 @click.option("--json", "as_json", is_flag=True, help="Print the designs as JSON.")
 @click.option(
@@ -426,7 +427,7 @@ def design_cmd(scenario: str, as_json: bool, delta_l: float | None) -> None:
 
 
 # ============================================================================ simulate
-@cli.command("simulate")
+@cli.command("simulate", short_help="Simulate the quantized closed loop and write netCDF.")
 @click.argument("scenario", metavar="SCENARIO")
 @click.option("--out", "out", required=True, help="Output netCDF file (.nc).")
 @click.option("--delta", type=float, default=None, help="Override quantizer.delta.")
@@ -456,6 +457,7 @@ def simulate_cmd(scenario: str, out: str, delta: float | None, sigma: float | No
         "simulation.save_every": save_every,
     }
     over = {k: v for k, v in over.items() if v is not None}
+    _check_output_file(out, ".nc")  # before any integration: a long run is not lost
     sc = _load(scenario)
     sc = sc.with_overrides(over) if over else sc  # validated before the progress bar opens
     start = time.perf_counter()
@@ -465,6 +467,25 @@ def simulate_cmd(scenario: str, out: str, delta: float | None, sigma: float | No
     wall = time.perf_counter() - start
     res.to_netcdf(out)  # an OSError becomes one line and exit status 2 in main()
     _print_sim_summary(res, out, wall)
+
+
+def _check_output_file(out: str, suffix: str) -> None:
+    """Refuse an output path that cannot be written, naming the option and the fix."""
+    from pathlib import Path
+
+    from .errors import ConfigError
+
+    path = Path(out)
+    if path.suffix != suffix:
+        raise ConfigError(f"expected a file name ending in {suffix}, got {out!r}", field="--out")
+    if path.is_dir():
+        raise ConfigError(f"{out!r} is a folder; give a file name", field="--out")
+    parent = path.parent if str(path.parent) else Path(".")
+    if not parent.is_dir():
+        raise ConfigError(f"folder {str(parent)!r} does not exist; create it first",
+                          field="--out")
+    if not os.access(parent, os.W_OK):
+        raise ConfigError(f"folder {str(parent)!r} is not writable", field="--out")
 
 
 def _print_sim_summary(res: Any, out: str, wall: float) -> None:
