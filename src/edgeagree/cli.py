@@ -125,8 +125,10 @@ def _print_graph_report(report: dict[str, Any], es: EdgeSpace) -> None:
         f"L = {report['num_edges']} edges (edges numbered from 1)"
     )
     con.print(f"root of the spanning tree: {report['root']}")
-    con.print(f"tree edges: {_brief(report['tree_edges'])}   "
-              f"co-tree edges: {_brief(report['cotree_edges'])}")
+    con.print(
+        f"tree edges: {_brief(report['tree_edges'])}   "
+        f"co-tree edges: {_brief(report['cotree_edges'])}"
+    )
     if "note" in report:
         con.print(report["note"])
         return
@@ -188,21 +190,45 @@ def graph_cmd(scenario: str, as_json: bool) -> None:
 
 # ============================================================================ reproduce
 @cli.command("reproduce", short_help="Reproduce the paper's simulation section into a report.")
-@click.option("--out", "out", default="reproduce-out", show_default=True,
-              type=click.Path(file_okay=False), help="Output folder (must not exist).")
-@click.option("--quick", is_flag=True,
-              help="Reduced Monte-Carlo and horizon (for tests and CI); theory values exact.")
+@click.option(
+    "--out",
+    "out",
+    default="reproduce-out",
+    show_default=True,
+    type=click.Path(file_okay=False),
+    help="Output folder (must not exist).",
+)
+@click.option(
+    "--quick",
+    is_flag=True,
+    help="Reduced Monte-Carlo and horizon (for tests and CI); theory values exact.",
+)
 @click.option("--force", is_flag=True, help="Replace an existing output folder.")
-@click.option("--runs", type=int, default=None,
-              help="Monte-Carlo runs per delta_u for Table 1 [default: 100, quick: 8].")
+@click.option(
+    "--runs",
+    type=int,
+    default=None,
+    help="Monte-Carlo runs per delta_u for Table 1 [default: 100, quick: 8].",
+)
 @click.option("--seed", type=int, default=0, show_default=True, help="Base seed.")
-@click.option("--t-end", "t_end", type=float, default=None,
-              help="Horizon of every simulation in s [default: 300, quick: 120].")
-@click.option("--error", "error", default="z:tail_mean", show_default=True,
-              help="Steady-state error of Table 1 as QUANTITY:REDUCTION, QUANTITY in z, x_e, "
-                   "z_T and REDUCTION in tail_mean, tail_max, final (see edgeagree.metrics).")
-def reproduce_cmd(out: str, quick: bool, force: bool, runs: int | None, seed: int,
-                  t_end: float | None, error: str) -> None:
+@click.option(
+    "--t-end",
+    "t_end",
+    type=float,
+    default=None,
+    help="Horizon of every simulation in s [default: 300, quick: 120].",
+)
+@click.option(
+    "--error",
+    "error",
+    default="z:tail_mean",
+    show_default=True,
+    help="Steady-state error of Table 1 as QUANTITY:REDUCTION, QUANTITY in z, x_e, "
+    "z_T and REDUCTION in tail_mean, tail_max, final (see edgeagree.metrics).",
+)
+def reproduce_cmd(
+    out: str, quick: bool, force: bool, runs: int | None, seed: int, t_end: float | None, error: str
+) -> None:
     """Reproduce Sec. 4 of the paper: Table 1, Figs. 1-4, the certificate, the trends.
 
     Writes OUT/report.html (self-contained), OUT/report.md, OUT/summary.json (every number),
@@ -213,8 +239,11 @@ def reproduce_cmd(out: str, quick: bool, force: bool, runs: int | None, seed: in
     from .reproduce import ReproduceConfig, reproduce
 
     quantity, _, reduction = error.partition(":")
-    overrides: dict[str, Any] = {"seed": seed, "error_quantity": quantity,
-                                 "error_definition": reduction or "tail_mean"}
+    overrides: dict[str, Any] = {
+        "seed": seed,
+        "error_quantity": quantity,
+        "error_definition": reduction or "tail_mean",
+    }
     if runs is not None:
         overrides["runs"] = runs
     if t_end is not None:
@@ -232,16 +261,24 @@ def reproduce_cmd(out: str, quick: bool, force: bool, runs: int | None, seed: in
         summary = reproduce(out, cfg, force=force, progress=progress)
     pc = summary["theory"]["paper_checks"]
     con = _console()
-    con.print(f"[bold]reproduced Sec. 4[/bold] into {out}/ (report.html, report.md, "
-              "summary.json, table1.csv, figures)")
-    con.print(f"delta_l bound {pc['delta_l_max_printed_computed']:.4f} (paper < 0.0301), "
-              f"pi {pc['pi_printed_computed']:.4f} (paper 0.5387)")
+    con.print(
+        f"[bold]reproduced Sec. 4[/bold] into {out}/ (report.html, report.md, "
+        "summary.json, table1.csv, figures)"
+    )
+    con.print(
+        f"delta_l bound {pc['delta_l_max_printed_computed']:.4f} (paper < 0.0301), "
+        f"pi {pc['pi_printed_computed']:.4f} (paper 0.5387)"
+    )
     table = Table(title="Table 1", show_edge=False)
     for col in ("delta_u", "paper", "computed mean", "std"):
         table.add_column(col, justify="right")
     for r in summary["table1"]["rows"]:
-        table.add_row(f"{r['delta_u']:g}", f"{r['paper_error']:g}",
-                      f"{r['error']['mean']:.4g}", f"{r['error']['std']:.3g}")
+        table.add_row(
+            f"{r['delta_u']:g}",
+            f"{r['paper_error']:g}",
+            f"{r['error']['mean']:.4g}",
+            f"{r['error']['std']:.3g}",
+        )
     con.print(table)
 
 
@@ -482,8 +519,7 @@ def _check_output_file(out: str, suffix: str) -> None:
         raise ConfigError(f"{out!r} is a folder; give a file name", field="--out")
     parent = path.parent if str(path.parent) else Path(".")
     if not parent.is_dir():
-        raise ConfigError(f"folder {str(parent)!r} does not exist; create it first",
-                          field="--out")
+        raise ConfigError(f"folder {str(parent)!r} does not exist; create it first", field="--out")
     if not os.access(parent, os.W_OK):
         raise ConfigError(f"folder {str(parent)!r} is not writable", field="--out")
 
