@@ -375,3 +375,34 @@ def test_edge_list_scenarios_travel_as_data(tmp_path: Path) -> None:
     out = compute_chunk(plan.chunks[0], fake_runner)
     assert plan.chunks[0].scenario["graph"]["edges"][4] == [5, 1]
     assert out.table["run_id"].tolist() == plan.runs["run_id"].tolist()
+
+
+def test_progress_bar_reports_runs_and_rate(sc: Any, tmp_path: Path, capsys) -> None:
+    sweep(sc, tmp_path / "o", runner=fake_runner, progress=True, chunk_size=10)
+    err = capsys.readouterr().err
+    assert "edgeagree sweep: 30 runs on synchronous" in err
+    assert "30/30" in err and "runs/s" in err
+
+
+def test_plot_draws_median_bands_and_bound(sc: Any, tmp_path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from edgeagree.sweepplot import plot_metric
+
+    res = sweep(sc, tmp_path / "o", runner=fake_runner, plots=True)
+    pngs = sorted(p.name for p in res.files if p.suffix == ".png")
+    assert pngs == ["plot_ss_z_tail_mean_vs_quantizer_delta.png"]
+    fig, ax = plt.subplots()
+    plot_metric(ax, res.summary, "quantizer_delta", "ss_zT_tail_max", "protocol_sigma")
+    labels = [line.get_label() for line in ax.get_lines()]
+    assert labels.count("Theorem 1 bound (Eq. uccond)") == 1
+    medians = [ln for ln in ax.get_lines() if ln.get_label().startswith("protocol_sigma")]
+    assert len(medians) == 2  # one line per sigma
+    s = res.summary[res.summary["protocol_sigma"] == 1.6].sort_values("quantizer_delta")
+    np.testing.assert_allclose(medians[0].get_ydata(), s["ss_zT_tail_max_median"])
+    bound = next(ln for ln in ax.get_lines() if ln.get_linestyle() == "--")
+    np.testing.assert_allclose(bound.get_ydata(), s["bound_zT"])
+    plt.close(fig)

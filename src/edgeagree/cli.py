@@ -554,10 +554,10 @@ def _fmt_num(x: float) -> str:
 # ============================================================================ sweep
 def _print_sweep(res: Any, metric: str) -> None:
     con = _console()
+    rate = f"; {res.runs_per_second:.1f} runs/s" if res.chunks_computed else ""
     con.print(
         f"[bold]sweep[/bold]: {len(res.runs)} runs in {res.chunks_total} chunks "
-        f"({res.chunks_computed} computed, {res.chunks_reused} reused) on {res.executor}; "
-        f"{res.runs_per_second:.1f} runs/s"
+        f"({res.chunks_computed} computed, {res.chunks_reused} reused) on {res.executor}{rate}"
     )
     dims = [a.dim for a in res.plan.axes]
     table = Table(title=f"{metric} over seeds (runs that did not diverge)", show_edge=False)
