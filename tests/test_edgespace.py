@@ -152,3 +152,23 @@ def test_tree_only_graph() -> None:
     assert es.n_cotree == 0 and es.T.shape == (3, 0)
     assert all(c.holds for c in check_lemmas(es))
     np.testing.assert_allclose(es.L_hat_e, es.L_e)
+
+
+def test_dense_objects_of_a_huge_graph_are_refused() -> None:
+    from edgeagree.errors import TooLargeError
+
+    n = 200_000
+    rng = np.random.default_rng(1)
+    tails = np.concatenate([np.arange(n - 1), rng.integers(0, n, n)])
+    heads = np.concatenate([np.arange(1, n), rng.integers(0, n, n)])
+    keep = tails != heads
+    key = np.unique(tails[keep] * n + heads[keep])
+    g = Digraph(tuple(range(n)), key // n, key % n, np.ones(key.size))
+    es = decompose(g)  # the split itself is linear in the edges
+    assert es.n_tree == n - 1
+    assert es.n_cotree == g.num_edges - n + 1
+    for attr in ("T", "E", "R", "S_e", "S_e_inv", "L_e", "L_hat_O", "L_hat_e", "theta_e"):
+        with pytest.raises(TooLargeError, match="GiB, over the limit"):
+            getattr(es, attr)
+    with pytest.raises(TooLargeError, match=r"O\(n\^3\)"):
+        check_lemmas(es)

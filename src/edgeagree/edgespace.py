@@ -128,11 +128,13 @@ class EdgeSpace:
     @cached_property
     def E_odot_w(self) -> Array:
         """Weighted in-incidence ``E_odot^w`` (N x L), permuted."""
+        self._dense(self.graph.num_nodes, self.graph.num_edges, "E_odot^w")
         return _ro(np.asarray(weighted_in_incidence(self.graph))[:, self.order])
 
     @cached_property
     def L_e(self) -> Array:
         """Edge Laplacian ``L_e = E^T E_odot^w`` (L x L) in the permuted order."""
+        self._dense(self.graph.num_edges, self.graph.num_edges, "L_e")
         return _ro(self.E.T @ self.E_odot_w)
 
     @cached_property
@@ -163,6 +165,7 @@ class EdgeSpace:
     @cached_property
     def R(self) -> Array:
         """``R = [I  T]`` ((N-1) x L), Eq. (3); its rows span the cut space."""
+        self._dense(self.n_tree, self.graph.num_edges, "R")
         return _ro(np.hstack([np.eye(self.n_tree), self.T]))
 
     @property
@@ -173,6 +176,7 @@ class EdgeSpace:
     @cached_property
     def flow_basis(self) -> Array:
         """Rows spanning the flow space ``N(E)``: ``[-T^T  I]`` ((L-N+1) x L)."""
+        self._dense(self.n_cotree, self.graph.num_edges, "flow basis")
         return _ro(np.hstack([-self.T.T, np.eye(self.n_cotree)]))
 
     @cached_property
@@ -186,11 +190,13 @@ class EdgeSpace:
     @cached_property
     def S_e(self) -> Array:
         """Similarity ``S_e = [R^T  theta_e]`` (L x L)."""
+        self._dense(self.graph.num_edges, self.graph.num_edges, "S_e")
         return _ro(np.hstack([self.R.T, self.theta_e]))
 
     @cached_property
     def S_e_inv(self) -> Array:
         """``S_e^{-1} = [(R R^T)^{-1} R ; theta_e^T]`` (L x L), as printed in Sec. 3.2."""
+        self._dense(self.graph.num_edges, self.graph.num_edges, "S_e^{-1}")
         R = self.R
         top = sla.solve(R @ R.T, R, assume_a="pos")
         return _ro(np.vstack([top, self.theta_e.T]))
@@ -198,11 +204,13 @@ class EdgeSpace:
     @cached_property
     def L_hat_O(self) -> Array:
         """``L_hat_O = E_T^T E_odot^w`` ((N-1) x L)."""
+        self._dense(self.n_tree, self.graph.num_edges, "L_hat_O")
         return _ro(self.E_T.T @ self.E_odot_w)
 
     @cached_property
     def L_hat_e(self) -> Array:
         """Essential edge Laplacian ``L_hat_e = E_T^T E_odot^w R^T`` ((N-1) x (N-1))."""
+        self._dense(self.n_tree, self.n_tree, "L_hat_e")
         return _ro(self.L_hat_O @ self.R.T)
 
     @cached_property
