@@ -59,26 +59,55 @@ from .scenario import BUILTIN_SCENARIOS, Scenario, load_scenario, scenario_from_
 
 if TYPE_CHECKING:  # the lazily imported names, for type checkers and IDEs
     from .audit import AuditFinding, audit_proof
-    from .design import GainDesign, design_gain, design_scenario
-    from .integrators import METHODS, ButcherTableau
-    from .metrics import decay_rate, run_metrics, steady_state_error
-    from .models import AgentModel, LipschitzInfo, resolve_model
+    from .design import OBJECTIVES, GainDesign, design_gain, design_scenario
+    from .integrators import METHODS, ButcherTableau, get_method
+    from .metrics import (
+        METRICS,
+        STEADY_STATE_DEFINITIONS,
+        decay_rate,
+        is_diverged,
+        metrics_from_result,
+        run_metrics,
+        steady_state_error,
+    )
+    from .models import MODELS, AgentModel, LipschitzInfo, chua_lipschitz, resolve_model
     from .quantizers import QUANTIZERS, Quantizer, make_quantizer
     from .reproduce import ReproduceConfig
     from .simulate import (
+        RefinementReport,
         SimulationResult,
         load_result,
         simulate_batch,
         simulate_system,
         step_refinement_check,
     )
-    from .sweep import SweepResult, run_sweep
-    from .theory import Certificate, TheoremAnalysis, analyze, analyze_scenario
+    from .sweep import SweepPlan, SweepResult, plan_sweep, run_sweep
+    from .sweepplot import plot_sweep
+    from .theory import (
+        Certificate,
+        TheoremAnalysis,
+        analyze,
+        analyze_scenario,
+        solve_edge_lyapunov,
+    )
 
 __version__ = "0.1.0"
 
 #: Lazily imported public names and the module each comes from.
 _LAZY = {
+    "METRICS": "metrics",
+    "STEADY_STATE_DEFINITIONS": "metrics",
+    "is_diverged": "metrics",
+    "metrics_from_result": "metrics",
+    "MODELS": "models",
+    "chua_lipschitz": "models",
+    "get_method": "integrators",
+    "RefinementReport": "simulate",
+    "SweepPlan": "sweep",
+    "plan_sweep": "sweep",
+    "plot_sweep": "sweepplot",
+    "OBJECTIVES": "design",
+    "solve_edge_lyapunov": "theory",
     "AuditFinding": "audit",
     "audit_proof": "audit",
     "GainDesign": "design",
@@ -126,7 +155,11 @@ def __dir__() -> list[str]:
 __all__ = [
     "BUILTIN_SCENARIOS",
     "METHODS",
+    "METRICS",
+    "MODELS",
+    "OBJECTIVES",
     "QUANTIZERS",
+    "STEADY_STATE_DEFINITIONS",
     "AgentModel",
     "AuditFinding",
     "ButcherTableau",
@@ -141,10 +174,12 @@ __all__ = [
     "LipschitzInfo",
     "NotQuasiStronglyConnectedError",
     "Quantizer",
+    "RefinementReport",
     "ReproduceConfig",
     "Scenario",
     "SimulationError",
     "SimulationResult",
+    "SweepPlan",
     "SweepResult",
     "TheoremAnalysis",
     "TooLargeError",
@@ -155,18 +190,24 @@ __all__ = [
     "analyze_scenario",
     "audit_proof",
     "check_lemmas",
+    "chua_lipschitz",
     "decay_rate",
     "decompose",
     "design_gain",
     "design_scenario",
     "edge_laplacian",
+    "get_method",
     "in_incidence",
     "incidence",
+    "is_diverged",
     "is_quasi_strongly_connected",
     "laplacian",
     "load_result",
     "load_scenario",
     "make_quantizer",
+    "metrics_from_result",
+    "plan_sweep",
+    "plot_sweep",
     "resolve_model",
     "roots",
     "run_metrics",
@@ -174,6 +215,7 @@ __all__ = [
     "scenario_from_dict",
     "simulate_batch",
     "simulate_system",
+    "solve_edge_lyapunov",
     "steady_state_error",
     "step_refinement_check",
     "weight_matrix",
