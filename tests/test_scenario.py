@@ -116,6 +116,8 @@ def test_explicit_initial_state(tmp_path: Path) -> None:
         ('kind = "uniform"', 'kind = "cubic"', r"quantizer"),
         ('model = "chua"', 'model = "duffing"', r"agents"),
         ("[graph]", "[graphs]", r"graphs: unknown key"),
+        ("0.09]", "0.09]\nnodes = [1, 2, 3, 4]", r"graph\.edges\[3\]: unknown head node 5"),
+        ("[5, 1]]", "[5, 1.5]]", r"graph\.edges\[4\]"),
     ],
 )
 def test_bad_fields_name_file_and_path(tmp_path: Path, old: str, new: str, match: str) -> None:
