@@ -43,6 +43,7 @@ from .graph import (
     require_quasi_strongly_connected,
     weighted_in_incidence,
 )
+from .graph import _frozen as _ro
 
 __all__ = [
     "SPECTRAL_MAX",
@@ -56,12 +57,6 @@ __all__ = [
 SPECTRAL_MAX = 4000
 
 Array = NDArray[np.float64]
-
-
-def _ro(a: NDArray[Any]) -> NDArray[Any]:
-    a = np.ascontiguousarray(a)
-    a.setflags(write=False)
-    return a
 
 
 @dataclass(frozen=True, eq=False)

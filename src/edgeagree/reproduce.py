@@ -267,6 +267,18 @@ def _simulate_batch(sc: Scenario, x0: np.ndarray, v0: np.ndarray) -> Any:
 
 
 # ============================================================================ step 1: setup
+def _against_printed(computed: np.ndarray, printed: list[list[float]]) -> dict[str, Any]:
+    """A computed matrix beside the one printed in Sec. 4 (two decimals)."""
+    P = np.array(printed)
+    return {
+        "printed": printed,
+        "computed": computed.tolist(),
+        "max_abs_difference": float(np.abs(computed - P).max()),
+        # + 0.0 turns the printed -0.00 into 0.00
+        "equal_to_printed_precision": bool(np.array_equal(np.round(computed, 2) + 0.0, P + 0.0)),
+    }
+
+
 def _setup(cfg: ReproduceConfig) -> dict[str, Any]:
     sc = load_scenario("paper-uniform")
     es = sc.edge_space()
@@ -284,22 +296,8 @@ def _setup(cfg: ReproduceConfig) -> dict[str, Any]:
         "beta": sc.protocol.beta_value,
         "chua": dict(sc.model().params),
         "dim": sc.agents.dim,
-        "L_hat_e": {
-            "printed": PAPER_L_HAT_E,
-            "computed": L_hat_e.tolist(),
-            "max_abs_difference": float(np.abs(L_hat_e - PAPER_L_HAT_E).max()),
-            "equal_to_printed_precision": bool(
-                np.array_equal(np.round(L_hat_e, 2) + 0.0, np.array(PAPER_L_HAT_E) + 0.0)
-            ),
-        },
-        "L_hat_O": {
-            "printed": PAPER_L_HAT_O,
-            "computed": L_hat_O.tolist(),
-            "max_abs_difference": float(np.abs(L_hat_O - PAPER_L_HAT_O).max()),
-            "equal_to_printed_precision": bool(
-                np.array_equal(np.round(L_hat_O, 2) + 0.0, np.array(PAPER_L_HAT_O) + 0.0)
-            ),
-        },
+        "L_hat_e": _against_printed(L_hat_e, PAPER_L_HAT_E),
+        "L_hat_O": _against_printed(L_hat_O, PAPER_L_HAT_O),
         "T": es.T.tolist(),
         "initial_states": f"uniform in [{cfg.low}, {cfg.high}) per component, positions and "
         f"velocities; the paper does not state its initial states",
