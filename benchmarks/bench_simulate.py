@@ -21,6 +21,7 @@ import json
 import time
 from pathlib import Path
 
+import numba
 import numpy as np
 from scipy.integrate import solve_ivp
 
@@ -159,57 +160,85 @@ def bench_large(N, L, steps):
     d = 3
     rng = np.random.default_rng(1)
     X, V = rng.uniform(-3, 3, (N, d)), rng.uniform(-3, 3, (N, d))
-    order = np.argsort(g.heads, kind="stable")
-    indptr = np.zeros(N + 1, dtype=np.int64)
-    np.cumsum(np.bincount(g.heads, minlength=N), out=indptr[1:])
-    tails, w = np.ascontiguousarray(g.tails[order]), np.ascontiguousarray(g.weights[order])
+    indptr, tails, heads, w = kernel.csr_by_head(g.tails, g.heads, g.weights, N)
     tab = METHODS["rk4"]
-    ox, oy = np.empty((2, N, d)), np.empty((2, N, d))
+    Y = kernel.pack_state(X, V)
+    B1, B2, ACC = (np.zeros(Y.size) for _ in range(3))
+    chunks, nt = kernel.csr_chunks(indptr), numba.get_num_threads()
 
     def step():
-        kernel.integrate_csr(X, V, indptr, tails, w, AL, BE, q.delta, q.code, m.code,
-                             m.param_vector, tab.a, tab.b, 0.01, 1, 1, 1e12, ox, oy)  # fmt: skip
+        kernel.csr_step(Y, d, B1, B2, ACC, indptr, tails, heads, w, AL, BE, q.delta, q.code,
+                        m.code, m.param_vector, tab.a, tab.b, 0.01, 1e12, chunks, nt)  # fmt: skip
 
     step()  # warm-up (compiles if needed)
     t_step = _timeit(step, repeat=steps)
+    ox, oy = np.empty((2, N, d)), np.empty((2, N, d))
+
+    def call():
+        kernel.integrate_csr(X.copy(), V.copy(), indptr, tails, heads, w, AL, BE, q.delta, q.code,
+                             m.code, m.param_vector, tab.a, tab.b, 0.01, 1, 1, 1e12, ox, oy,
+                             parallel=True)  # fmt: skip
+
+    t_call = _timeit(call, repeat=2)
     big = np.empty(64 * 2**20)  # 512 MB
     dst = np.empty_like(big)
     big[:] = 1.0
     t_copy = _timeit(lambda: np.copyto(dst, big), repeat=3)
     bandwidth = 2 * big.nbytes / t_copy  # read + write
-    Sz = 8 * d * N
+    Sz = 8 * d * N  # one of x, v: bytes, without the kernel's padding
     Lr = tails.size
-    # Compulsory streaming traffic of the fused RK4 step (see kernel.integrate_csr): stage 1
-    # 6 Sz, stages 2-3 10 Sz each, stage 4 8 Sz, divergence check 2 Sz; graph per stage
-    # tails + weights (16 B per edge) + indptr (8 B per node). Saving the state (2 Sz read +
-    # 2 Sz write for out_x/out_v) is excluded: it is done only every save_every steps.
-    traffic = 36 * Sz + 4 * (16 * Lr + 8 * N)
-    floor = traffic / bandwidth
+    # The floor counts what any fused RK4 step must stream, not what this kernel happens to
+    # move: with one pass per stage that reads the stage state and writes the next one and the
+    # weighted sum, stage 1 moves 6 Sz, stages 2-3 10 Sz each, stage 4 8 Sz, plus 2 Sz for the
+    # divergence check (36 Sz); the graph is read once per stage: tails and weights (16 B per
+    # edge) and indptr (8 B per node). Saving the state is excluded (every save_every steps).
+    stream = 36 * Sz + 4 * (16 * Lr + 8 * N)
+    # Gathers: a tail that is not a neighbour in the numbering (here: every edge but the
+    # directed cycle's) lies anywhere in the state, which is larger than the last-level
+    # cache: one 64-byte line per such edge and stage.
+    far = int(np.count_nonzero(np.abs(tails - heads) > 1))
+    gathers = 4 * 64 * far
     return {
         "N": N,
         "L": int(Lr),
+        "far_edges": far,
         "s_per_step": t_step,
+        "s_per_call_1_step": t_call,
         "copy_bandwidth_GBps": bandwidth / 1e9,
-        "traffic_GB": traffic / 1e9,
-        "floor_s": floor,
-        "ratio_to_floor": t_step / floor,
+        "stream_GB": stream / 1e9,
+        "gather_GB": gathers / 1e9,
+        "floor_stream_s": stream / bandwidth,
+        "floor_gather_s": (stream + gathers) / bandwidth,
+        "ratio_to_stream_floor": t_step * bandwidth / stream,
+        "ratio_to_gather_floor": t_step * bandwidth / (stream + gathers),
     }
+
+
+CASES = ("compile", "single", "batch", "solve_ivp", "large")
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--quick", action="store_true", help="fewer steps and runs (about 1 min)")
+    ap.add_argument("--quick", action="store_true", help="fewer steps and runs")
     ap.add_argument("--save", action="store_true", help="write benchmarks/results/*.json")
+    ap.add_argument("--cases", default=",".join(CASES), help=f"comma-separated subset of {CASES}")
     args = ap.parse_args()
     q = args.quick
-    res = {"compile_s (first call, may be from cache)": compile_time()}
-    res["single_paper_30000_steps"] = bench_single(30_000, 300 if q else 2000)
-    for kind, target in (("uniform", 15), ("logarithmic", 5)):
-        r = bench_batch(kind, 1000, 300 if q else 3000, 5 if q else 30)
-        r["target"] = target
-        res[f"batch1000_{kind}"] = r
-    res["solve_ivp"] = bench_solve_ivp(10.0)
-    res["large_1e6"] = bench_large(10**6, 2 * 10**6, 2 if q else 5)
+    cases = set(args.cases.split(","))
+    res: dict = {}
+    if "compile" in cases:
+        res["compile_s (first call, may be from cache)"] = compile_time()
+    if "single" in cases:
+        res["single_paper_30000_steps"] = bench_single(30_000, 300 if q else 2000)
+    if "batch" in cases:
+        for kind, target in (("uniform", 15), ("logarithmic", 5)):
+            r = bench_batch(kind, 1000, 300 if q else 3000, 5 if q else 30)
+            r["target"] = target
+            res[f"batch1000_{kind}"] = r
+    if "solve_ivp" in cases:
+        res["solve_ivp"] = bench_solve_ivp(10.0)
+    if "large" in cases:
+        res["large_1e6"] = bench_large(10**6, 2 * 10**6, 3 if q else 5)
     _print(res)
     if args.save:
         out = Path(__file__).parent / "results"
@@ -218,14 +247,20 @@ def main() -> None:
 
 
 def _print(res: dict) -> None:
-    s = res["single_paper_30000_steps"]
-    rows = [("compile (first call)", f"{res['compile_s (first call, may be from cache)']:.2f} s")]
-    rows.append((
-        "paper, 1 run, RK4 (target 200x)",
-        f"{s['compiled_s_per_step'] * 1e6:.3f} us/step vs numpy loop "
-        f"{s['numpy_s_per_step'] * 1e6:.1f} us/step: {s['ratio']:.1f}x",
-    ))  # fmt: skip
+    rows = []
+    if "compile_s (first call, may be from cache)" in res:
+        c = res["compile_s (first call, may be from cache)"]
+        rows.append(("compile (first call)", f"{c:.2f} s"))
+    if "single_paper_30000_steps" in res:
+        s = res["single_paper_30000_steps"]
+        rows.append((
+            "paper, 1 run, RK4 (target 200x)",
+            f"{s['compiled_s_per_step'] * 1e6:.3f} us/step vs numpy loop "
+            f"{s['numpy_s_per_step'] * 1e6:.1f} us/step: {s['ratio']:.1f}x",
+        ))  # fmt: skip
     for kind in ("uniform", "logarithmic"):
+        if f"batch1000_{kind}" not in res:
+            continue
         b = res[f"batch1000_{kind}"]
         rows.append((
             f"batch 1000, {kind} (target {b['target']}x)",
@@ -233,20 +268,26 @@ def _print(res: dict) -> None:
             f"{b['numpy_batch_s_per_run_step'] * 1e9:.1f}: {b['ratio']:.1f}x; "
             f"{b['ns_per_run_edge_rhs']:.2f} ns per run, edge, rhs",
         ))  # fmt: skip
-    sv = res["solve_ivp"]
-    for label in ("default", "rtol=1e-6"):
+    if "solve_ivp" in res:
+        sv = res["solve_ivp"]
+        for label in ("default", "rtol=1e-6"):
+            rows.append((
+                f"solve_ivp RK45 {label}",
+                f"{sv[label]['s']:.2f} s ({sv[label]['nfev']} evals) vs compiled RK4 dt=0.01 "
+                f"{sv['compiled_s'] * 1e3:.2f} ms: {sv[label]['ratio']:.0f}x "
+                f"(t_end {sv['t_end']:g})",
+            ))  # fmt: skip
+    if "large_1e6" in res:
+        lg = res["large_1e6"]
         rows.append((
-            f"solve_ivp RK45 {label}",
-            f"{sv[label]['s']:.2f} s ({sv[label]['nfev']} evals) vs compiled RK4 dt=0.01 "
-            f"{sv['compiled_s'] * 1e3:.2f} ms: {sv[label]['ratio']:.0f}x (t_end {sv['t_end']:g})",
+            f"N={lg['N']:,} L={lg['L']:,} RK4 step (target <= 2)",
+            f"{lg['s_per_step'] * 1e3:.1f} ms (whole call incl. packing "
+            f"{lg['s_per_call_1_step'] * 1e3:.0f} ms); copy {lg['copy_bandwidth_GBps']:.1f} GB/s; "
+            f"streaming floor {lg['floor_stream_s'] * 1e3:.1f} ms ({lg['stream_GB']:.2f} GB): "
+            f"{lg['ratio_to_stream_floor']:.2f}x; with gathers {lg['floor_gather_s'] * 1e3:.1f} "
+            f"ms (+{lg['gather_GB']:.2f} GB, {lg['far_edges']:,} far edges): "
+            f"{lg['ratio_to_gather_floor']:.2f}x",
         ))  # fmt: skip
-    lg = res["large_1e6"]
-    rows.append((
-        f"N={lg['N']:,} L={lg['L']:,} RK4 step (target <= 2)",
-        f"{lg['s_per_step'] * 1e3:.1f} ms vs floor {lg['floor_s'] * 1e3:.1f} ms "
-        f"({lg['traffic_GB']:.2f} GB at {lg['copy_bandwidth_GBps']:.1f} GB/s): "
-        f"{lg['ratio_to_floor']:.2f}",
-    ))  # fmt: skip
     width = max(len(k) for k, _ in rows)
     for k, v in rows:
         print(f"{k:<{width}} : {v}")

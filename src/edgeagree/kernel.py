@@ -16,210 +16,165 @@ also Eq. (dyn1), ``-sigma^2 (E_odot^w (x) I_n) Q(x_e) - ...``, term by term.
 Two layouts, chosen by :mod:`edgeagree.simulate`:
 
 * :func:`integrate_batch` - state ``(N, dim, B)``, the batch innermost and contiguous so that
-  the edge loop vectorises across runs. ``prange`` runs over blocks of runs; each block is
-  integrated over the whole horizon by one thread with its own scratch arrays (no
-  synchronisation per step). A single run is a batch of one (serial).
-* :func:`integrate_csr` - one large graph, state ``(N, dim)``; in-edges sorted by head (CSR).
-  Each stage is one ``prange`` over nodes that gathers the tails' states, quantizes, sums and
-  writes the next stage state and the weighted stage sum in the same pass (fused gather /
-  quantize / scatter; tableaux whose ``a`` has only a sub-diagonal, as Euler, Heun and RK4).
+  the edge loop vectorises across runs (the quantizers are branch-free for that). ``prange``
+  runs over blocks of runs; each block is integrated over the whole horizon by one thread with
+  its own scratch arrays (no synchronisation per step).
+* :func:`integrate_csr` - one run, state interleaved per node ``Y = [x_i, v_i]`` of shape
+  ``(N, 2 dim)`` (one gather brings both of a tail's states), in-edges sorted by head (CSR).
+  Each stage is one pass over the nodes that gathers the tails' states, quantizes, sums and
+  writes the next stage state and the weighted stage sum (fused gather / quantize / scatter;
+  tableaux whose ``a`` has only a sub-diagonal, as Euler, Heun and RK4). Small graphs run the
+  whole horizon in one compiled serial loop; large ones (``parallel=True``) split every stage
+  over the threads by node ranges (no atomics: each node owns its sum).
 
 Both evaluate the same floating-point expressions in the same order (the sum over a head's
-in-edges in increasing edge index), so a CSR run equals a batch run bit for bit. ``fastmath`` is
-off: floor, log and exp must be the correctly rounded library ones and results deterministic.
-Compilation is cached on disk (``cache=True``).
+in-edges in increasing edge index, the stage sums ``b_1 k_1 + b_2 k_2 + ...`` left to right),
+so a CSR run equals a batch run bit for bit, whatever the number of threads. ``fastmath`` is
+off: floor must be exact, results deterministic. Compilation is cached on disk
+(``cache=True``).
 
-Divergence: after every step each run is checked; a run with a state entry that is not finite
-or exceeds ``thr`` in magnitude is stopped (``status = 1``), its stopping step and agent are
-recorded, nothing is saved for it afterwards and its state is zeroed so that it costs no
-further NaN arithmetic.
+Divergence: after every step each run is checked (fused with the final stage update); a run
+with a state entry that is not finite or exceeds ``thr`` in magnitude is stopped
+(``status = 1``), its stopping step and lowest offending agent are recorded, nothing is saved
+for it afterwards and (in a batch) its state is zeroed so that it costs no further NaN
+arithmetic.
 """
 
 from __future__ import annotations
 
 import math
 
+import numba
 import numpy as np
 from numba import njit, prange
 
-__all__ = ["couple_block", "integrate_batch", "integrate_csr", "quantize"]
+__all__ = [
+    "couple_block",
+    "csr_by_head",
+    "csr_chunks",
+    "csr_step",
+    "integrate_batch",
+    "integrate_csr",
+    "pack_state",
+    "padded_dim",
+    "quantize",
+]
 
 _GRID = 2.0**52
 _FMAX = 1.7976931348623157e308
 
 
-@njit(cache=True, inline="always")
-def _q_uniform(a: float, d: float) -> float:
-    if abs(a) >= _GRID * d:
-        return a
-    q = d * (math.floor(a / d) + 0.5)
-    return min(max(q, -_FMAX), _FMAX)
+# ----------------------------------------------------------------------------- quantizers
+# Branch-free (the conditionals below compile to selects), so that loops over runs vectorise.
+@njit(cache=True, error_model="numpy", inline="always")
+def _q_uniform(a, d):
+    q = d * (np.floor(a / d) + 0.5)
+    q = q if q >= -_FMAX else -_FMAX
+    q = q if q <= _FMAX else _FMAX
+    return q if abs(a) < _GRID * d else a
 
 
-@njit(cache=True, inline="always")
-def _q_midtread(a: float, d: float) -> float:
-    if abs(a) >= _GRID * d:
-        return a
-    q = d * (math.copysign(1.0, a) * math.floor(abs(a) / d + 0.5))
-    if a == 0.0:
-        q = 0.0 * a
-    return min(max(q, -_FMAX), _FMAX)
+@njit(cache=True, error_model="numpy", inline="always")
+def _q_midtread(a, d):
+    q = d * math.copysign(np.floor(abs(a) / d + 0.5), a)
+    q = q if q >= -_FMAX else -_FMAX
+    q = q if q <= _FMAX else _FMAX
+    return q if abs(a) < _GRID * d else a
 
 
-@njit(cache=True, inline="always")
-def _q_log(a: float, d: float) -> float:
+@njit(cache=True, error_model="numpy", inline="always")
+def _q_log(a, d):
     m = abs(a)
-    if m == 0.0 or m == math.inf or m != m:
-        return a
-    q = math.exp(d * (math.floor(math.log(m) / d) + 0.5))
-    return math.copysign(min(q, _FMAX), a)
+    q = math.exp(d * (np.floor(math.log(m) / d) + 0.5))
+    q = math.copysign(q if q <= _FMAX else _FMAX, a)
+    return q if (m > 0.0 and m < math.inf) else a
 
 
-@njit(cache=True)
-def quantize(code: int, d: float, a: float) -> float:
-    """Scalar quantizer ``code`` (see ``QUANTIZER_CODES``) of step ``d`` at ``a``."""
-    if code == 1:
+@njit(cache=True, error_model="numpy", inline="always")
+def _qz(qcode, a, d):
+    if qcode == 1:
         return _q_uniform(a, d)
-    if code == 2:
+    if qcode == 2:
         return _q_midtread(a, d)
-    if code == 3:
+    if qcode == 3:
         return _q_log(a, d)
     return a
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
+def quantize(code: int, d: float, a: float) -> float:
+    """Scalar quantizer ``code`` (see ``QUANTIZER_CODES``) of step ``d`` at ``a``."""
+    return _qz(code, a, d)
+
+
+# ----------------------------------------------------------------------------- batch layout
+@njit(cache=True, error_model="numpy")
 def _model_block(mcode, mp, X, V, KV):
     """Write ``f(x, v)`` of every node and run into ``KV`` (N, dim, nb)."""
     N, dim, nb = X.shape
     if mcode == 1:
         zeta, tau, chi, a, bb = mp[0], mp[1], mp[2], mp[3], mp[4]
+        hab = 0.5 * (a - bb)
         for n in range(N):
+            v1s, v2s, v3s = V[n, 0], V[n, 1], V[n, 2]
+            k1, k2, k3 = KV[n, 0], KV[n, 1], KV[n, 2]
             for b in range(nb):
-                v1, v2, v3 = V[n, 0, b], V[n, 1, b], V[n, 2, b]
-                l = bb * v1 + 0.5 * (a - bb) * (abs(v1 + 1.0) - abs(v1 - 1.0))
-                KV[n, 0, b] = zeta * (-v1 + v2 - l)
-                KV[n, 1, b] = tau * (v1 - v2 + v3)
-                KV[n, 2, b] = -chi * v2
+                v1, v2, v3 = v1s[b], v2s[b], v3s[b]
+                l = bb * v1 + hab * (abs(v1 + 1.0) - abs(v1 - 1.0))
+                k1[b] = zeta * (-v1 + v2 - l)
+                k2[b] = tau * (v1 - v2 + v3)
+                k3[b] = -chi * v2
     elif mcode == 2:
         for n in range(N):
             for r in range(dim):
+                kr = KV[n, r]
                 for b in range(nb):
-                    s = 0.0
-                    for c in range(dim):
-                        s += mp[r * dim + c] * X[n, c, b]
-                    for c in range(dim):
-                        s += mp[dim * dim + r * dim + c] * V[n, c, b]
-                    KV[n, r, b] = s
+                    kr[b] = 0.0
+                for c in range(dim):
+                    m, xc = mp[r * dim + c], X[n, c]
+                    for b in range(nb):
+                        kr[b] = kr[b] + m * xc[b]
+                for c in range(dim):
+                    m, vc = mp[dim * dim + r * dim + c], V[n, c]
+                    for b in range(nb):
+                        kr[b] = kr[b] + m * vc[b]
     else:
         KV[:] = 0.0
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def couple_block(X, V, KV, tails, heads, w, al, be, de, qcode):
     """Add the protocol term of every head to ``KV``; arrays ``(N, dim, nb)``, gains ``(nb,)``.
 
-    The loop over runs ``b`` is innermost and the quantizer branch is outside it, so the
-    compiler vectorises it.
+    The loop over runs ``b`` is innermost, contiguous and branch-free (the quantizer branch is
+    outside it), so the compiler vectorises it.
     """
     dim, nb = X.shape[1], X.shape[2]
     for k in range(tails.size):
         j, i, wk = tails[k], heads[k], w[k]
         for c in range(dim):
+            xj, xi, vj, vi, kv = X[j, c], X[i, c], V[j, c], V[i, c], KV[i, c]
             if qcode == 1:
                 for b in range(nb):
-                    qx = _q_uniform(X[j, c, b] - X[i, c, b], de[b])
-                    qv = _q_uniform(V[j, c, b] - V[i, c, b], de[b])
-                    KV[i, c, b] += wk * (al[b] * qx + be[b] * qv)
+                    qx = _q_uniform(xj[b] - xi[b], de[b])
+                    qv = _q_uniform(vj[b] - vi[b], de[b])
+                    kv[b] += wk * (al[b] * qx + be[b] * qv)
             elif qcode == 2:
                 for b in range(nb):
-                    qx = _q_midtread(X[j, c, b] - X[i, c, b], de[b])
-                    qv = _q_midtread(V[j, c, b] - V[i, c, b], de[b])
-                    KV[i, c, b] += wk * (al[b] * qx + be[b] * qv)
+                    qx = _q_midtread(xj[b] - xi[b], de[b])
+                    qv = _q_midtread(vj[b] - vi[b], de[b])
+                    kv[b] += wk * (al[b] * qx + be[b] * qv)
             elif qcode == 3:
                 for b in range(nb):
-                    qx = _q_log(X[j, c, b] - X[i, c, b], de[b])
-                    qv = _q_log(V[j, c, b] - V[i, c, b], de[b])
-                    KV[i, c, b] += wk * (al[b] * qx + be[b] * qv)
+                    qx = _q_log(xj[b] - xi[b], de[b])
+                    qv = _q_log(vj[b] - vi[b], de[b])
+                    kv[b] += wk * (al[b] * qx + be[b] * qv)
             else:
                 for b in range(nb):
-                    qx = X[j, c, b] - X[i, c, b]
-                    qv = V[j, c, b] - V[i, c, b]
-                    KV[i, c, b] += wk * (al[b] * qx + be[b] * qv)
+                    kv[b] += wk * (al[b] * (xj[b] - xi[b]) + be[b] * (vj[b] - vi[b]))
 
 
-@njit(cache=True)
-def _stage_state(X, KX, A, i, h, Xs):
-    """``Xs = X + sum_j (h a_ij) K_j`` (only nonzero ``a_ij``; explicit loops, no temporaries)."""
-    N, dim, nb = X.shape
-    Xs[:] = X
-    for jj in range(i):
-        if A[i, jj] != 0.0:
-            ha = h * A[i, jj]
-            K = KX[jj]
-            for n in range(N):
-                for c in range(dim):
-                    for b in range(nb):
-                        Xs[n, c, b] = Xs[n, c, b] + ha * K[n, c, b]
-
-
-@njit(cache=True)
-def _advance(X, KX, bw, h, SX):
-    """``X = X + h sum_i b_i K_i`` with the sum accumulated first (in stage order)."""
-    N, dim, nb = X.shape
-    for n in range(N):
-        for c in range(dim):
-            for b in range(nb):
-                SX[n, c, b] = 0.0
-    for i in range(bw.size):
-        bi = bw[i]
-        K = KX[i]
-        for n in range(N):
-            for c in range(dim):
-                for b in range(nb):
-                    SX[n, c, b] = SX[n, c, b] + bi * K[n, c, b]
-    for n in range(N):
-        for c in range(dim):
-            for b in range(nb):
-                X[n, c, b] = X[n, c, b] + h * SX[n, c, b]
-
-
-@njit(cache=True)
-def _check(X, V, thr, alive, stop_step, stop_agent, status, b0, step):
-    """Stop runs whose state left ``[-thr, thr]`` or is NaN; return how many stopped."""
-    N, dim, nb = X.shape
-    stopped = 0
-    for b in range(nb):
-        if not alive[b]:
-            continue
-        for n in range(N):
-            bad = False
-            for c in range(dim):
-                if not (abs(X[n, c, b]) <= thr and abs(V[n, c, b]) <= thr):
-                    bad = True
-            if bad:
-                alive[b] = False
-                status[b0 + b] = 1
-                stop_step[b0 + b] = step
-                stop_agent[b0 + b] = n
-                X[:, :, b] = 0.0
-                V[:, :, b] = 0.0
-                stopped += 1
-                break
-    return stopped
-
-
-@njit(cache=True)
-def _save(X, V, alive, out_x, out_v, s, b0):
-    N, dim, nb = X.shape
-    for n in range(N):
-        for c in range(dim):
-            for b in range(nb):
-                if alive[b]:
-                    out_x[s, n, c, b0 + b] = X[n, c, b]
-                    out_v[s, n, c, b0 + b] = V[n, c, b]
-
-
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _block(
     X,
     V,
@@ -247,15 +202,23 @@ def _block(
     b0,
     s0,
 ):
-    """Integrate one block of runs over the whole horizon (the hot loop; long by necessity)."""
+    """Integrate one block of runs over the whole horizon (the hot loop; long by necessity).
+
+    Stage ``i`` has state ``(XS_i, VS_i)`` (stage 0: ``(X, V)`` itself) and slopes
+    ``(VS_i, KV_i)``; every update is a flat loop over ``N dim nb`` contiguous entries.
+    """
     N, dim, nb = X.shape
-    s_count = bw.size
-    KX = np.zeros((s_count, N, dim, nb))
-    KV = np.zeros((s_count, N, dim, nb))
-    Xs, Vs = np.empty_like(X), np.empty_like(V)
-    U = np.zeros_like(V)
-    SX, SV = np.empty_like(X), np.empty_like(V)
+    s = bw.size
+    M = N * dim * nb
+    VS = np.empty((s, N, dim, nb))
+    KV = np.empty((s, N, dim, nb))
+    XS = np.empty((N, dim, nb))
+    U = np.zeros((N, dim, nb))
+    AX, AV = np.empty(M), np.empty(M)
+    ok = np.ones(nb, dtype=np.bool_)
     alive = np.ones(nb, dtype=np.bool_)
+    x, v, xs = X.reshape(M), V.reshape(M), XS.reshape(M)
+    vsf, kvf = VS.reshape((s, M)), KV.reshape((s, M))
     n_alive = nb
     for b in range(nb):
         if status[b0 + b] != 0:
@@ -270,18 +233,61 @@ def _block(
         if sample_steps > 0 and step % sample_steps == 0:
             U[:] = 0.0
             couple_block(X, V, U, tails, heads, w, al, be, de, qcode)
-        for i in range(s_count):
-            _stage_state(X, KX, A, i, dt, Xs)
-            _stage_state(V, KV, A, i, dt, Vs)
-            KX[i] = Vs
-            _model_block(mcode, mp, Xs, Vs, KV[i])
-            if sample_steps > 0:
-                KV[i] += U
+        for i in range(s):
+            if i == 0:
+                Xi, Vi = X, V
             else:
-                couple_block(Xs, Vs, KV[i], tails, heads, w, al, be, de, qcode)
-        _advance(X, KX, bw, dt, SX)
-        _advance(V, KV, bw, dt, SV)
-        n_alive -= _check(X, V, thr, alive, stop_step, stop_agent, status, b0, step + 1)
+                # stage state: X + sum_j (h a_ij) K_j over the nonzero a_ij, in j order
+                vi = vsf[i]
+                first = True
+                for jj in range(i):
+                    if A[i, jj] != 0.0:
+                        ha = dt * A[i, jj]
+                        kx = v if jj == 0 else vsf[jj]
+                        kv = kvf[jj]
+                        if first:
+                            for m in range(M):
+                                xs[m] = x[m] + ha * kx[m]
+                                vi[m] = v[m] + ha * kv[m]
+                            first = False
+                        else:
+                            for m in range(M):
+                                xs[m] = xs[m] + ha * kx[m]
+                                vi[m] = vi[m] + ha * kv[m]
+                if first:
+                    xs[:] = x
+                    vi[:] = v
+                Xi, Vi = XS, VS[i]
+            _model_block(mcode, mp, Xi, Vi, KV[i])
+            if sample_steps > 0:
+                kvi, uf = kvf[i], U.reshape(M)
+                for m in range(M):
+                    kvi[m] = kvi[m] + uf[m]
+            else:
+                couple_block(Xi, Vi, KV[i], tails, heads, w, al, be, de, qcode)
+        # X += h (b_0 k_0 + b_1 k_1 + ...), the sum left to right; the check fused in
+        for i in range(s):
+            bi = bw[i]
+            kx = v if i == 0 else vsf[i]
+            kv = kvf[i]
+            if i == 0:
+                for m in range(M):
+                    AX[m] = bi * kx[m]
+                    AV[m] = bi * kv[m]
+            else:
+                for m in range(M):
+                    AX[m] = AX[m] + bi * kx[m]
+                    AV[m] = AV[m] + bi * kv[m]
+        for m in range(M):
+            x[m] = x[m] + dt * AX[m]
+            v[m] = v[m] + dt * AV[m]
+        for n in range(N):
+            for c in range(dim):
+                xr, vr = X[n, c], V[n, c]
+                for b in range(nb):
+                    ok[b] = ok[b] & (abs(xr[b]) <= thr) & (abs(vr[b]) <= thr)
+        if not np.all(ok):
+            n_alive -= _stop(X, V, thr, ok, alive, stop_step, stop_agent, status, b0, step + 1)
         if (step + 1) % save_every == 0 or step + 1 == n_steps:
             _save(X, V, alive, out_x, out_v, s_idx, b0)
             s_idx += 1
@@ -289,7 +295,45 @@ def _block(
             break
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, error_model="numpy")
+def _stop(X, V, thr, ok, alive, stop_step, stop_agent, status, b0, step):
+    """Stop the runs flagged in ``ok``: record step and lowest offending agent, zero them."""
+    N, dim, nb = X.shape
+    stopped = 0
+    for b in range(nb):
+        if ok[b] or not alive[b]:
+            ok[b] = True
+            continue
+        for n in range(N):
+            bad = False
+            for c in range(dim):
+                if not (abs(X[n, c, b]) <= thr and abs(V[n, c, b]) <= thr):
+                    bad = True
+            if bad:
+                stop_agent[b0 + b] = n
+                break
+        alive[b] = False
+        status[b0 + b] = 1
+        stop_step[b0 + b] = step
+        X[:, :, b] = 0.0
+        V[:, :, b] = 0.0
+        ok[b] = True
+        stopped += 1
+    return stopped
+
+
+@njit(cache=True, error_model="numpy")
+def _save(X, V, alive, out_x, out_v, s, b0):
+    N, dim, nb = X.shape
+    for n in range(N):
+        for c in range(dim):
+            for b in range(nb):
+                if alive[b]:
+                    out_x[s, n, c, b0 + b] = X[n, c, b]
+                    out_v[s, n, c, b0 + b] = V[n, c, b]
+
+
+@njit(cache=True, error_model="numpy", parallel=True)
 def integrate_batch(
     X0,
     V0,
@@ -384,101 +428,213 @@ def integrate_batch(
         V0[:, :, b0:b1] = V
 
 
-# ------------------------------------------------------------------- one large graph (CSR)
-@njit(cache=True, inline="always")
-def _f_node(mcode, mp, X, V, n, r):
-    dim = X.shape[1]
+# ------------------------------------------------------------------- one run (CSR by head)
+@njit(cache=True, error_model="numpy", inline="always")
+def _f_node(mcode, mp, Y, o, r, dim, dp):
+    """``f_r`` of the node whose ``x`` starts at ``Y[o]`` and ``v`` at ``Y[o + dp]``."""
     if mcode == 1:
-        v1 = V[n, 0]
+        v1 = Y[o + dp]
         if r == 0:
             l = mp[4] * v1 + 0.5 * (mp[3] - mp[4]) * (abs(v1 + 1.0) - abs(v1 - 1.0))
-            return mp[0] * (-v1 + V[n, 1] - l)
+            return mp[0] * (-v1 + Y[o + dp + 1] - l)
         if r == 1:
-            return mp[1] * (v1 - V[n, 1] + V[n, 2])
-        return -mp[2] * V[n, 1]
+            return mp[1] * (v1 - Y[o + dp + 1] + Y[o + dp + 2])
+        return -mp[2] * Y[o + dp + 1]
     if mcode == 2:
         s = 0.0
         for c in range(dim):
-            s += mp[r * dim + c] * X[n, c]
+            s = s + mp[r * dim + c] * Y[o + c]
         for c in range(dim):
-            s += mp[dim * dim + r * dim + c] * V[n, c]
+            s = s + mp[dim * dim + r * dim + c] * Y[o + dp + c]
         return s
     return 0.0
 
 
-@njit(cache=True, parallel=True)
-def _csr_stage(
-    Xs,
-    Vs,
-    X,
-    V,
-    NX,
-    NV,
-    SX,
-    SV,
-    indptr,
-    tails,
-    w,
-    al,
-    be,
-    de,
-    qcode,
-    mcode,
-    mp,
-    ha,
-    bi,
-    first,
-    last,
-    h,
-):
-    """One fused stage: k = F(Xs, Vs); next stage state and weighted sum in the same pass."""
-    N, dim = Xs.shape
-    for n in prange(N):
+@njit(cache=True, error_model="numpy", inline="always")
+def _csr_chunk(
+    lo, hi, dim, Ys, Y, Yn, ACC, indptr, tails, heads, w, al, be, de, qcode, mcode, mp, ha, bi,
+    first, last, h, thr, T, G,
+):  # fmt: skip
+    """One fused stage for the nodes ``lo <= n < hi``: slopes ``k`` at the stage state ``Ys``.
+
+    All state arrays are flat ``(N 2 dp,)`` views of ``(N, 2 dp)``. Two passes: (1) a flat loop
+    over the chunk's in-edges (CSR order) gathers each tail's row, quantizes the ``2 dp``
+    differences as one vector and stores the edge's term ``w (alpha q_x + beta q_v)`` in ``T``;
+    a branch-free loop of independent gathers, so many cache misses are in flight at once;
+    (2) a loop over the nodes adds ``f`` and its terms in edge order, writes the next stage
+    state ``Yn = Y + ha k`` and the stage sum ``ACC (+)= bi k``; at the last stage
+    ``Y = Y + h (ACC + bi k)`` in place. Returns the lowest node whose new state is not finite
+    or exceeds ``thr`` (last stage), else ``-1``.
+    """
+    D = Ys.size // (indptr.size - 1)
+    dp = D // 2
+    q0 = indptr[lo]
+    for p in range(q0, indptr[hi]):
+        oj, g = tails[p] * D, (p - q0) * D
+        for c in range(D):
+            G[g + c] = Ys[oj + c]
+    for p in range(q0, indptr[hi]):
+        oj, oi, wp = (p - q0) * D, heads[p] * D, w[p]
+        t = (p - q0) * dim
+        if qcode == 1:
+            for c in range(dim):
+                qx = _q_uniform(G[oj + c] - Ys[oi + c], de)
+                qv = _q_uniform(G[oj + dp + c] - Ys[oi + dp + c], de)
+                T[t + c] = wp * (al * qx + be * qv)
+        elif qcode == 2:
+            for c in range(dim):
+                qx = _q_midtread(G[oj + c] - Ys[oi + c], de)
+                qv = _q_midtread(G[oj + dp + c] - Ys[oi + dp + c], de)
+                T[t + c] = wp * (al * qx + be * qv)
+        elif qcode == 3:
+            for c in range(dim):
+                qx = _q_log(G[oj + c] - Ys[oi + c], de)
+                qv = _q_log(G[oj + dp + c] - Ys[oi + dp + c], de)
+                T[t + c] = wp * (al * qx + be * qv)
+        else:
+            for c in range(dim):
+                qx = G[oj + c] - Ys[oi + c]
+                qv = G[oj + dp + c] - Ys[oi + dp + c]
+                T[t + c] = wp * (al * qx + be * qv)
+    bad = -1
+    for n in range(lo, hi):
+        o = n * D
+        t0, t1 = (indptr[n] - q0) * dim, (indptr[n + 1] - q0) * dim
         for c in range(dim):
-            kv = _f_node(mcode, mp, Xs, Vs, n, c)
-            xi, vi = Xs[n, c], Vs[n, c]
-            for p in range(indptr[n], indptr[n + 1]):
-                j = tails[p]
-                if qcode == 1:
-                    qx = _q_uniform(Xs[j, c] - xi, de)
-                    qv = _q_uniform(Vs[j, c] - vi, de)
-                elif qcode == 2:
-                    qx = _q_midtread(Xs[j, c] - xi, de)
-                    qv = _q_midtread(Vs[j, c] - vi, de)
-                elif qcode == 3:
-                    qx = _q_log(Xs[j, c] - xi, de)
-                    qv = _q_log(Vs[j, c] - vi, de)
-                else:
-                    qx = Xs[j, c] - xi
-                    qv = Vs[j, c] - vi
-                kv += w[p] * (al * qx + be * qv)
-            kx = vi
+            kv = _f_node(mcode, mp, Ys, o, c, dim, dp)
+            for t in range(t0 + c, t1, dim):
+                kv += T[t]
+            kx = Ys[o + dp + c]
             if first:
                 sx, sv = bi * kx, bi * kv
             else:
-                sx, sv = SX[n, c] + bi * kx, SV[n, c] + bi * kv
+                sx, sv = ACC[o + c] + bi * kx, ACC[o + dp + c] + bi * kv
             if last:
-                X[n, c] = X[n, c] + h * sx
-                V[n, c] = V[n, c] + h * sv
+                nx = Y[o + c] + h * sx
+                nv = Y[o + dp + c] + h * sv
+                Y[o + c], Y[o + dp + c] = nx, nv
+                if bad < 0 and not (abs(nx) <= thr and abs(nv) <= thr):
+                    bad = n
             else:
-                SX[n, c], SV[n, c] = sx, sv
-                NX[n, c] = X[n, c] + ha * kx
-                NV[n, c] = V[n, c] + ha * kv
+                ACC[o + c], ACC[o + dp + c] = sx, sv
+                Yn[o + c] = Y[o + c] + ha * kx
+                Yn[o + dp + c] = Y[o + dp + c] + ha * kv
+    return bad
 
 
-@njit(cache=True)
-def _finite_max(X, V):
-    m = 0.0
-    where = -1
-    for n in range(X.shape[0]):
-        for c in range(X.shape[1]):
-            a = max(abs(X[n, c]), abs(V[n, c]))
-            if not a <= m:
-                m = a
-                where = n
-                if a != a:
-                    return math.inf, n
-    return m, where
+@njit(cache=True, error_model="numpy")
+def _csr_serial(
+    Y2, dim, B1, B2, ACC, indptr, tails, heads, w, al, be, de, qcode, mcode, mp, A, bw, dt,
+    n_steps, save_every, thr, out_x, out_v, s_idx,
+):  # fmt: skip
+    """The whole horizon of one small-graph run in one serial compiled loop."""
+    N, dp = Y2.shape[0], Y2.shape[1] // 2
+    Y = Y2.reshape(Y2.size)
+    s = bw.size
+    T = np.empty(tails.size * dim)
+    G = np.empty(tails.size * 2 * dp)
+    for step in range(n_steps):
+        cur = Y
+        if s == 1:  # Euler updates Y in its only stage: neighbours must read a copy
+            B2[:] = Y
+            cur = B2
+        bad = -1
+        for i in range(s):
+            nxt = B1 if i % 2 == 0 else B2
+            ha = dt * A[i + 1, i] if i + 1 < s else 0.0
+            bad = _csr_chunk(
+                0, N, dim, cur, Y, nxt, ACC, indptr, tails, heads, w, al, be, de, qcode, mcode,
+                mp, ha, bw[i], i == 0, i == s - 1, dt, thr, T, G,
+            )  # fmt: skip
+            cur = nxt
+        if bad >= 0:
+            return 1, step + 1, bad, s_idx
+        if (step + 1) % save_every == 0 or step + 1 == n_steps:
+            for n in range(N):
+                for c in range(dim):
+                    out_x[s_idx, n, c] = Y2[n, c]
+                    out_v[s_idx, n, c] = Y2[n, dp + c]
+            s_idx += 1
+    return 0, -1, -1, s_idx
+
+
+@njit(cache=True, error_model="numpy", parallel=True)
+def csr_step(Y2, dim, B1, B2, ACC, indptr, tails, heads, w, al, be, de, qcode, mcode, mp, A, bw,
+             dt, thr, chunks, nt):  # fmt: skip
+    """One step of a large-graph run, every stage split over threads by node ranges.
+
+    ``Y2`` ``(N, 2 dp)`` (see :func:`pack_state`) is updated in place; ``B1``, ``B2``, ``ACC``
+    are flat zero-initialised scratch of its size; ``chunks`` ``(C + 1,)`` node-range bounds
+    (about equal edge counts, small enough that a chunk's edge terms stay in cache). Returns
+    the lowest diverged node or ``-1``.
+    """
+    Y = Y2.reshape(Y2.size)
+    s = bw.size
+    nch = chunks.size - 1
+    bad = np.full(nch, -1, dtype=np.int64)
+    most = 0
+    for ch in range(nch):
+        most = max(most, indptr[chunks[ch + 1]] - indptr[chunks[ch]])
+    TT, GG = np.empty((nt, most * dim)), np.empty((nt, most * Y2.shape[1]))
+    cur = Y
+    if s == 1:  # Euler updates Y in its only stage: neighbours must read a copy
+        B2[:] = Y
+        cur = B2
+    for i in range(s):
+        nxt = B1 if i % 2 == 0 else B2
+        ha = dt * A[i + 1, i] if i + 1 < s else 0.0
+        for th in prange(nt):  # thread-task th owns chunks th, th + nt, ... and scratch th
+            T, G = TT[th], GG[th]
+            for ch in range(th, nch, nt):
+                bad[ch] = _csr_chunk(
+                    chunks[ch], chunks[ch + 1], dim, cur, Y, nxt, ACC, indptr, tails, heads, w,
+                    al, be, de, qcode, mcode, mp, ha, bw[i], i == 0, i == s - 1, dt, thr, T, G,
+                )  # fmt: skip
+        cur = nxt
+    for ch in range(nch):
+        if bad[ch] >= 0:
+            return bad[ch]
+    return -1
+
+
+def csr_chunks(indptr, edges_per_chunk=8192):
+    """Node-range bounds ``(C + 1,)`` with about ``edges_per_chunk`` in-edges each."""
+    N, L = indptr.size - 1, int(indptr[-1])
+    nch = max(1, min(N, L // edges_per_chunk))
+    targets = np.linspace(0, L, nch + 1)
+    b = np.searchsorted(indptr, targets, side="left").astype(np.int64)
+    b[0], b[-1] = 0, N
+    return np.unique(b)
+
+
+def padded_dim(dim):
+    """Slots per half-row of the interleaved state: ``dim`` padded so ``2 dp`` fills vectors."""
+    return dim if dim <= 2 else -(-dim // 4) * 4
+
+
+def pack_state(X, V):
+    """Interleave ``X``, ``V`` ``(N, dim)`` into ``Y`` ``(N, 2 dp)``: ``[x, 0.., v, 0..]``.
+
+    For ``dim = 3`` a row is 8 floats, one 64-byte cache line (one gather per tail), and the
+    ``2 dp`` differences of an edge are one vector.
+    """
+    N, dim = X.shape
+    dp = padded_dim(dim)
+    Y = np.zeros((N, 2 * dp))
+    Y[:, :dim], Y[:, dp : dp + dim] = X, V
+    return Y
+
+
+def csr_by_head(tails, heads, w, N):
+    """In-edges sorted by head, stably (so a head's sum runs in edge order): CSR arrays.
+
+    Returns ``indptr`` ``(N + 1,)``, ``tails``, ``heads`` and ``w`` in head order.
+    """
+    order = np.argsort(heads, kind="stable")
+    indptr = np.zeros(N + 1, dtype=np.int64)
+    np.cumsum(np.bincount(heads, minlength=N), out=indptr[1:])
+    sort = lambda a: np.ascontiguousarray(a[order])  # noqa: E731
+    return indptr, sort(tails), sort(heads), sort(w)
 
 
 def integrate_csr(
@@ -486,6 +642,7 @@ def integrate_csr(
     V,
     indptr,
     tails,
+    heads,
     w,
     al,
     be,
@@ -501,58 +658,43 @@ def integrate_csr(
     thr,
     out_x,
     out_v,
-    check_every=1,
+    parallel=False,
+    s_idx=1,
+    save_initial=True,
 ):
-    """Integrate one run on a large graph, in place; in-edges sorted by head (CSR).
+    """Integrate one run, in place; in-edges sorted by head (CSR, see :func:`csr_by_head`).
 
-    ``X``, ``V`` are ``(N, dim)``; ``indptr`` ``(N+1,)``, ``tails`` and ``w`` the in-edges in
-    head order; ``A`` must have only a sub-diagonal. ``out_x``/``out_v`` are ``(S, N, dim)``.
-    Returns ``(status, stop_step, stop_agent, n_saved)``. A Python loop over steps drives compiled
-    stages (a step of a large graph is long, so the loop costs nothing).
+    ``X``, ``V`` are ``(N, dim)``; ``indptr`` ``(N+1,)``, ``tails``, ``heads`` and ``w`` the
+    in-edges in head order; ``A`` must have only a sub-diagonal. ``out_x``/``out_v`` are
+    ``(S, N, dim)``; the initial state goes to index 0 (``save_initial``; a continuation chunk
+    passes False), saves to ``s_idx, s_idx + 1, ...``. ``parallel``: split every stage over the
+    threads (large graphs; a Python loop over steps drives the compiled step, which costs
+    nothing there); otherwise the whole horizon is one serial compiled loop. Returns
+    ``(status, stop_step, stop_agent, next_s_idx)``; ``X``, ``V`` hold the final state.
     """
-    s = bw.size
-    bufs = [np.empty_like(X) for _ in range(6)]
-    SX, SV = np.empty_like(X), np.empty_like(V)
-    out_x[0], out_v[0] = X, V
-    s_idx = 1
-    for step in range(n_steps):
-        cx, cv = X, V
-        if s == 1:  # Euler updates X in its only stage: neighbours must read a copy
-            bufs[4][:], bufs[5][:] = X, V
-            cx, cv = bufs[4], bufs[5]
-        for i in range(s):
-            nx, nv = bufs[2 * (i % 2)], bufs[2 * (i % 2) + 1]
-            ha = dt * A[i + 1, i] if i + 1 < s else 0.0
-            _csr_stage(
-                cx,
-                cv,
-                X,
-                V,
-                nx,
-                nv,
-                SX,
-                SV,
-                indptr,
-                tails,
-                w,
-                al,
-                be,
-                de,
-                qcode,
-                mcode,
-                mp,
-                ha,
-                bw[i],
-                i == 0,
-                i == s - 1,
-                dt,
-            )
-            cx, cv = nx, nv
-        if (step + 1) % check_every == 0 or step + 1 == n_steps:
-            m, where = _finite_max(X, V)
-            if not m <= thr:
-                return 1, step + 1, where, s_idx
-        if (step + 1) % save_every == 0 or step + 1 == n_steps:
-            out_x[s_idx], out_v[s_idx] = X, V
-            s_idx += 1
-    return 0, -1, -1, s_idx
+    dim = X.shape[1]
+    Y = pack_state(X, V)
+    dp = Y.shape[1] // 2
+    B1, B2, ACC = np.zeros(Y.size), np.zeros(Y.size), np.zeros(Y.size)
+    if save_initial:
+        out_x[0], out_v[0] = X, V
+    res = (0, -1, -1, s_idx)
+    if not parallel:
+        res = _csr_serial(
+            Y, dim, B1, B2, ACC, indptr, tails, heads, w, al, be, de, qcode, mcode, mp, A, bw, dt,
+            n_steps, save_every, thr, out_x, out_v, s_idx,
+        )  # fmt: skip
+    else:
+        chunks, nt = csr_chunks(indptr), numba.get_num_threads()
+        for step in range(n_steps):
+            bad = csr_step(Y, dim, B1, B2, ACC, indptr, tails, heads, w, al, be, de, qcode, mcode,
+                           mp, A, bw, dt, thr, chunks, nt)  # fmt: skip
+            if bad >= 0:
+                res = (1, step + 1, int(bad), s_idx)
+                break
+            if (step + 1) % save_every == 0 or step + 1 == n_steps:
+                out_x[s_idx], out_v[s_idx] = Y[:, :dim], Y[:, dp : dp + dim]
+                s_idx += 1
+            res = (0, -1, -1, s_idx)
+    X[:], V[:] = Y[:, :dim], Y[:, dp : dp + dim]
+    return res

@@ -82,7 +82,7 @@ __all__ = [
 
 Array = NDArray[np.float64]
 
-#: Single runs on graphs with at least this many agents use the CSR kernel (prange over nodes).
+#: Single runs on graphs with at least this many agents split each stage over the threads.
 CSR_MIN_NODES = 20_000
 
 _MEASUREMENTS = ("relative", "edge")
@@ -225,9 +225,8 @@ def _integrate(
     g = p.graph
     if not p.model.compiled:
         return _integrate_numpy(p, X, V, al, be, de, S, status, stop_step, stop_agent)
-    use_csr = B == 1 and N >= CSR_MIN_NODES and p.sample_steps == 0 and _is_subdiagonal(p.tableau)
-    if use_csr:
-        return _integrate_csr(p, X, V, al, be, de, S, status, stop_step, stop_agent)
+    if B == 1 and p.sample_steps == 0 and _is_subdiagonal(p.tableau):
+        return _integrate_csr(p, X, V, al, be, de, S, status, stop_step, stop_agent, progress)
     out_x = np.full((S, N, dim, B), np.nan)
     out_v = np.full((S, N, dim, B), np.nan)
     X0 = np.moveaxis(X, 0, -1).copy(order="C")  # the kernel overwrites it: never the caller's
@@ -299,38 +298,50 @@ def _integrate_csr(
     status: NDArray[np.int64],
     stop_step: NDArray[np.int64],
     stop_agent: NDArray[np.int64],
+    progress: Callable[[float], None] | None = None,
 ) -> tuple[Array, Array, NDArray[np.int64], NDArray[np.int64], NDArray[np.int64], int]:
+    """One run: the CSR kernel (serial for small graphs, threads over nodes from
+    ``CSR_MIN_NODES`` agents on)."""
     g = p.graph
-    order = np.argsort(g.heads, kind="stable")
-    indptr = np.zeros(g.num_nodes + 1, dtype=np.int64)
-    np.cumsum(np.bincount(g.heads, minlength=g.num_nodes), out=indptr[1:])
-    tails = np.ascontiguousarray(g.tails[order])
-    w = np.ascontiguousarray(g.weights[order])
+    indptr, tails, heads, w = kernel.csr_by_head(g.tails, g.heads, g.weights, g.num_nodes)
     x, v = X[0].copy(), V[0].copy()
     N, dim = x.shape
     out_x, out_v = np.full((S, N, dim), np.nan), np.full((S, N, dim), np.nan)
-    st, step, agent, _ = kernel.integrate_csr(
-        x,
-        v,
-        indptr,
-        tails,
-        w,
-        float(al[0]),
-        float(be[0]),
-        float(de[0]),
-        p.quantizer.code,
-        p.model.code,
-        p.model.param_vector,
-        p.tableau.a,
-        p.tableau.b,
-        p.dt,
-        p.n_steps,
-        p.save_every,
-        p.threshold,
-        out_x,
-        out_v,
-    )
-    status[0], stop_step[0], stop_agent[0] = st, step, agent
+    chunk = p.n_steps if progress is None else _chunk_steps(p)
+    done, s_idx = 0, 1
+    while done < p.n_steps:
+        n = min(chunk, p.n_steps - done)
+        st, step, agent, s_idx = kernel.integrate_csr(
+            x,
+            v,
+            indptr,
+            tails,
+            heads,
+            w,
+            float(al[0]),
+            float(be[0]),
+            float(de[0]),
+            p.quantizer.code,
+            p.model.code,
+            p.model.param_vector,
+            p.tableau.a,
+            p.tableau.b,
+            p.dt,
+            n,
+            p.save_every,
+            p.threshold,
+            out_x,
+            out_v,
+            parallel=N >= CSR_MIN_NODES,
+            s_idx=s_idx,
+            save_initial=done == 0,
+        )
+        if st:
+            status[0], stop_step[0], stop_agent[0] = st, step + done, agent
+            break
+        done += n
+        if progress is not None:
+            progress(done / p.n_steps)
     return out_x[:, None], out_v[:, None], status, stop_step, stop_agent, S
 
 
