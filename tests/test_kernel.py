@@ -72,18 +72,63 @@ def test_batch_kernel_matches_numpy_reference(kind, name):
 
 
 @pytest.mark.parametrize("method", sorted(METHODS))
-@pytest.mark.parametrize("kind", ["uniform", "logarithmic"])
-def test_csr_kernel_matches_reference_and_batch_bitwise(monkeypatch, method, kind):
+@pytest.mark.parametrize("kind", sorted(QUANTIZERS))
+def test_single_run_kernels_equal_a_batch_member_bitwise(monkeypatch, method, kind):
+    # one run goes through the serial CSR loop (and, from CSR_MIN_NODES agents on, the
+    # threaded CSR step); inside a batch through the batch-innermost kernel: same bits
     model, q = resolve_model("chua", {}, 3), make_quantizer(kind, 0.2)
     x0, v0 = _initial(3, seed=4)
+    x1, v1 = _initial(3, seed=5)
     kw = {"t_end": 0.2, "dt": 0.01, "sigma": 1.3, "method": method}
-    batch = S.simulate_system(G, model, q, x0, v0, **kw)
+    batch = S.simulate_system(G, model, q, np.stack([x1, x0, x1]), np.stack([v1, v0, v1]), **kw)
+    serial = S.simulate_system(G, model, q, x0, v0, **kw)
     monkeypatch.setattr(S, "CSR_MIN_NODES", 1)
-    csr = S.simulate_system(G, model, q, x0, v0, **kw)
-    assert np.array_equal(csr["x"].values, batch["x"].values)
-    assert np.array_equal(csr["v"].values, batch["v"].values)
+    threaded = S.simulate_system(G, model, q, x0, v0, **kw)
+    for name in ("x", "v"):
+        assert np.array_equal(serial[name].values, batch[name].isel(run=1).values)
+        assert np.array_equal(threaded[name].values, serial[name].values)
     xr, _ = reference_run(G, model, q, 1.69, 1.3**3, x0, v0, 0.01, 20, method)
-    assert np.allclose(csr["x"][-1], xr, rtol=0, atol=1e-12)
+    assert np.allclose(serial["x"][-1], xr, rtol=0, atol=1e-12)
+
+
+def test_compiled_quantizers_equal_the_numpy_maps_bitwise():
+    # the kernel evaluates the operations of edgeagree.quantizers in the same order (for the
+    # logarithmic map: the same written-out ln and exp), so even cell boundaries, signed zeros,
+    # subnormals, inf and nan agree; random bit patterns cover the whole float range
+    from numba import njit
+
+    from edgeagree import kernel
+
+    @njit
+    def apply(code, d, a, out):
+        for i in range(a.size):
+            out[i] = kernel.quantize(code, d, a[i])
+
+    rng = np.random.default_rng(7)
+    special = [
+        0.0,
+        -0.0,
+        np.inf,
+        -np.inf,
+        np.nan,
+        5e-324,
+        -2.2250738585072014e-308,
+        1.7976931348623157e308,
+    ]
+    for kind in sorted(QUANTIZERS):
+        for d in (0.01, 0.3, 1.0, 5.0, 1e-300):
+            grid = d * np.arange(-50, 51) * 0.5  # cell boundaries and centres of the uniform grid
+            logs = np.exp(d * np.arange(-40, 41) * 0.5)  # ... and of the logarithmic one
+            a = np.concatenate(
+                [special, grid, logs, -logs, rng.uniform(-10, 10, 300),
+                 rng.integers(-(2**63), 2**63 - 1, 300).view(np.float64)]
+            )  # fmt: skip
+            out = np.empty_like(a)
+            q = make_quantizer(kind, d)
+            apply(q.code, d, a, out)
+            ref = q(a)
+            same = (out.view(np.int64) == ref.view(np.int64)) | (np.isnan(out) & np.isnan(ref))
+            assert same.all(), (kind, d, a[~same][:5], out[~same][:5], ref[~same][:5])
 
 
 @pytest.mark.parametrize("kind", ["uniform", "none"])

@@ -27,11 +27,15 @@ Two layouts, chosen by :mod:`edgeagree.simulate`:
   whole horizon in one compiled serial loop; large ones (``parallel=True``) split every stage
   over the threads by node ranges (no atomics: each node owns its sum).
 
-Both evaluate the same floating-point expressions in the same order (the sum over a head's
-in-edges in increasing edge index, the stage sums ``b_1 k_1 + b_2 k_2 + ...`` left to right),
-so a CSR run equals a batch run bit for bit, whatever the number of threads. ``fastmath`` is
-off: floor must be exact, results deterministic. Compilation is cached on disk
-(``cache=True``).
+The quantizers evaluate exactly the operations of :mod:`edgeagree.quantizers` (the
+logarithmic one through fdlibm's ``ln``/``exp`` written out there, not libm), so they agree
+with it bit for bit. Both layouts evaluate the same floating-point expressions in the same
+order (the sum over a head's in-edges in increasing edge index, the stage sums
+``b_1 k_1 + b_2 k_2 + ...`` left to right), so a CSR run equals a batch run bit for bit,
+whatever the number of threads. ``fastmath`` is off (floor must be exact, results
+deterministic); ``error_model="numpy"`` (a division by zero gives inf instead of a Python
+exception: the check that raises it kept every loop with a division from vectorising).
+Compilation is cached on disk (``cache=True``).
 
 Divergence: after every step each run is checked (fused with the final stage update); a run
 with a state entry that is not finite or exceeds ``thr`` in magnitude is stopped
@@ -43,10 +47,36 @@ arithmetic.
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numba
 import numpy as np
-from numba import njit, prange
+from llvmlite import ir  # type: ignore[import-untyped]
+from numba import njit, prange, types
+from numba.extending import intrinsic
+
+from .quantizers import (
+    _INV_LN2,
+    _LG1,
+    _LG2,
+    _LG3,
+    _LG4,
+    _LG5,
+    _LG6,
+    _LG7,
+    _LN2_HI,
+    _LN2_LO,
+    _LOG_CLIP,
+    _MANT,
+    _ONE_BITS,
+    _P1,
+    _P2,
+    _P3,
+    _P4,
+    _P5,
+    _SQRT2,
+    _TINY,
+)
 
 __all__ = [
     "couple_block",
@@ -82,12 +112,57 @@ def _q_midtread(a, d):
     return q if abs(a) < _GRID * d else a
 
 
+def _f2i_typing(typingctx, x):
+    """The bits of a float64 as an int64 (an LLVM bitcast, which vectorises)."""
+    return types.int64(types.float64), lambda ctx, b, sig, args: b.bitcast(args[0], ir.IntType(64))
+
+
+def _i2f_typing(typingctx, x):
+    """The float64 with the bits of an int64."""
+    return types.float64(types.int64), lambda ctx, b, sig, args: b.bitcast(args[0], ir.DoubleType())
+
+
+_f2i: Any = intrinsic(_f2i_typing)
+_i2f: Any = intrinsic(_i2f_typing)
+
+
 @njit(cache=True, error_model="numpy", inline="always")
 def _q_log(a, d):
-    m = abs(a)
-    q = math.exp(d * (np.floor(math.log(m) / d) + 0.5))
+    """``sign(a) exp(q_u(ln |a|))``: the operations of ``quantizers._q_logarithmic``, in order."""
+    mag = abs(a)
+    ok = mag > 0.0 and mag < math.inf
+    m = mag if ok else 1.0
+    sub = m < _TINY
+    m = m * 2.0**54 if sub else m
+    bits = _f2i(m)
+    e = (bits >> 52) - (1023 + 54 if sub else 1023)
+    f = _i2f((bits & _MANT) | _ONE_BITS)
+    big = f > _SQRT2
+    f = f * 0.5 if big else f
+    k = float(e + 1 if big else e)
+    f = f - 1.0
+    s = f / (2.0 + f)
+    z = s * s
+    w = z * z
+    t1 = w * (_LG2 + w * (_LG4 + w * _LG6))
+    t2 = z * (_LG1 + w * (_LG3 + w * (_LG5 + w * _LG7)))
+    hfsq = 0.5 * f * f
+    ln = k * _LN2_HI - ((hfsq - (s * (hfsq + (t2 + t1)) + k * _LN2_LO)) - f)
+    y = d * (np.floor(ln / d) + 0.5)
+    y = y if y >= -_LOG_CLIP else -_LOG_CLIP
+    y = y if y <= _LOG_CLIP else _LOG_CLIP
+    kk = np.floor(y * _INV_LN2 + 0.5)
+    hi = y - kk * _LN2_HI
+    lo = kk * _LN2_LO
+    r = hi - lo
+    t = r * r
+    c = r - t * (_P1 + t * (_P2 + t * (_P3 + t * (_P4 + t * _P5))))
+    ex = 1.0 - ((lo - (r * c) / (2.0 - c)) - hi)
+    ki = int(kk)
+    ka = ki >> 1
+    q = (ex * _i2f((ka + 1023) << 52)) * _i2f((ki - ka + 1023) << 52)
     q = math.copysign(q if q <= _FMAX else _FMAX, a)
-    return q if (m > 0.0 and m < math.inf) else a
+    return q if ok else a
 
 
 @njit(cache=True, error_model="numpy", inline="always")

@@ -41,6 +41,10 @@ Floating point (tested in ``tests/properties/test_quantizer_bounds.py``):
   ``ln |a|`` is known only to an absolute ``~ulp(ln |a|)``, the computed relative error can
   exceed ``rel_bound`` by a few ``ulp(|ln |a|| + delta)``: about ``1e-13`` at the ends of the
   float range.
+* Logarithmic, which ``ln`` and ``exp``: not the C library's but fdlibm's algorithms (below 1
+  ulp) written out as a fixed sequence of IEEE operations, identically here and in the compiled
+  kernel. So the cell that ``a`` falls in, which depends on the last bit of ``ln |a|`` near a
+  cell boundary, is the same in both, and they agree bit for bit everywhere.
 
 The numba kernel evaluates the same formulas from :attr:`Quantizer.code` (see
 ``edgeagree.kernel``).
@@ -89,19 +93,68 @@ def _q_uniform(a: NDArray[np.float64], delta: float) -> NDArray[np.float64]:
 
 def _q_midtread(a: NDArray[np.float64], delta: float) -> NDArray[np.float64]:
     with np.errstate(over="ignore", invalid="ignore"):
-        q = delta * (np.sign(a) * np.floor(np.abs(a) / delta + 0.5))
+        q = delta * np.copysign(np.floor(np.abs(a) / delta + 0.5), a)
     q = np.clip(q, -_FMAX, _FMAX)
     return np.where(np.abs(a) >= GRID_LIMIT * delta, a, q)
 
 
+# ln and exp of the logarithmic map as fixed sequences of IEEE operations (fdlibm's e_log.c and
+# e_exp.c: reduction to [sqrt(2)/2, sqrt(2)) resp. [-ln2/2, ln2/2] and the same polynomials, both
+# below 1 ulp), written out here and in edgeagree.kernel in the same order, so that this map and
+# the compiled kernel agree bit for bit, at cell boundaries too (no libm whose last bit may differ
+# between numpy's SIMD loops and the C library), and the kernel's loop over runs vectorises.
+_LN2_HI, _LN2_LO = 6.93147180369123816490e-01, 1.90821492927058770002e-10
+_INV_LN2 = 1.44269504088896338700e00
+_LG1, _LG2, _LG3 = 6.666666666666735130e-01, 3.999999999940941908e-01, 2.857142874366239149e-01
+_LG4, _LG5, _LG6 = 2.222219843214978396e-01, 1.818357216161805012e-01, 1.531383769920937332e-01
+_LG7 = 1.479819860511658591e-01
+_P1, _P2, _P3 = 1.66666666666666019037e-01, -2.77777777770155933842e-03, 6.61375632143793436117e-05
+_P4, _P5 = -1.65339022054652515390e-06, 4.13813679705723846039e-08
+_SQRT2 = 1.4142135623730951
+_MANT = (1 << 52) - 1
+_ONE_BITS = 1023 << 52
+# The log-domain cell centre is clipped to ``[-_LOG_CLIP, _LOG_CLIP]`` before ``exp``: beyond
+# ``ln(float max) ~ 709.8`` and ``ln(2**-1075) ~ -745.1`` the result saturates anyway.
+_LOG_CLIP = 800.0
+
+
 def _q_logarithmic(a: NDArray[np.float64], delta: float) -> NDArray[np.float64]:
     mag = np.abs(a)
-    with np.errstate(divide="ignore", over="ignore", invalid="ignore"):
-        centre = delta * (np.floor(np.log(mag) / delta) + 0.5)
-        q = np.minimum(np.exp(centre), _FMAX)
-    q = np.where(mag == 0.0, 0.0, q)
-    q = np.where(np.isinf(mag), np.inf, q)
-    return np.copysign(q, a)
+    ok = (mag > 0.0) & (mag < np.inf)
+    m = np.where(ok, mag, 1.0)
+    sub = m < _TINY
+    m = m * np.where(sub, 2.0**54, 1.0)  # exact; as "m * 2**54 if sub else m"
+    bits = m.view(np.int64)
+    e = (bits >> 52) - np.where(sub, 1023 + 54, 1023)
+    f = ((bits & _MANT) | _ONE_BITS).view(np.float64)  # |a| = f 2**e, 1 <= f < 2
+    big = f > _SQRT2
+    f = np.where(big, f * 0.5, f)
+    k = np.where(big, e + 1, e).astype(np.float64)
+    f = f - 1.0
+    s = f / (2.0 + f)
+    z = s * s
+    w = z * z
+    t1 = w * (_LG2 + w * (_LG4 + w * _LG6))
+    t2 = z * (_LG1 + w * (_LG3 + w * (_LG5 + w * _LG7)))
+    hfsq = 0.5 * f * f
+    ln = k * _LN2_HI - ((hfsq - (s * (hfsq + (t2 + t1)) + k * _LN2_LO)) - f)
+    y = delta * (np.floor(ln / delta) + 0.5)  # the cell centre q_u(ln |a|), Eq. (qus)
+    y = np.minimum(np.maximum(y, -_LOG_CLIP), _LOG_CLIP)
+    kk = np.floor(y * _INV_LN2 + 0.5)
+    hi = y - kk * _LN2_HI
+    lo = kk * _LN2_LO
+    r = hi - lo
+    t = r * r
+    c = r - t * (_P1 + t * (_P2 + t * (_P3 + t * (_P4 + t * _P5))))
+    ex = 1.0 - ((lo - (r * c) / (2.0 - c)) - hi)  # exp(r)
+    ki = kk.astype(np.int64)
+    ka = ki >> 1
+    two_a = ((ka + 1023) << 52).view(np.float64)
+    two_b = ((ki - ka + 1023) << 52).view(np.float64)
+    with np.errstate(over="ignore"):
+        q = (ex * two_a) * two_b  # exp(y) = exp(r) 2**kk, in two normal factors
+    q = np.copysign(np.minimum(q, _FMAX), a)
+    return np.where(ok, q, a)
 
 
 _IMPL: dict[str, Callable[[NDArray[np.float64], float], NDArray[np.float64]]] = {
@@ -177,7 +230,8 @@ def _bounds(kind: str, delta: float) -> tuple[float, float, float | None]:
         return delta / 2.0, math.inf, None
     if kind == "midtread":
         return delta / 2.0, 1.0, None
-    return math.inf, math.expm1(delta / 2.0), -math.expm1(-delta)
+    rel = math.inf if delta / 2.0 > 709.0 else math.expm1(delta / 2.0)
+    return math.inf, rel, -math.expm1(-delta)
 
 
 #: The registered quantizer kinds, each mapped to a short description.
