@@ -11,13 +11,21 @@ Baselines (all in this file):
 * ``solve_ivp`` - ``scipy.integrate.solve_ivp`` (RK45) with default tolerances and with
   ``rtol=1e-6``, over the same horizon.
 
-Compile time is measured separately (first call in a fresh cache is reported as such).
+The baselines quantize with :func:`plain_numpy_quantizer` (numpy's own ``log``/``exp``).
+
+Compile time is measured separately: ``compile`` is the first call in this process (from the
+on-disk cache when it is warm), ``cold`` a fresh process with an empty cache directory that
+compiles every kernel a paper-case single run and batch need.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
+import subprocess
+import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -38,6 +46,24 @@ AL, BE = SIGMA**2, SIGMA**3
 
 
 # ----------------------------------------------------------------------------- baselines
+def plain_numpy_quantizer(q):
+    """The quantizer ``q`` as a straightforward numpy user would write it (numpy's own SIMD
+    ``log``/``exp`` for the logarithmic map, not the package's bit-exact written-out ones, which
+    are slower in numpy): the baselines should be fast, fair numpy code."""
+    d = q.delta
+    if q.kind == "uniform":
+        return lambda a: d * (np.floor(a / d) + 0.5)
+    if q.kind == "logarithmic":
+
+        def qlog(a):
+            with np.errstate(divide="ignore"):
+                c = np.exp(d * (np.floor(np.log(np.abs(a)) / d) + 0.5))
+            return np.where(a == 0.0, 0.0, np.copysign(c, a))
+
+        return qlog
+    return q
+
+
 def _numpy_rhs(g, model, q, x, v):
     """Batched or single: x, v of shape (..., N, dim)."""
     dx = x[..., g.tails, :] - x[..., g.heads, :]
@@ -81,6 +107,29 @@ def compile_time():
     return time.perf_counter() - t
 
 
+_COLD = """
+import time, numpy as np
+t = time.perf_counter()
+import edgeagree.simulate as S
+from edgeagree.scenario import load_scenario
+sc = load_scenario("paper-uniform")
+g, m, q, (x0, v0) = sc.digraph(), sc.model(), sc.make_quantizer(), sc.initial_state()
+S.simulate_system(g, m, q, x0, v0, t_end=0.02, dt=0.01)
+t1 = time.perf_counter()
+S.simulate_system(g, m, q, np.stack([x0, x0]), np.stack([v0, v0]), t_end=0.02, dt=0.01)
+print(t1 - t, time.perf_counter() - t1)
+"""
+
+
+def cold_compile():
+    """Seconds to compile the single-run and the batch kernels in an empty cache."""
+    with tempfile.TemporaryDirectory() as cache:
+        env = {**os.environ, "NUMBA_CACHE_DIR": cache}
+        out = subprocess.run([sys.executable, "-c", _COLD], env=env, capture_output=True,
+                             text=True, check=True).stdout.split()  # fmt: skip
+    return {"single_s": float(out[0]), "batch_s": float(out[1])}
+
+
 def bench_single(steps, base_steps):
     g, m, q, x0, v0 = paper_parts("uniform")
     dt = 0.01
@@ -89,7 +138,8 @@ def bench_single(steps, base_steps):
             g, m, q, x0, v0, t_end=steps * dt, dt=dt, sigma=SIGMA, save_every=steps
         )
     )
-    base = _timeit(lambda: numpy_rk4(g, m, q, x0, v0, dt, base_steps), repeat=1)
+    qp = plain_numpy_quantizer(q)
+    base = _timeit(lambda: numpy_rk4(g, m, qp, x0, v0, dt, base_steps), repeat=1)
     per_c, per_b = comp / steps, base / base_steps
     return {"compiled_s_per_step": per_c, "numpy_s_per_step": per_b, "ratio": per_b / per_c}
 
@@ -106,7 +156,8 @@ def bench_batch(kind, B, steps, base_steps):
         ),
         repeat=2,
     )
-    base = _timeit(lambda: numpy_rk4(g, m, q, X, V, dt, base_steps), repeat=1)
+    qp = plain_numpy_quantizer(q)
+    base = _timeit(lambda: numpy_rk4(g, m, qp, X, V, dt, base_steps), repeat=1)
     per_c, per_b = comp / (steps * B), base / (base_steps * B)
     ns_edge_rhs = per_c / (g.num_edges * 4) * 1e9
     return {
@@ -121,9 +172,11 @@ def bench_solve_ivp(t_end):
     g, m, q, x0, v0 = paper_parts("uniform")
     N, d = x0.shape
 
+    qp = plain_numpy_quantizer(q)
+
     def F(t, y):
         x, v = y[: N * d].reshape(N, d), y[N * d :].reshape(N, d)
-        a, b = _numpy_rhs(g, m, q, x, v)
+        a, b = _numpy_rhs(g, m, qp, x, v)
         return np.concatenate([a.ravel(), b.ravel()])
 
     y0 = np.concatenate([x0.ravel(), v0.ravel()])
@@ -163,7 +216,7 @@ def bench_large(N, L, steps):
     indptr, tails, heads, w = kernel.csr_by_head(g.tails, g.heads, g.weights, N)
     tab = METHODS["rk4"]
     Y = kernel.pack_state(X, V)
-    B1, B2, ACC = (np.zeros(Y.size) for _ in range(3))
+    B1, B2, ACC = (kernel.aligned_zeros(Y.size) for _ in range(3))
     chunks, nt = kernel.csr_chunks(indptr), numba.get_num_threads()
 
     def step():
@@ -214,7 +267,7 @@ def bench_large(N, L, steps):
     }
 
 
-CASES = ("compile", "single", "batch", "solve_ivp", "large")
+CASES = ("compile", "cold", "single", "batch", "solve_ivp", "large")
 
 
 def main() -> None:
@@ -228,6 +281,8 @@ def main() -> None:
     res: dict = {}
     if "compile" in cases:
         res["compile_s (first call, may be from cache)"] = compile_time()
+    if "cold" in cases:
+        res["cold_compile"] = cold_compile()
     if "single" in cases:
         res["single_paper_30000_steps"] = bench_single(30_000, 300 if q else 2000)
     if "batch" in cases:
@@ -251,6 +306,12 @@ def _print(res: dict) -> None:
     if "compile_s (first call, may be from cache)" in res:
         c = res["compile_s (first call, may be from cache)"]
         rows.append(("compile (first call)", f"{c:.2f} s"))
+    if "cold_compile" in res:
+        c = res["cold_compile"]
+        rows.append((
+            "compile, empty cache",
+            f"single-run kernels {c['single_s']:.1f} s, then batch kernels {c['batch_s']:.1f} s",
+        ))  # fmt: skip
     if "single_paper_30000_steps" in res:
         s = res["single_paper_30000_steps"]
         rows.append((

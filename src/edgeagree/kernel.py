@@ -53,6 +53,7 @@ import numba
 import numpy as np
 from llvmlite import ir  # type: ignore[import-untyped]
 from numba import njit, prange, types
+from numba.core import cgutils
 from numba.extending import intrinsic
 
 from .quantizers import (
@@ -79,6 +80,7 @@ from .quantizers import (
 )
 
 __all__ = [
+    "aligned_zeros",
     "couple_block",
     "csr_by_head",
     "csr_chunks",
@@ -124,6 +126,27 @@ def _i2f_typing(typingctx, x):
 
 _f2i: Any = intrinsic(_f2i_typing)
 _i2f: Any = intrinsic(_i2f_typing)
+
+
+def _prefetch_typing(typingctx, arr, idx):
+    """Hint the cache to fetch ``arr[idx]`` (``llvm.prefetch``, read, keep): a random gather
+    issued this way ``_PREFETCH`` edges ahead overlaps its memory latency with the work."""
+
+    def codegen(context, builder, sig, args):
+        ary = context.make_array(sig.args[0])(context, builder, args[0])
+        i8p = ir.PointerType(ir.IntType(8))
+        fnty = ir.FunctionType(ir.VoidType(), [i8p, ir.IntType(32), ir.IntType(32), ir.IntType(32)])
+        fn = cgutils.get_or_insert_function(builder.module, fnty, "llvm.prefetch.p0")
+        ptr = builder.bitcast(builder.gep(ary.data, [args[1]]), i8p)
+        builder.call(fn, [ptr, *(ir.Constant(ir.IntType(32), v) for v in (0, 3, 1))])
+        return context.get_dummy_value()
+
+    return types.void(arr, idx), codegen
+
+
+_prefetch: Any = intrinsic(_prefetch_typing)
+#: How many in-edges ahead the CSR kernels prefetch the tail's state row.
+_PREFETCH = 32
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -528,14 +551,14 @@ def _f_node(mcode, mp, Y, o, r, dim, dp):
 @njit(cache=True, error_model="numpy", inline="always")
 def _csr_chunk(
     lo, hi, dim, Ys, Y, Yn, ACC, indptr, tails, heads, w, al, be, de, qcode, mcode, mp, ha, bi,
-    first, last, h, thr, T, G,
+    first, last, h, thr, T,
 ):  # fmt: skip
     """One fused stage for the nodes ``lo <= n < hi``: slopes ``k`` at the stage state ``Ys``.
 
     All state arrays are flat ``(N 2 dp,)`` views of ``(N, 2 dp)``. Two passes: (1) a flat loop
-    over the chunk's in-edges (CSR order) gathers each tail's row, quantizes the ``2 dp``
-    differences as one vector and stores the edge's term ``w (alpha q_x + beta q_v)`` in ``T``;
-    a branch-free loop of independent gathers, so many cache misses are in flight at once;
+    over the chunk's in-edges (CSR order) gathers each tail's row (prefetched ``_PREFETCH``
+    edges ahead, so many cache misses are in flight at once), quantizes the differences and
+    stores the edge's term ``w (alpha q_x + beta q_v)`` in ``T`` (chunk-sized, in cache);
     (2) a loop over the nodes adds ``f`` and its terms in edge order, writes the next stage
     state ``Yn = Y + ha k`` and the stage sum ``ACC (+)= bi k``; at the last stage
     ``Y = Y + h (ACC + bi k)`` in place. Returns the lowest node whose new state is not finite
@@ -543,42 +566,39 @@ def _csr_chunk(
     """
     D = Ys.size // (indptr.size - 1)
     dp = D // 2
-    q0 = indptr[lo]
-    for p in range(q0, indptr[hi]):
-        oj, g = tails[p] * D, (p - q0) * D
-        for c in range(D):
-            G[g + c] = Ys[oj + c]
-    for p in range(q0, indptr[hi]):
-        oj, oi, wp = (p - q0) * D, heads[p] * D, w[p]
+    q0, q1 = indptr[lo], indptr[hi]
+    for p in range(q0, q1):
+        _prefetch(Ys, tails[min(p + _PREFETCH, q1 - 1)] * D)
+        oj, oi, wp = tails[p] * D, heads[p] * D, w[p]
         t = (p - q0) * dim
         if qcode == 1:
             for c in range(dim):
-                qx = _q_uniform(G[oj + c] - Ys[oi + c], de)
-                qv = _q_uniform(G[oj + dp + c] - Ys[oi + dp + c], de)
+                qx = _q_uniform(Ys[oj + c] - Ys[oi + c], de)
+                qv = _q_uniform(Ys[oj + dp + c] - Ys[oi + dp + c], de)
                 T[t + c] = wp * (al * qx + be * qv)
         elif qcode == 2:
             for c in range(dim):
-                qx = _q_midtread(G[oj + c] - Ys[oi + c], de)
-                qv = _q_midtread(G[oj + dp + c] - Ys[oi + dp + c], de)
+                qx = _q_midtread(Ys[oj + c] - Ys[oi + c], de)
+                qv = _q_midtread(Ys[oj + dp + c] - Ys[oi + dp + c], de)
                 T[t + c] = wp * (al * qx + be * qv)
         elif qcode == 3:
             for c in range(dim):
-                qx = _q_log(G[oj + c] - Ys[oi + c], de)
-                qv = _q_log(G[oj + dp + c] - Ys[oi + dp + c], de)
+                qx = _q_log(Ys[oj + c] - Ys[oi + c], de)
+                qv = _q_log(Ys[oj + dp + c] - Ys[oi + dp + c], de)
                 T[t + c] = wp * (al * qx + be * qv)
         else:
             for c in range(dim):
-                qx = G[oj + c] - Ys[oi + c]
-                qv = G[oj + dp + c] - Ys[oi + dp + c]
+                qx = Ys[oj + c] - Ys[oi + c]
+                qv = Ys[oj + dp + c] - Ys[oi + dp + c]
                 T[t + c] = wp * (al * qx + be * qv)
     bad = -1
     for n in range(lo, hi):
         o = n * D
-        t0, t1 = (indptr[n] - q0) * dim, (indptr[n + 1] - q0) * dim
+        p0, p1 = indptr[n] - q0, indptr[n + 1] - q0
         for c in range(dim):
             kv = _f_node(mcode, mp, Ys, o, c, dim, dp)
-            for t in range(t0 + c, t1, dim):
-                kv += T[t]
+            for p in range(p0, p1):  # (not a strided range: its trip count costs a division)
+                kv += T[p * dim + c]
             kx = Ys[o + dp + c]
             if first:
                 sx, sv = bi * kx, bi * kv
@@ -602,28 +622,74 @@ def _csr_serial(
     Y2, dim, B1, B2, ACC, indptr, tails, heads, w, al, be, de, qcode, mcode, mp, A, bw, dt,
     n_steps, save_every, thr, out_x, out_v, s_idx,
 ):  # fmt: skip
-    """The whole horizon of one small-graph run in one serial compiled loop."""
+    """The whole horizon of one small-graph run in one serial compiled loop.
+
+    The same arithmetic as :func:`_csr_chunk`, organised for small graphs: the slopes of all
+    nodes in one flat array ``K`` (``K = [v_s, f + coupling]`` per node), the edges in CSR order
+    (so each head's sum runs in edge order) and every update one flat loop over ``N 2 dp``.
+    """
     N, dp = Y2.shape[0], Y2.shape[1] // 2
-    Y = Y2.reshape(Y2.size)
+    D = 2 * dp
+    M = N * D
+    Y = Y2.reshape(M)
     s = bw.size
-    T = np.empty(tails.size * dim)
-    G = np.empty(tails.size * 2 * dp)
+    QS = np.zeros(D)
+    K = np.zeros(M)
     for step in range(n_steps):
         cur = Y
         if s == 1:  # Euler updates Y in its only stage: neighbours must read a copy
             B2[:] = Y
             cur = B2
-        bad = -1
         for i in range(s):
             nxt = B1 if i % 2 == 0 else B2
-            ha = dt * A[i + 1, i] if i + 1 < s else 0.0
-            bad = _csr_chunk(
-                0, N, dim, cur, Y, nxt, ACC, indptr, tails, heads, w, al, be, de, qcode, mcode,
-                mp, ha, bw[i], i == 0, i == s - 1, dt, thr, T, G,
-            )  # fmt: skip
+            for n in range(N):
+                o = n * D
+                for c in range(dp):
+                    K[o + c] = cur[o + dp + c]
+                for c in range(dim):
+                    K[o + dp + c] = _f_node(mcode, mp, cur, o, c, dim, dp)
+            for p in range(tails.size):
+                oj, oi, wp = tails[p] * D, heads[p] * D, w[p]
+                if qcode == 1:
+                    for c in range(D):
+                        QS[c] = _q_uniform(cur[oj + c] - cur[oi + c], de)
+                elif qcode == 2:
+                    for c in range(D):
+                        QS[c] = _q_midtread(cur[oj + c] - cur[oi + c], de)
+                elif qcode == 3:
+                    for c in range(D):
+                        QS[c] = _q_log(cur[oj + c] - cur[oi + c], de)
+                else:
+                    for c in range(D):
+                        QS[c] = cur[oj + c] - cur[oi + c]
+                for c in range(dim):
+                    K[oi + dp + c] += wp * (al * QS[c] + be * QS[dp + c])
+            bi = bw[i]
+            if i == s - 1:
+                if i == 0:
+                    for m in range(M):
+                        Y[m] = Y[m] + dt * (bi * K[m])
+                else:
+                    for m in range(M):
+                        Y[m] = Y[m] + dt * (ACC[m] + bi * K[m])
+            else:
+                ha = dt * A[i + 1, i]
+                if i == 0:
+                    for m in range(M):
+                        ACC[m] = bi * K[m]
+                else:
+                    for m in range(M):
+                        ACC[m] = ACC[m] + bi * K[m]
+                for m in range(M):
+                    nxt[m] = Y[m] + ha * K[m]
             cur = nxt
-        if bad >= 0:
-            return 1, step + 1, bad, s_idx
+        bad = -1
+        for n in range(N):
+            for c in range(dim):
+                if not (abs(Y[n * D + c]) <= thr and abs(Y[n * D + dp + c]) <= thr):
+                    bad = n
+            if bad >= 0:
+                return 1, step + 1, bad, s_idx
         if (step + 1) % save_every == 0 or step + 1 == n_steps:
             for n in range(N):
                 for c in range(dim):
@@ -650,7 +716,7 @@ def csr_step(Y2, dim, B1, B2, ACC, indptr, tails, heads, w, al, be, de, qcode, m
     most = 0
     for ch in range(nch):
         most = max(most, indptr[chunks[ch + 1]] - indptr[chunks[ch]])
-    TT, GG = np.empty((nt, most * dim)), np.empty((nt, most * Y2.shape[1]))
+    TT = np.empty((nt, most * dim))
     cur = Y
     if s == 1:  # Euler updates Y in its only stage: neighbours must read a copy
         B2[:] = Y
@@ -659,11 +725,11 @@ def csr_step(Y2, dim, B1, B2, ACC, indptr, tails, heads, w, al, be, de, qcode, m
         nxt = B1 if i % 2 == 0 else B2
         ha = dt * A[i + 1, i] if i + 1 < s else 0.0
         for th in prange(nt):  # thread-task th owns chunks th, th + nt, ... and scratch th
-            T, G = TT[th], GG[th]
+            T = TT[th]
             for ch in range(th, nch, nt):
                 bad[ch] = _csr_chunk(
                     chunks[ch], chunks[ch + 1], dim, cur, Y, nxt, ACC, indptr, tails, heads, w,
-                    al, be, de, qcode, mcode, mp, ha, bw[i], i == 0, i == s - 1, dt, thr, T, G,
+                    al, be, de, qcode, mcode, mp, ha, bw[i], i == 0, i == s - 1, dt, thr, T,
                 )  # fmt: skip
         cur = nxt
     for ch in range(nch):
@@ -687,15 +753,22 @@ def padded_dim(dim):
     return dim if dim <= 2 else -(-dim // 4) * 4
 
 
+def aligned_zeros(n):
+    """``np.zeros(n)`` whose data start on a 64-byte boundary (a padded row is one line)."""
+    raw = np.zeros(n + 8)
+    off = (-raw.ctypes.data % 64) // 8
+    return raw[off : off + n]
+
+
 def pack_state(X, V):
     """Interleave ``X``, ``V`` ``(N, dim)`` into ``Y`` ``(N, 2 dp)``: ``[x, 0.., v, 0..]``.
 
-    For ``dim = 3`` a row is 8 floats, one 64-byte cache line (one gather per tail), and the
-    ``2 dp`` differences of an edge are one vector.
+    For ``dim = 3`` a row is 8 floats, one 64-byte cache line (``Y`` is line-aligned): one
+    gather brings both states of a tail.
     """
     N, dim = X.shape
     dp = padded_dim(dim)
-    Y = np.zeros((N, 2 * dp))
+    Y = aligned_zeros(N * 2 * dp).reshape(N, 2 * dp)
     Y[:, :dim], Y[:, dp : dp + dim] = X, V
     return Y
 
@@ -750,7 +823,7 @@ def integrate_csr(
     dim = X.shape[1]
     Y = pack_state(X, V)
     dp = Y.shape[1] // 2
-    B1, B2, ACC = np.zeros(Y.size), np.zeros(Y.size), np.zeros(Y.size)
+    B1, B2, ACC = aligned_zeros(Y.size), aligned_zeros(Y.size), aligned_zeros(Y.size)
     if save_initial:
         out_x[0], out_v[0] = X, V
     res = (0, -1, -1, s_idx)

@@ -483,8 +483,28 @@ def _dataset(
         "v_e_norm": ((T, R), nrm(v_e, (2, 3)), {"long_name": "|v_e|"}),
         "disagreement": ((T, R), nrm(dis, (2, 3)), {"long_name": "|[x - 1 xbar; v - 1 vbar]|"}),
     }
+    alpha, beta, delta, sigma = gains
+    stop_time = np.where(status == 1, stop_step * p.dt, np.nan)
+    per_run: dict[str, tuple[Any, dict[str, str]]] = {
+        "status": (np.where(status == 1, "diverged", "ok").astype(str), {}),
+        "stop_time": (stop_time, {"units": "s"}),
+        "stop_agent": (np.array([str(g.nodes[a]) if a >= 0 else "" for a in stop_agent]), {}),
+        "last_index": (last, {}),
+        "alpha": (alpha, {}),
+        "beta": (beta, {}),
+        "delta": (delta, {}),
+        "sigma": (sigma, {}),
+    }
+    # One constructor call (each later assignment would re-merge and re-align the whole
+    # dataset: milliseconds per variable), run axis first; a single run drops it here.
+    variables: dict[str, Any] = {}
+    for k, (d, a, at) in data.items():
+        a = np.moveaxis(a, 1, 0)
+        variables[k] = ((R, *d[:1], *d[2:]), a, at) if batch else ((*d[:1], *d[2:]), a[0], at)
+    for k, (a, at) in per_run.items():
+        variables[k] = ((R,), a, at) if batch else ((), a[0], at)
     ds = xr.Dataset(
-        {k: (d, a, at) for k, (d, a, at) in data.items()},
+        variables,
         coords={
             "time": ("time", time, {"units": "s"}),
             "agent": ("agent", [str(n) for n in g.nodes]),
@@ -496,20 +516,8 @@ def _dataset(
             "tree_edge": ("tree_edge", np.asarray(tree)),
             "part": ("part", ["x", "v"]),
         },
+        attrs={**attrs, **_problem_attrs(p)},
     )
-    ds = ds.transpose("run", "time", ...)
-    alpha, beta, delta, sigma = gains
-    stop_time = np.where(status == 1, stop_step * p.dt, np.nan)
-    ds["status"] = ("run", np.where(status == 1, "diverged", "ok").astype(str))
-    ds["stop_time"] = ("run", stop_time, {"units": "s"})
-    ds["stop_agent"] = ("run", [str(g.nodes[a]) if a >= 0 else "" for a in stop_agent])
-    ds["last_index"] = ("run", last)
-    for name, val in (("alpha", alpha), ("beta", beta), ("delta", delta), ("sigma", sigma)):
-        ds[name] = ("run", val)
-    ds.attrs.update(attrs)
-    ds.attrs.update(_problem_attrs(p))
-    if not batch:
-        ds = ds.isel(run=0)
     return ds
 
 
