@@ -633,7 +633,6 @@ def _csr_serial(
     M = N * D
     Y = Y2.reshape(M)
     s = bw.size
-    QS = np.zeros(D)
     K = np.zeros(M)
     for step in range(n_steps):
         cur = Y
@@ -646,24 +645,44 @@ def _csr_serial(
                 o = n * D
                 for c in range(dp):
                     K[o + c] = cur[o + dp + c]
-                for c in range(dim):
-                    K[o + dp + c] = _f_node(mcode, mp, cur, o, c, dim, dp)
-            for p in range(tails.size):
-                oj, oi, wp = tails[p] * D, heads[p] * D, w[p]
-                if qcode == 1:
-                    for c in range(D):
-                        QS[c] = _q_uniform(cur[oj + c] - cur[oi + c], de)
-                elif qcode == 2:
-                    for c in range(D):
-                        QS[c] = _q_midtread(cur[oj + c] - cur[oi + c], de)
-                elif qcode == 3:
-                    for c in range(D):
-                        QS[c] = _q_log(cur[oj + c] - cur[oi + c], de)
+                if mcode == 1:  # Chua: the three components at once (_f_node's expressions)
+                    v1, v2, v3 = cur[o + dp], cur[o + dp + 1], cur[o + dp + 2]
+                    l = mp[4] * v1 + 0.5 * (mp[3] - mp[4]) * (abs(v1 + 1.0) - abs(v1 - 1.0))
+                    K[o + dp] = mp[0] * (-v1 + v2 - l)
+                    K[o + dp + 1] = mp[1] * (v1 - v2 + v3)
+                    K[o + dp + 2] = -mp[2] * v2
                 else:
-                    for c in range(D):
-                        QS[c] = cur[oj + c] - cur[oi + c]
-                for c in range(dim):
-                    K[oi + dp + c] += wp * (al * QS[c] + be * QS[dp + c])
+                    for c in range(dim):
+                        K[o + dp + c] = _f_node(mcode, mp, cur, o, c, dim, dp)
+            # one loop per quantizer (a branch inside the hot loop costs about 20 %)
+            if qcode == 1:
+                for p in range(tails.size):
+                    oj, oi, wp = tails[p] * D, heads[p] * D, w[p]
+                    for c in range(dim):
+                        qx = _q_uniform(cur[oj + c] - cur[oi + c], de)
+                        qv = _q_uniform(cur[oj + dp + c] - cur[oi + dp + c], de)
+                        K[oi + dp + c] += wp * (al * qx + be * qv)
+            elif qcode == 2:
+                for p in range(tails.size):
+                    oj, oi, wp = tails[p] * D, heads[p] * D, w[p]
+                    for c in range(dim):
+                        qx = _q_midtread(cur[oj + c] - cur[oi + c], de)
+                        qv = _q_midtread(cur[oj + dp + c] - cur[oi + dp + c], de)
+                        K[oi + dp + c] += wp * (al * qx + be * qv)
+            elif qcode == 3:
+                for p in range(tails.size):
+                    oj, oi, wp = tails[p] * D, heads[p] * D, w[p]
+                    for c in range(dim):
+                        qx = _q_log(cur[oj + c] - cur[oi + c], de)
+                        qv = _q_log(cur[oj + dp + c] - cur[oi + dp + c], de)
+                        K[oi + dp + c] += wp * (al * qx + be * qv)
+            else:
+                for p in range(tails.size):
+                    oj, oi, wp = tails[p] * D, heads[p] * D, w[p]
+                    for c in range(dim):
+                        qx = cur[oj + c] - cur[oi + c]
+                        qv = cur[oj + dp + c] - cur[oi + dp + c]
+                        K[oi + dp + c] += wp * (al * qx + be * qv)
             bi = bw[i]
             if i == s - 1:
                 if i == 0:
