@@ -130,6 +130,13 @@ def test_bad_user_trees(tree, match) -> None:
         decompose(g, tree_edges=tree)
 
 
+def test_two_parents_names_the_right_node() -> None:
+    # node 1 is the head of e1 (0 -> 1) and e5 (3 -> 1)
+    g = Digraph.from_edges([(0, 1), (1, 2), (2, 0), (2, 3), (3, 1)])
+    with pytest.raises(ConfigError, match="node 1 is the head of two tree edges"):
+        decompose(g, tree_edges=[0, 1, 4])
+
+
 def test_tree_with_two_parents_or_cycle() -> None:
     g = Digraph.from_edges([(1, 2), (2, 3), (3, 1), (1, 3), (3, 4)])
     with pytest.raises(ConfigError, match="head of two tree edges"):

@@ -142,6 +142,14 @@ def test_bad_spanning_tree(tmp_path: Path) -> None:
     path = write(tmp_path, GOOD.replace("0.09]", "0.09]\nspanning_tree = [1, 2, 3]"))
     with pytest.raises(ConfigError, match=r"graph\.spanning_tree: .*has 4 edges, got 3"):
         load_scenario(path)
+    for tree, match in (
+        ("[1, 2, 3, 3]", r"edge numbers repeat in \[1, 2, 3, 3\]"),
+        ("[0, 1, 2, 3]", r"1-based, in \[1, 5\]; got \[0\]"),
+        ("[1, 2, 3, 9]", r"got \[9\] in \[1, 2, 3, 9\]"),
+    ):
+        path = write(tmp_path, GOOD.replace("0.09]", f"0.09]\nspanning_tree = {tree}"))
+        with pytest.raises(ConfigError, match=match):
+            load_scenario(path)
 
 
 def test_wrong_initial_shape(tmp_path: Path) -> None:

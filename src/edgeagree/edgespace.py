@@ -320,7 +320,7 @@ def _validate_tree(g: Digraph, tree_edges: Sequence[int]) -> NDArray[np.int64]:
         raise ConfigError(f"edge positions repeat: {tree.tolist()}", field="tree_edges")
     heads = g.heads[tree]
     if np.unique(heads).size != heads.size:
-        dup = g.nodes[int(heads[np.argmax(np.bincount(heads))])]
+        dup = g.nodes[int(np.argmax(np.bincount(heads)))]
         raise ConfigError(
             f"node {dup!r} is the head of two tree edges; in a directed spanning tree every "
             "node but the root has exactly one incoming tree edge",

@@ -247,7 +247,7 @@ class Scenario(_Section):
         g = _wrap("graph", self.graph.digraph)
         self._digraph = g
         if self.graph.spanning_tree is not None:
-            tree = [k - 1 for k in self.graph.spanning_tree]
+            tree = _tree_positions(self.graph.spanning_tree, g)
             self._edge_space = _wrap("graph.spanning_tree", lambda: decompose(g, tree))
         elif self.graph.root is not None:
             self._edge_space = _wrap("graph.root", lambda: decompose(g, root=self.graph.root))
@@ -349,6 +349,25 @@ class Scenario(_Section):
     def to_json(self) -> str:
         """The scenario as a JSON string (sorted keys), e.g. for dataset metadata."""
         return json.dumps(self.to_dict(), sort_keys=True)
+
+
+def _tree_positions(numbers: list[int], g: Digraph) -> list[int]:
+    """0-based tree edge positions from the file's 1-based edge numbers, checked here so that
+    the messages speak of the numbers the user wrote."""
+    L, N = g.num_edges, g.num_nodes
+    bad = [k for k in numbers if not 1 <= k <= L]
+    if bad:
+        raise ValueError(
+            f"graph.spanning_tree: edge numbers are 1-based, in [1, {L}]; got {bad} in {numbers}"
+        )
+    if len(set(numbers)) != len(numbers):
+        raise ValueError(f"graph.spanning_tree: edge numbers repeat in {numbers}")
+    if len(numbers) != N - 1:
+        raise ValueError(
+            f"graph.spanning_tree: a spanning tree of {N} nodes has {N - 1} "
+            f"edges, got {len(numbers)}: {numbers}"
+        )
+    return [k - 1 for k in numbers]
 
 
 def _wrap(field: str, build: Any) -> Any:
