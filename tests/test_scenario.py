@@ -101,16 +101,16 @@ def test_explicit_initial_state(tmp_path: Path) -> None:
     ("old", "new", "match"),
     [
         ("dt = 0.01", "dt = 0.01\nfoo = 1", r"simulation\.foo: unknown key"),
-        ("dt = 0.01", "dt = -0.01", r"simulation\.dt: Input should be greater than 0"),
-        ("dt = 0.01", "dt = nan", r"simulation\.dt: Input should be a finite number"),
-        ("sigma = 1.64", "sigma = inf", r"protocol\.sigma: Input should be a finite number"),
+        ("dt = 0.01", "dt = -0.01", r"simulation\.dt: expected a number > 0, got -0\.01"),
+        ("dt = 0.01", "dt = nan", r"simulation\.dt: expected a finite number, got nan"),
+        ("sigma = 1.64", "sigma = inf", r"protocol\.sigma: expected a finite number, got inf"),
         ("t_end = 10.0", "t_end = 0.001", r"simulation: expected t_end >= dt"),
-        ("0.43, 0.09]", "0.43, 0.0]", r"graph\.weights\[4\]: Input should be greater than 0"),
+        ("0.43, 0.09]", "0.43, 0.0]", r"graph\.weights\[4\]: expected a number > 0, got 0\.0"),
         ("0.43, 0.09]", "0.43]", r"graph: weights: expected 5 values \(one per edge\), got 4"),
         ("[5, 1]]", "[5, 5]]", r"graph\.edges\[4\]: self-loop at node 5"),
         ("[5, 1]]", "[3, 4]]", r"graph\.edges\[4\]: duplicate of edges\[2\]"),
-        ("dim = 3", "dim = 0", r"agents\.dim: Input should be greater than or equal to 1"),
-        ("dim = 3", "dim = 2.5", r"agents\.dim: Input should be a valid integer"),
+        ("dim = 3", "dim = 0", r"agents\.dim: expected a number >= 1, got 0"),
+        ("dim = 3", "dim = 2.5", r"agents\.dim: expected a valid integer, got 2\.5"),
         ("low = -3.0", "low = 4.0", r"initial: expected low < high"),
         ('method = "rk4"', 'method = "rk45"', r"simulation\.method: expected one of"),
         ('kind = "uniform"', 'kind = "cubic"', r"quantizer"),
@@ -182,8 +182,32 @@ def test_overrides_are_validated() -> None:
     assert sc.protocol.sigma == 1.64  # the original is untouched
     with pytest.raises(ConfigError, match=r"no field 'sigmaa' in protocol; valid fields"):
         sc.with_overrides({"protocol.sigmaa": 2.0})
-    with pytest.raises(ConfigError, match=r"quantizer\.delta: Input should be greater than 0"):
+    with pytest.raises(ConfigError, match=r"quantizer\.delta: expected a number > 0, got -1\.0"):
         sc.with_overrides({"quantizer.delta": -1.0})
+
+
+@pytest.mark.parametrize(
+    ("text", "match"),
+    [
+        (
+            "[graph]\nedges = [[true, 2]]\n",
+            r"graph\.edges\[0\]\[0\]: expected a node label \(an integer or a string\), got True$",
+        ),
+        (
+            "[graph]\nedges = [[1, 2, 3]]\n",
+            r"graph\.edges\[0\]: expected a \[tail, head\] pair of node labels, got \[1, 2, 3\]",
+        ),
+        (
+            "[graph]\nedges = [[1, 2]]\n[agents]\nlipschitz = [0.0]\n",
+            r"agents\.lipschitz\[1\]: expected two numbers \[xi_1, xi_2\] >= 0, got too few",
+        ),
+        ("", r"graph: the \[graph\] section is required$"),
+        ("graph = 3\n", r"graph: expected a table"),
+    ],
+)
+def test_messages_speak_the_file_format(tmp_path: Path, text: str, match: str) -> None:
+    with pytest.raises(ConfigError, match=match):
+        load_scenario(write(tmp_path, text))
 
 
 def test_round_trip_through_dict() -> None:

@@ -425,18 +425,72 @@ def scenario_from_dict(
     return sc
 
 
+#: Pydantic's union branches, dropped from error locations ("edges[0][0].int" -> "edges[0][0]").
+_BRANCHES = {"int", "str", "float", "list[float]", "tuple[float, float]"}
+
+#: What each kind of field expects, for messages that pydantic words for programmers.
+_EXPECT = {
+    "graph.edges[]": "a [tail, head] pair of node labels",
+    "graph.edges[][]": "a node label (an integer or a string)",
+    "agents.lipschitz": "two numbers [xi_1, xi_2] >= 0",
+    "graph.nodes[]": "a node label (an integer or a string)",
+}
+
+
 def _config_error(exc: ValidationError, source: str | None) -> ConfigError:
-    msgs = []
-    for err in exc.errors()[:3]:
-        loc = _dotted(err["loc"])
-        text = err["msg"].removeprefix("Value error, ")
-        if "input" in err and err["type"] not in ("value_error", "assertion_error"):
-            text += f" (got {_short_repr(err['input'])})"
-        if err["type"] == "extra_forbidden":
-            text = "unknown key; check its spelling against the documented fields"
-        msgs.append(f"{loc}: {text}" if loc else text)
-    more = f" (and {exc.error_count() - 3} more errors)" if exc.error_count() > 3 else ""
+    seen: dict[str, str] = {}
+    for err in exc.errors():
+        loc = _dotted(tuple(p for p in err["loc"] if p not in _BRANCHES))
+        seen.setdefault(loc, _explain(loc, err))
+    msgs = [f"{loc}: {text}" if loc else text for loc, text in list(seen.items())[:3]]
+    more = f" (and {len(seen) - 3} more errors)" if len(seen) > 3 else ""
     return ConfigError("; ".join(msgs) + more, source=source)
+
+
+def _explain(loc: str, err: Any) -> str:
+    """One error in the words of the scenario format: expected, got, and what to do."""
+    kind, value = err["type"], err.get("input")
+    generic = _EXPECT.get(_shape(loc)) or _EXPECT.get(_shape(loc.rsplit("[", 1)[0]))
+    if kind == "extra_forbidden":
+        return "unknown key; check its spelling against the documented fields"
+    if kind == "missing":
+        if loc.endswith("]") and generic:  # a tuple with too few items
+            return f"expected {generic}, got too few values"
+        section = loc.split(".")[0]
+        return (
+            "required; add it"
+            if "." in loc or loc == ""
+            else f"the [{section}] section is required"
+        )
+    if kind in ("too_long", "too_short") and generic:
+        return f"expected {generic}, got {_short_repr(value)}"
+    if kind in ("model_type", "dict_type", "model_attributes_type"):
+        return f"expected a table (a [section] or {{ key = value }}), got {_short_repr(value)}"
+    if kind == "finite_number":
+        return f"expected a finite number, got {_short_repr(value)}; NaN and inf are not allowed"
+    bound = err.get("ctx", {})
+    for key, words in (("gt", ">"), ("ge", ">="), ("lt", "<"), ("le", "<=")):
+        if (
+            kind in ("greater_than", "greater_than_equal", "less_than", "less_than_equal")
+            and key in bound
+        ):
+            limit = bound[key]
+            limit = f"{limit:g}" if isinstance(limit, (int, float)) else limit
+            return f"expected a number {words} {limit}, got {_short_repr(value)}"
+    if kind.endswith(("_type", "_parsing", "_from_float")):
+        want = generic or err["msg"].removeprefix("Input should be ")
+        return f"expected {want}, got {_short_repr(value)}"
+    text = err["msg"].removeprefix("Value error, ")
+    if kind not in ("value_error", "assertion_error") and "input" in err:
+        text += f" (got {_short_repr(value)})"
+    return text
+
+
+def _shape(loc: str) -> str:
+    """``graph.edges[3][0]`` -> ``graph.edges[][]``: the location without its indices."""
+    import re
+
+    return re.sub(r"\[\d+\]", "[]", loc)
 
 
 def _dotted(loc: tuple[Any, ...]) -> str:
