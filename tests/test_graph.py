@@ -185,12 +185,13 @@ def test_dense_size_guard() -> None:
 @pytest.mark.parametrize(
     ("text", "match"),
     [
-        ("tail,head,weight\n1,2,0.5\n2,3,abc\n", r"row 3: weight 'abc' is not a number"),
-        ("1,2\n2,2\n", r"edges\[1\]: self-loop at node 2"),
-        ("1,2,1\n1,2,3\n", r"edges\[1\]: duplicate of edges\[0\]"),
-        ("1,2,-1\n", r"weights\[0\]: expected a positive finite number"),
+        ("tail,head,weight\n1,2,0.5\n2,3,abc\n", r"data row 2: weight 'abc' is not a number"),
+        ("tail,head,weight\n1,2,0.5\n2,3,\n", r"data row 2: missing weight"),
+        ("1,2\n2,2\n", r"data row 2: self-loop at node 2"),
+        ("1,2,1\n1,2,3\n", r"data row 2: duplicate of data row 1"),
+        ("1,2,-1\n", r"data row 1: expected a positive finite number"),
         ("1,2,3,4\n", r"expected rows 'tail,head' or 'tail,head,weight', got 4 columns"),
-        ("a,b\n,c\n", r"row 2: missing node label"),
+        ("a,b\n,c\n", r"data row 2: missing node label"),
         ("", r"malformed edge list"),
     ],
 )
@@ -217,3 +218,7 @@ def test_csv_labels_comments_and_defaults(tmp_path) -> None:
     assert g.edges == [(10, 2), (2, 3)]
     with pytest.raises(Exception, match="cannot read edge list"):
         Digraph.from_csv(tmp_path / "missing.csv")
+    with pytest.raises(Exception, match="is a folder"):
+        Digraph.from_csv(tmp_path)
+    path.write_bytes("\ufefftail,head\n1,2\n".encode())  # a byte-order mark
+    assert Digraph.from_csv(path).nodes == (1, 2)

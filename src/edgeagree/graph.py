@@ -19,6 +19,7 @@ cost memory linear in the edges and are built in seconds for millions of edges.
 
 from __future__ import annotations
 
+import re
 from collections.abc import Hashable, Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -210,9 +211,11 @@ class Digraph:
         """Read an edge list: one ``tail,head[,weight]`` row per edge.
 
         A header row is recognised when its first two fields are ``tail`` and ``head`` (any
-        case); lines starting with ``#`` are comments. Labels become ints when every label is
-        an integer, strings otherwise; nodes are the labels in sorted order. The file is parsed
-        by pandas' C reader, so millions of edges take seconds.
+        case); ``#`` starts a comment that runs to the end of the line (so labels cannot
+        contain it); a UTF-8 byte-order mark is ignored. Labels become ints when every label
+        is an integer, strings otherwise; nodes are the labels in sorted order. The file is
+        parsed by pandas' C reader, so millions of edges take seconds. Errors count data rows
+        from 1 (comment lines and the header are not counted), which is also the edge number.
 
         Raises
         ------
@@ -223,8 +226,10 @@ class Digraph:
         import pandas as pd
 
         path = Path(path)
+        if path.is_dir():
+            raise ConfigError("is a folder, not an edge-list file", source=str(path))
         try:
-            with path.open() as fh:
+            with path.open(encoding="utf-8-sig") as fh:
                 first = next((ln for ln in fh if ln.strip() and not ln.startswith("#")), "")
             head = [c.strip().lower() for c in first.split(",")[:2]]
             has_header = head == ["tail", "head"]
@@ -232,6 +237,7 @@ class Digraph:
                 "header": 0 if has_header else None,
                 "comment": "#",
                 "skipinitialspace": True,
+                "encoding": "utf-8-sig",
             }
             df = pd.read_csv(path, **opts)
             types = pd.api.types
@@ -248,9 +254,13 @@ class Digraph:
                 source=str(path),
             ) from None
         try:
-            return cls._from_frame(df, 2 if has_header else 1)
+            return cls._from_frame(df, 1)
         except GraphError as exc:
-            raise ConfigError(str(exc), source=str(path)) from None
+            # the graph's own checks speak of edges[k] and weights[k]: k + 1 is the data row
+            msg = re.sub(
+                r"(?:edges|weights)\[(\d+)\]", lambda m: f"data row {int(m.group(1)) + 1}", str(exc)
+            )
+            raise ConfigError(msg, source=str(path)) from None
 
     @classmethod
     def _from_frame(cls, df: Any, offset: int) -> Digraph:
@@ -393,7 +403,7 @@ def _text_labels(ends: Any, offset: int) -> NDArray[Any]:
     empty = np.array((ends == "").any(axis=1), dtype=bool)
     if empty.any():
         raise GraphError(
-            f"row {int(np.argmax(empty)) + offset}: missing node label; expected "
+            f"data row {int(np.argmax(empty)) + offset}: missing node label; expected "
             "'tail,head' or 'tail,head,weight'"
         )
     flat = ends.to_numpy().ravel()
@@ -412,7 +422,13 @@ def _csv_weights(df: Any, offset: int) -> NDArray[np.float64]:
     w = np.array(pd.to_numeric(col, errors="coerce"), dtype=np.float64)
     if np.isnan(w).any():
         n = int(np.argmax(np.isnan(w)))
-        raise GraphError(f"row {n + offset}: weight {str(col.iloc[n])!r} is not a number")
+        raw = col.iloc[n]
+        if pd.isna(raw) or str(raw).strip() == "":
+            raise GraphError(
+                f"data row {n + offset}: missing weight; give 'tail,head,weight' "
+                "on every row, or no weight on any row (all weights 1)"
+            )
+        raise GraphError(f"data row {n + offset}: weight {str(raw)!r} is not a number")
     return w
 
 

@@ -113,6 +113,8 @@ class GraphConfig(_Section):
         path = Path(v)
         if not path.is_absolute() and base is not None:
             path = Path(base) / path
+        if path.is_dir():
+            raise ValueError(f"edge list {str(path)!r} is a folder; name a CSV file")
         if not path.is_file():
             raise ValueError(f"edge list file {str(path)!r} does not exist")
         return str(path)
@@ -375,6 +377,8 @@ def _wrap(field: str, build: Any) -> Any:
     try:
         return build()
     except ConfigError as exc:
+        if exc.source and exc.source != field:  # e.g. the edge-list CSV: name that file too
+            raise ValueError(f"{field}: {exc}") from None
         inner = exc.field or ""
         # an inner field under this section is kept; a Python parameter name is dropped
         inner = inner[len(field) :].lstrip(".") if inner.startswith(field) else ""
