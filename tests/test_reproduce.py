@@ -86,7 +86,9 @@ def test_report_numbers_come_from_summary(quick_out: Path) -> None:
 def test_existing_folder_not_overwritten(quick_out: Path, capsys) -> None:
     before = (quick_out / "summary.json").read_bytes()
     assert main(["reproduce", "--quick", "--out", str(quick_out)]) == 2
-    assert "exists; pass --force" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert "exists; pass --force" in err
+    assert err.count("\n") == 1  # no blank line from the progress bar
     assert (quick_out / "summary.json").read_bytes() == before
 
 
@@ -148,3 +150,24 @@ def test_cli_bad_error_definition(tmp_path: Path, capsys) -> None:
     assert main(["reproduce", "--quick", "--out", str(tmp_path / "x"), "--error", "z:avg"]) == 2
     err = capsys.readouterr().err
     assert "error_definition: expected one of" in err and err.count("\n") == 1
+
+
+def test_missing_parent_is_refused(tmp_path: Path, capsys) -> None:
+    out = tmp_path / "no" / "such" / "out"
+    assert main(["reproduce", "--quick", "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "does not exist; create it first" in err
+    assert err.count("\n") == 1
+    assert not (tmp_path / "no").exists()
+
+
+def test_quick_report_says_table1_has_not_settled(quick_out: Path) -> None:
+    s = json.loads((quick_out / "summary.json").read_text())
+    md = (quick_out / "report.md").read_text()
+    assert s["table1"]["t_end"] == 200.0
+    assert "over 200 s for Table 1, 120 s for the figures" in md
+    if not s["table1"]["settled"]:
+        assert "Table 1 has not settled at this horizon" in md
+    dist = s["table1"]["distance_to_paper"]
+    assert set(dist) == {"dt", "dt/2"}
+    assert all(v is None or v >= 0 for v in dist.values())

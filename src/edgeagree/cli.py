@@ -216,7 +216,14 @@ def graph_cmd(scenario: str, as_json: bool) -> None:
     "t_end",
     type=float,
     default=None,
-    help="Horizon of every simulation in s [default: 300, quick: 120].",
+    help="Horizon of the figures' runs and of the rate sweep, in s [default: 300, quick: 120].",
+)
+@click.option(
+    "--table1-t-end",
+    "table1_t_end",
+    type=float,
+    default=None,
+    help="Horizon of the Table 1 Monte-Carlo, in s [default: 1000, quick: 200].",
 )
 @click.option(
     "--error",
@@ -227,7 +234,14 @@ def graph_cmd(scenario: str, as_json: bool) -> None:
     "z_T and REDUCTION in tail_mean, tail_max, final (see edgeagree.metrics).",
 )
 def reproduce_cmd(
-    out: str, quick: bool, force: bool, runs: int | None, seed: int, t_end: float | None, error: str
+    out: str,
+    quick: bool,
+    force: bool,
+    runs: int | None,
+    seed: int,
+    t_end: float | None,
+    table1_t_end: float | None,
+    error: str,
 ) -> None:
     """Reproduce Sec. 4 of the paper: Table 1, Figs. 1-4, the certificate, the trends.
 
@@ -236,7 +250,7 @@ def reproduce_cmd(
     """
     from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
-    from .reproduce import ReproduceConfig, reproduce
+    from .reproduce import ReproduceConfig, check_output_folder, reproduce
 
     quantity, _, reduction = error.partition(":")
     overrides: dict[str, Any] = {
@@ -248,7 +262,10 @@ def reproduce_cmd(
         overrides["runs"] = runs
     if t_end is not None:
         overrides["t_end"] = t_end
+    if table1_t_end is not None:
+        overrides["table1_t_end"] = table1_t_end
     cfg = ReproduceConfig.quick(**overrides) if quick else ReproduceConfig(**overrides)
+    check_output_folder(out, force)  # before the progress bar opens: one line, no blank one
     columns = (TextColumn("{task.description:<12}"), BarColumn(), TimeElapsedColumn())
     with Progress(*columns, console=_console(err=True), transient=False) as bar:
         tasks: dict[str, Any] = {}

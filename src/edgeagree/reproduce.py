@@ -59,6 +59,7 @@ __all__ = [
     "PAPER_TABLE1",
     "ReproduceConfig",
     "build_report",
+    "check_output_folder",
     "compute_summary",
     "reproduce",
 ]
@@ -362,14 +363,67 @@ def _theory(cfg: ReproduceConfig) -> dict[str, Any]:
     return out
 
 
-def _radius(theory: dict[str, Any], variant: str, delta: float) -> float | None:
+def _radius(
+    theory: dict[str, Any], variant: str, delta: float, xi: str = "published_xi"
+) -> float | None:
     """Radius bound of Theorem 1 (1) at ``delta`` (it is linear in ``delta_u``)."""
-    base = theory["published_xi"]["uniform"]
+    base = theory[xi]["uniform"]
     cert = base if variant == "printed" else base["corrected"]
     r, d = cert.get("uniform_radius"), cert.get("delta_u")
     if r is None or not d:
         return None
     return float(r) * delta / float(d)
+
+
+def _log_certificates(delta_u: float, delta_l: float) -> dict[str, Any]:
+    """Theorem 1 (2) on the paper's graph at ``delta_l``: the three variants the report shows.
+
+    ``printed`` (printed formulas, published xi), ``corrected`` (corrected formulas,
+    published xi: the errata's E4 alone) and ``corrected_computed_xi`` (corrected formulas and
+    the Lipschitz constant computed from the printed Chua parameters: what
+    ``edgeagree analyze`` calls corrected).
+    """
+    from .theory import analyze
+
+    sc = load_scenario("paper-logarithmic")
+    xi_c, src_c = _computed_xi()
+    kw: dict[str, Any] = {
+        "n": sc.agents.dim,
+        "quantizer": "logarithmic",
+        "delta": delta_u,
+        "delta_l": delta_l,
+    }
+    pub = analyze(
+        sc.edge_space(),
+        sc.protocol.sigma,
+        PAPER_XI,
+        xi_source="published (Sec. 4)",
+        xi_corrected=PAPER_XI,
+        xi_corrected_source="published (Sec. 4)",
+        **kw,
+    )
+    com = analyze(
+        sc.edge_space(),
+        sc.protocol.sigma,
+        xi_c,
+        xi_source=src_c,
+        xi_corrected=xi_c,
+        xi_corrected_source=src_c,
+        **kw,
+    )
+    return {
+        "printed": pub.printed,
+        "corrected": pub.corrected,
+        "corrected_computed_xi": com.corrected,
+    }
+
+
+#: Labels of the three certificate variants in figures and tables.
+VARIANT_LABELS = {
+    "printed": "printed formulas, published xi",
+    "corrected": "corrected formulas, published xi",
+    "corrected_computed_xi": "corrected formulas, computed xi (as edgeagree analyze)",
+}
 
 
 # ============================================================================ step 3: Table 1
@@ -410,6 +464,7 @@ def _table1(
                 "all_definitions": errors,
                 "radius_printed": _radius(theory, "printed", delta),
                 "radius_corrected": _radius(theory, "corrected", delta),
+                "radius_corrected_computed_xi": _radius(theory, "corrected", delta, "computed_xi"),
                 "z_mean_at": at,
                 "diverged": diverged,
             }
@@ -417,6 +472,7 @@ def _table1(
         rows[-1]["refinement"] = _refine(cfg, delta, x0, v0, key)
         tick((k + 1) / len(cfg.deltas))
     return {
+        **_table1_checks(rows),
         "definition": {
             "quantity": cfg.error_quantity,
             "reduction": cfg.error_definition,
@@ -425,6 +481,39 @@ def _table1(
         "runs": cfg.runs,
         "t_end": cfg.table1_t_end,
         "rows": rows,
+    }
+
+
+#: Relative change of the mean |z| between the last two checkpoints under which Table 1 counts
+#: as settled.
+STEADY_TOL = 0.2
+
+
+def _table1_checks(rows: list[dict[str, Any]]) -> dict[str, Any]:
+    """Whether Table 1 has settled, and how far each step's errors are from the paper's row.
+
+    ``settled``: the mean ``|z|`` changed by less than :data:`STEADY_TOL` (relative) between
+    the last two checkpoints, for every ``delta_u``. ``distance_to_paper``: for each step of
+    the refinement, the mean over ``delta_u`` of ``|ln(error / paper)|`` (0 is a perfect
+    match; ln 2 = 0.69 is a factor of 2 on average).
+    """
+    settled = []
+    for r in rows:
+        at = list(r["z_mean_at"].values())
+        settled.append(len(at) >= 2 and abs(at[-1] - at[-2]) <= STEADY_TOL * abs(at[-2]))
+    steps = [k for k in rows[0]["refinement"] if k != "runs"]
+    distance = {}
+    for k in steps:
+        logs = [
+            abs(math.log(r["refinement"][k]["error_mean"] / r["paper_error"]))
+            for r in rows
+            if r["paper_error"] and r["refinement"][k]["error_mean"] > 0
+        ]
+        distance[k] = float(np.mean(logs)) if logs else None
+    return {
+        "settled": bool(all(settled)),
+        "settled_by_delta": settled,
+        "distance_to_paper": distance,
     }
 
 
@@ -469,33 +558,20 @@ def _series(ds: Any) -> dict[str, Any]:
 
 
 def _fig4(theory: dict[str, Any], ds_log: Any) -> dict[str, Any]:
-    from .theory import analyze
-
     t = np.asarray(ds_log["time"])
     zt = np.asarray(ds_log["z_T_norm"])
     sc = load_scenario("paper-logarithmic")
-    res = analyze(
-        sc.edge_space(),
-        sc.protocol.sigma,
-        PAPER_XI,
-        n=sc.agents.dim,
-        quantizer="logarithmic",
-        delta=sc.quantizer.delta,
-        delta_l=0.01,
-        xi_source="published (Sec. 4)",
-        xi_corrected=PAPER_XI,
-        xi_corrected_source="published (Sec. 4)",
-    )
     out: dict[str, Any] = {
         "z0_norm": float(zt[0]),
         "measured_rate": float(decay_rate(t, zt)),
         "z_T_final": float(zt[-1]),
     }
-    for label, cert in (("printed", res.printed), ("corrected", res.corrected)):
+    for label, cert in _log_certificates(sc.quantizer.delta, 0.01).items():
         bound = cert.z_bound(t, float(zt[0]))
         ok = np.isfinite(bound)
         slack = 1.0 + 1e-9
         out[label] = {
+            "label": VARIANT_LABELS[label],
             "gain": cert.estimate_gain,
             "rate": cert.decay_rate,
             "pi": cert.pi,
@@ -511,8 +587,6 @@ def _fig4(theory: dict[str, Any], ds_log: Any) -> dict[str, Any]:
 def _rate_sweep(
     cfg: ReproduceConfig, theory: dict[str, Any], tick: Callable[[float], None]
 ) -> dict[str, Any]:
-    from .theory import analyze
-
     sc0 = load_scenario("paper-logarithmic")
     N = sc0.digraph().num_nodes
     x0, v0 = _initial_states(cfg, cfg.rate_runs, (N, 3), stream=2)
@@ -522,28 +596,19 @@ def _rate_sweep(
         sc = _scenario("paper-logarithmic", cfg, cfg.save_every, **{"quantizer.delta": delta_u})
         ds = _simulate_batch(sc, x0, v0).ds
         rates = decay_rate(np.asarray(ds["time"]), np.asarray(ds["z_T_norm"]))
-        res = analyze(
-            sc.edge_space(),
-            sc.protocol.sigma,
-            PAPER_XI,
-            n=3,
-            quantizer="logarithmic",
-            delta=delta_u,
-            delta_l=dl,
-            xi_source="published (Sec. 4)",
-            xi_corrected=PAPER_XI,
-            xi_corrected_source="published (Sec. 4)",
-        )
+        certs = _log_certificates(delta_u, dl)
         rows.append(
             {
                 "delta_l": dl,
                 "delta_u": delta_u,
                 "exact_relative_bound": float(math.expm1(delta_u / 2.0)),
                 "measured_rate": _stats(np.asarray(rates, dtype=float)),
-                "certified_rate_printed": res.printed.decay_rate,
-                "certified_rate_corrected": res.corrected.decay_rate,
-                "pi_printed": res.printed.pi,
-                "certified": res.printed.feasible,
+                "certified_rate_printed": certs["printed"].decay_rate,
+                "certified_rate_corrected": certs["corrected"].decay_rate,
+                "certified_rate_corrected_computed_xi": certs["corrected_computed_xi"].decay_rate,
+                "pi_printed": certs["printed"].pi,
+                "certified": certs["printed"].feasible,
+                "certified_computed_xi": certs["corrected_computed_xi"].feasible,
             }
         )
         tick((k + 1) / len(cfg.delta_l_sweep))
@@ -684,7 +749,6 @@ def _write_figures(folder: Path, summary: dict[str, Any], series: dict[str, Any]
         plot_states,
         save_figure,
     )
-    from .theory import analyze
 
     s = summary["setup"]
     save_figure(
@@ -707,25 +771,20 @@ def _write_figures(folder: Path, summary: dict[str, Any], series: dict[str, Any]
             folder / f"{key}_states",
         )
     d = series["fig3"]
-    sc = load_scenario("paper-logarithmic")
-    res = analyze(
-        sc.edge_space(),
-        sc.protocol.sigma,
-        PAPER_XI,
-        n=3,
-        quantizer="logarithmic",
-        delta=sc.quantizer.delta,
-        delta_l=0.01,
-    )
-    z0 = float(d["z_T_norm"][0])
+    f4 = summary["fig4"]
+    t = np.asarray(d["time"])
+    estimates = {
+        f"estimate Eq. (esm): {f4[k]['label']}": f4[k]["gain"]
+        * np.exp(-f4[k]["rate"] * t)
+        * f4["z0_norm"]
+        for k in VARIANT_LABELS
+        if f4[k]["rate"] is not None
+    }
     save_figure(
         plot_decay(
-            d["time"],
+            t,
             d["z_T_norm"],
-            {
-                "published estimate Eq. (esm)": res.printed.z_bound(d["time"], z0),
-                "corrected estimate": res.corrected.z_bound(d["time"], z0),
-            },
+            estimates,
             title="Fig. 4: |z_T(t)|, logarithmic quantizer, delta_l = 0.01",
         ),
         folder / "fig4_decay",
@@ -734,8 +793,11 @@ def _write_figures(folder: Path, summary: dict[str, Any], series: dict[str, Any]
     delta = [r["delta_u"] for r in rows]
     refs: dict[str, list[Any]] = {
         "paper Table 1": [r["paper_error"] for r in rows],
-        "radius bound (printed)": [r["radius_printed"] for r in rows],
-        "radius bound (corrected)": [r["radius_corrected"] for r in rows],
+        f"radius bound: {VARIANT_LABELS['printed']}": [r["radius_printed"] for r in rows],
+        f"radius bound: {VARIANT_LABELS['corrected']}": [r["radius_corrected"] for r in rows],
+        "radius bound: corrected formulas, computed xi": [
+            r["radius_corrected_computed_xi"] for r in rows
+        ],
     }
     save_figure(
         plot_error_vs_delta(
@@ -754,11 +816,14 @@ def _write_figures(folder: Path, summary: dict[str, Any], series: dict[str, Any]
             [r["delta_l"] for r in rr],
             [r["measured_rate"]["mean"] for r in rr],
             {
-                "certified, printed pi/lambda_max(P)": _floats(
+                f"certified pi/lambda_max(P): {VARIANT_LABELS['printed']}": _floats(
                     [r["certified_rate_printed"] for r in rr]
                 ),
-                "certified, corrected pi/(2 lambda_max(P))": _floats(
+                f"certified pi/(2 lambda_max(P)): {VARIANT_LABELS['corrected']}": _floats(
                     [r["certified_rate_corrected"] for r in rr]
+                ),
+                "certified pi/(2 lambda_max(P)): corrected formulas, computed xi": _floats(
+                    [r["certified_rate_corrected_computed_xi"] for r in rr]
                 ),
             },
         ),
@@ -778,6 +843,7 @@ def _write_table1(path: Path, summary: dict[str, Any]) -> None:
         "runs",
         "radius_printed",
         "radius_corrected",
+        "radius_corrected_computed_xi",
         "diverged",
     ]
     with path.open("w", newline="") as fh:
@@ -797,6 +863,7 @@ def _write_table1(path: Path, summary: dict[str, Any]) -> None:
                     e["n"],
                     r["radius_printed"],
                     r["radius_corrected"],
+                    r["radius_corrected_computed_xi"],
                     r["diverged"],
                 ]
             )
@@ -835,15 +902,7 @@ def reproduce(
         If ``out`` exists and ``force`` is false, or is not a folder.
     """
     cfg = config or ReproduceConfig()
-    out = Path(out)
-    if out.exists() and not force:
-        raise ConfigError(
-            f"{str(out)!r} exists; pass --force to replace it (or choose another folder)",
-            field="out",
-        )
-    if out.exists() and not out.is_dir():
-        raise ConfigError(f"{str(out)!r} exists and is not a folder", field="out")
-    out.parent.mkdir(parents=True, exist_ok=True)
+    out = check_output_folder(out, force)
     stage = Path(tempfile.mkdtemp(prefix=f".{out.name}.partial-", dir=out.parent))
     try:
         summary, series = compute_summary(cfg, progress)
@@ -855,6 +914,29 @@ def reproduce(
         shutil.rmtree(stage, ignore_errors=True)
         raise
     return summary
+
+
+def check_output_folder(out: str | Path, force: bool = False) -> Path:
+    """The output folder, if it may be written: new (in an existing folder), or ``force``.
+
+    Raises
+    ------
+    ConfigError
+        If ``out`` exists and ``force`` is false, is not a folder, or its parent is missing.
+    """
+    out = Path(out)
+    if out.exists() and not force:
+        raise ConfigError(
+            f"{str(out)!r} exists; pass --force to replace it (or choose another folder)",
+            field="out",
+        )
+    if out.exists() and not out.is_dir():
+        raise ConfigError(f"{str(out)!r} exists and is not a folder", field="out")
+    if not out.parent.is_dir():
+        raise ConfigError(
+            f"folder {str(out.parent)!r} does not exist; create it first", field="out"
+        )
+    return out
 
 
 def _write_outputs(folder: Path, summary: dict[str, Any], series: dict[str, Any]) -> None:

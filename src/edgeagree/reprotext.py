@@ -26,8 +26,13 @@ def build_document(s: dict[str, Any]) -> Document:
             "Every number below is computed by edgeagree from the package alone and is stored in "
             "`summary.json`; the paper's printed values stand beside them. Corrections of the "
             f"paper's formulas are explained in `{ERRATA}`. Settings: {cfg['runs']} Monte-Carlo "
-            f"runs per quantization step, horizon {fmt(cfg['t_end'])} s, RK4 step "
-            f"{fmt(cfg['dt'])} s, base seed {cfg['seed']}."
+            f"runs per quantization step over {fmt(cfg['table1_t_end'])} s for Table 1, "
+            f"{fmt(cfg['t_end'])} s for the figures and the rate sweep, RK4 step "
+            f"{fmt(cfg['dt'])} s, base seed {cfg['seed']}. Three variants of the certificate "
+            "appear: the printed formulas with the published Lipschitz constant, the corrected "
+            "formulas with the published constant, and the corrected formulas with the constant "
+            "computed from the printed Chua parameters (what `edgeagree analyze` reports as "
+            "corrected)."
         )
     )
     _setup(doc, s["setup"])
@@ -179,6 +184,7 @@ def _table1(doc: Document, t1: dict[str, Any], cfg: dict[str, Any]) -> None:
                 f"[{fmt(e['q05'])}, {fmt(e['q95'])}]",
                 fmt(r["radius_printed"]),
                 fmt(r["radius_corrected"]),
+                fmt(r.get("radius_corrected_computed_xi")),
                 str(r["diverged"]),
             ]
         )
@@ -202,8 +208,9 @@ def _table1(doc: Document, t1: dict[str, Any], cfg: dict[str, Any]) -> None:
                 "paper",
                 "mean ± std",
                 "5%-95%",
-                "radius bound (printed)",
-                "radius bound (corrected)",
+                "radius bound: printed, published xi",
+                "corrected, published xi",
+                "corrected, computed xi",
                 "diverged",
             ],
             rows,
@@ -230,18 +237,30 @@ def _table1(doc: Document, t1: dict[str, Any], cfg: dict[str, Any]) -> None:
         for r in t1["rows"]
         if r["paper_error"] and r["error"]["mean"]
     ]
+    if not t1["settled"]:
+        doc.add(
+            Note(
+                f"Table 1 has not settled at this horizon ({fmt(t1['t_end'])} s): the mean |z| "
+                "still changed by more than 20% between the last two times above. Its figures "
+                "are transient values; use the full reproduction (or a longer --table1-t-end)."
+            )
+        )
     if ratios:
+        dist = t1["distance_to_paper"]
+        order = sorted((v, k) for k, v in dist.items() if v is not None)
+        closest = order[0][1] if order else None
         doc.add(
             Paragraph(
                 f"At dt = {fmt(cfg['dt'])} s the computed errors are {fmt(min(ratios), 3)} to "
-                f"{fmt(max(ratios), 3)} times the printed ones. The error keeps falling for "
-                "hundreds of seconds before it settles (the table of earlier times), and what "
-                "it settles to is set by the integration step (the step-refinement table): with "
-                "a smaller step the positions stop agreeing earlier and the error comes closer "
-                "to the printed row. Without the paper's initial states, horizon, step and "
-                "error definition the magnitudes cannot be matched; the trend (error growing "
-                "with delta_u, tending to zero with it) holds at every step. The radius bounds "
-                "hold with a wide margin."
+                f"{fmt(max(ratios), 3)} times the printed ones. Mean distance to the printed "
+                "row, |ln(computed / printed)| averaged over delta_u, per step: "
+                + ", ".join(f"{k} {fmt(v, 3)}" for k, v in dist.items())
+                + f" (closest: {closest}). The error keeps falling for a long time before it "
+                "settles (the table of earlier times), and where it settles is set by the "
+                "integration step (the step-refinement table). Without the paper's initial "
+                "states, horizon, step and error definition its magnitudes cannot be matched; "
+                "what holds at every step is the trend, the error growing with delta_u and "
+                "tending to zero with it. The radius bounds hold with a wide margin."
             )
         )
 
@@ -309,20 +328,32 @@ def _figures23(doc: Document, s: dict[str, Any]) -> None:
 
 
 def _fig4(doc: Document, f4: dict[str, Any]) -> None:
-    p, c = f4["printed"], f4["corrected"]
+    variants = [k for k in ("printed", "corrected", "corrected_computed_xi") if k in f4]
     doc.add(
         Heading("5. Fig. 4: the convergence estimate"),
         Figure(
             "fig4_decay.png",
-            "Fig. 4: |z_T(t)| with the published estimate Eq. (esm) and the corrected one.",
+            "Fig. 4: |z_T(t)| with the trajectory estimate Eq. (esm) in its three variants.",
         ),
         Paragraph(
-            f"|z_T(0)| = {fmt(f4['z0_norm'])}; measured rate {fmt(f4['measured_rate'])} "
-            f"1/s. Published estimate: gain {fmt(p['gain'])}, rate {fmt(p['rate'])} 1/s, "
-            f"holds along the trajectory: {fmt(p['holds_along_trajectory'])}. Corrected "
-            f"estimate: gain {fmt(c['gain'])}, rate {fmt(c['rate'])} 1/s, holds: "
-            f"{fmt(c['holds_along_trajectory'])}. Both are far from tight: the simulated "
-            "decay is much faster than either certified rate."
+            f"|z_T(0)| = {fmt(f4['z0_norm'])}; measured rate {fmt(f4['measured_rate'])} 1/s."
+        ),
+        Table(
+            ["estimate", "gain", "rate [1/s]", "holds along the trajectory"],
+            [
+                [
+                    f4[k]["label"],
+                    fmt(f4[k]["gain"]),
+                    fmt(f4[k]["rate"]),
+                    fmt(f4[k]["holds_along_trajectory"]),
+                ]
+                for k in variants
+            ],
+            caption="Eq. (esm): |z_T(t)| <= gain exp(-rate t) |z_T(0)|",
+        ),
+        Paragraph(
+            "Every estimate that holds is far from tight: the simulated decay is much faster "
+            "than the certified rates."
         ),
     )
 
@@ -341,10 +372,11 @@ def _trends(doc: Document, tr: dict[str, Any], rates: dict[str, Any], t1: dict[s
             fmt(r["delta_l"]),
             fmt(r["delta_u"]),
             fmt(r["exact_relative_bound"]),
-            fmt(r["certified"]),
+            f"{fmt(r['certified'])} / {fmt(r.get('certified_computed_xi'))}",
             f"{fmt(r['measured_rate']['mean'])} ± {fmt(r['measured_rate']['std'])}",
             fmt(r["certified_rate_printed"]),
             fmt(r["certified_rate_corrected"]),
+            fmt(r.get("certified_rate_corrected_computed_xi")),
         ]
         for r in rates["rows"]
     ]
@@ -381,10 +413,11 @@ def _trends(doc: Document, tr: dict[str, Any], rates: dict[str, Any], t1: dict[s
                 "delta_l",
                 "delta_u",
                 "exact sup |q(a)-a|/|a|",
-                "certified",
+                "certified (published xi / computed xi)",
                 "measured rate",
-                "certified rate (printed)",
-                "certified rate (corrected)",
+                "certified rate: printed, published xi",
+                "corrected, published xi",
+                "corrected, computed xi",
             ],
             rows,
             caption=f"Logarithmic quantizer: measured decay rate of |z_T| over "
@@ -397,7 +430,8 @@ def _trends(doc: Document, tr: dict[str, Any], rates: dict[str, Any], t1: dict[s
         Paragraph(
             "The quantizer step is delta_u = -ln(1 - delta_l), the relation of Sec. 4.2; the "
             "exact relative error bound of that quantizer is exp(delta_u/2) - 1, smaller than "
-            "delta_l for these steps. The measured rate exceeds the corrected certified one "
-            f"by a factor of at least {fmt(tr['measured_rate_over_certified_min'], 3)}."
+            "delta_l for these steps. The measured rate exceeds the certified rate of the "
+            "corrected formulas with the published xi by a factor of at least "
+            f"{fmt(tr['measured_rate_over_certified_min'], 3)}."
         ),
     )
