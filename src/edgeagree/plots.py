@@ -109,23 +109,37 @@ def plot_graph(
     )
     nx.draw_networkx_labels(G, pos, ax=ax, font_size=10)
     ax.set_title("solid: spanning tree, dashed: co-tree", fontsize=8)
+    ax.margins(0.12)  # room for the node circles at the edges of the layout
     ax.set_axis_off()
     return fig
 
 
-def _lines(ax, t: np.ndarray, data: np.ndarray, prefix: str) -> None:  # type: ignore[no-untyped-def]
+def _lines(ax, t: np.ndarray, data: np.ndarray) -> None:  # type: ignore[no-untyped-def]
     """Plot ``data[time, member, component]``: colour by member, line style by component."""
-    colors = [f"C{i % 10}" for i in range(data.shape[1])]
     for m in range(data.shape[1]):
         for c in range(data.shape[2]):
             ax.plot(
                 t,
                 data[:, m, c],
-                color=colors[m],
+                color=f"C{m % 10}",
                 lw=0.9,
                 ls=COMPONENT_STYLES[c % len(COMPONENT_STYLES)],
-                label=f"{prefix}{m + 1}" if c == 0 else None,
             )
+
+
+def _key(ax, members: int, prefix: str, components: int) -> None:  # type: ignore[no-untyped-def]
+    """A legend outside the axes: one colour per member, one line style per component."""
+    from matplotlib.lines import Line2D
+
+    handles = [Line2D([], [], color=f"C{m % 10}", lw=1.5) for m in range(members)]
+    labels = [f"{prefix}{m + 1}" for m in range(members)]
+    handles += [
+        Line2D([], [], color="black", lw=1.0, ls=COMPONENT_STYLES[c % 3]) for c in range(components)
+    ]
+    labels += [f"m = {c + 1}" for c in range(components)]
+    ax.legend(
+        handles, labels, fontsize=6, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False
+    )
 
 
 def plot_states(
@@ -145,30 +159,26 @@ def plot_states(
         Node positions and velocities; component ``m`` is drawn solid, dashed, dotted for
         ``m = 1, 2, 3`` (the paper's ``x(m,:)``), colour by agent.
     x_e, v_e : (T, L, n) array_like
-        Edge states.
+        Edge states, colour by edge.
     title : str
         Figure title.
     """
     t = np.asarray(t)
     fig = Figure(figsize=(FULL_WIDTH, 5.2), layout="constrained")
     axes = fig.subplots(2, 2, sharex=True)
-    panels = [
-        (x, "x_i(m, t)", "agent "),
-        (v, "v_i(m, t)", "agent "),
-        (x_e, "x_e(t)", "e"),
-        (v_e, "v_e(t)", "e"),
-    ]
-    for ax, (data, label, prefix), tag in zip(axes.flat, panels, "abcd", strict=True):
-        _lines(ax, t, np.asarray(data), prefix)
+    panels = [(x, "x_i(m, t)"), (v, "v_i(m, t)"), (x_e, "x_e(t)"), (v_e, "v_e(t)")]
+    for ax, (data, label), tag in zip(axes.flat, panels, "abcd", strict=True):
+        _lines(ax, t, np.asarray(data))
         ax.set_ylabel(label)
         ax.set_title(f"({tag}) {label}", fontsize=9)
         ax.grid(alpha=0.3)
-        ax.legend(fontsize=6, ncol=3, loc="upper right")
+    x_arr, xe_arr = np.asarray(x), np.asarray(x_e)
+    _key(axes[0, 1], x_arr.shape[1], "agent ", x_arr.shape[2])
+    _key(axes[1, 1], xe_arr.shape[1], "e", xe_arr.shape[2])
     for ax in axes[1]:
         ax.set_xlabel("t [s]")
     if title:
         fig.suptitle(title, fontsize=10)
-    fig.text(0.01, 0.005, "line style: component m = 1 solid, 2 dashed, 3 dotted", fontsize=6)
     return fig
 
 
