@@ -495,7 +495,8 @@ def _table1_checks(rows: list[dict[str, Any]]) -> dict[str, Any]:
     ``settled``: the mean ``|z|`` changed by less than :data:`STEADY_TOL` (relative) between
     the last two checkpoints, for every ``delta_u``. ``distance_to_paper``: for each step of
     the refinement, the mean over ``delta_u`` of ``|ln(error / paper)|`` (0 is a perfect
-    match; ln 2 = 0.69 is a factor of 2 on average).
+    match; ln 2 = 0.69 is a factor of 2 on average); ``distance_to_paper_at``: the same for
+    the mean ``|z|`` at each checkpoint time.
     """
     settled = []
     for r in rows:
@@ -510,10 +511,19 @@ def _table1_checks(rows: list[dict[str, Any]]) -> dict[str, Any]:
             if r["paper_error"] and r["refinement"][k]["error_mean"] > 0
         ]
         distance[k] = float(np.mean(logs)) if logs else None
+    at_times = {}
+    for m in rows[0]["z_mean_at"]:
+        logs = [
+            abs(math.log(r["z_mean_at"][m] / r["paper_error"]))
+            for r in rows
+            if r["paper_error"] and r["z_mean_at"].get(m, 0) > 0
+        ]
+        at_times[m] = float(np.mean(logs)) if logs else None
     return {
         "settled": bool(all(settled)),
         "settled_by_delta": settled,
         "distance_to_paper": distance,
+        "distance_to_paper_at": at_times,
     }
 
 

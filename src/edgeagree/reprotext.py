@@ -255,7 +255,9 @@ def _table1(doc: Document, t1: dict[str, Any], cfg: dict[str, Any]) -> None:
                 f"{fmt(max(ratios), 3)} times the printed ones. Mean distance to the printed "
                 "row, |ln(computed / printed)| averaged over delta_u, per step: "
                 + ", ".join(f"{k} {fmt(v, 3)}" for k, v in dist.items())
-                + f" (closest: {closest}). The error keeps falling for a long time before it "
+                + f" (closest: {closest}); and of the mean |z| at the earlier times: "
+                + ", ".join(f"t = {k} s {fmt(v, 3)}" for k, v in t1["distance_to_paper_at"].items())
+                + ". The error keeps falling for a long time before it "
                 "settles (the table of earlier times), and where it settles is set by the "
                 "integration step (the step-refinement table). Without the paper's initial "
                 "states, horizon, step and error definition its magnitudes cannot be matched; "
