@@ -112,3 +112,16 @@ def test_simulate_refuses_bad_output_before_running(capsys, out: str, match: str
     assert code == 2
     assert re.search(match, err)
     assert err.count("\n") == 1
+
+
+def test_simulate_refuses_to_overwrite_without_force(capsys, tmp_path: Path) -> None:
+    out = tmp_path / "run.nc"
+    out.write_bytes(b"keep me")
+    args = ["simulate", "paper-uniform", "--out", str(out), "--t-end", "0.5", "--no-progress"]
+    code, _, err = run(capsys, *args)
+    assert code == 2
+    assert "exists; pass --force to replace it" in err
+    assert out.read_bytes() == b"keep me"
+    code, out_text, _ = run(capsys, *args, "--force")
+    assert code == 0
+    assert out.stat().st_size > 1000

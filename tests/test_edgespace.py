@@ -179,3 +179,12 @@ def test_dense_objects_of_a_huge_graph_are_refused() -> None:
             getattr(es, attr)
     with pytest.raises(TooLargeError, match=r"O\(n\^3\)"):
         check_lemmas(es)
+
+
+def test_wrong_argument_types() -> None:
+    g = Digraph.from_edges(PAPER_EDGES, PAPER_W)
+    with pytest.raises(TypeError, match="g: expected a Digraph, got str"):
+        decompose("paper-uniform")  # type: ignore[arg-type]
+    assert [c.holds for c in check_lemmas(g)] == [True] * 4  # a Digraph is decomposed
+    with pytest.raises(TypeError, match="expected an EdgeSpace or a Digraph, got int"):
+        check_lemmas(3)  # type: ignore[arg-type]

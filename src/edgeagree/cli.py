@@ -29,7 +29,11 @@ SCENARIO_HELP = "A scenario TOML file, or a built-in name: " + ", ".join(BUILTIN
 
 
 def _console(err: bool = False) -> Console:
-    return Console(stderr=err, highlight=False, soft_wrap=False)
+    stream = sys.stderr if err else sys.stdout
+    # rich assumes 80 columns when the output is not a terminal (a pipe, a file, CI): tables
+    # would then truncate their cells; use the COLUMNS of the environment or 120.
+    width = None if stream.isatty() else int(os.environ.get("COLUMNS", "120"))
+    return Console(stderr=err, highlight=False, soft_wrap=False, width=width)
 
 
 def _load(scenario: str) -> Scenario:
@@ -438,6 +442,14 @@ def analyze_cmd(
         _print_analysis(d)
 
 
+def _fmt_interval(iv: list[float | None] | None) -> str:
+    """``(lo, hi)``; an interval without upper end (``None``, JSON's form of it) as ``inf``."""
+    if iv is None:
+        return "-"
+    lo, hi = iv
+    return f"({_fmt(lo)}, {'inf' if hi is None else _fmt(hi)})"
+
+
 def _print_design(out: dict[str, dict[str, Any]]) -> None:
     con = _console()
     t = Table(title="Gain design for Theorem 1 (alpha = sigma^2, beta = sigma^3)")
@@ -447,7 +459,7 @@ def _print_design(out: dict[str, dict[str, Any]]) -> None:
         for obj, d in designs.items():
             t.add_row(
                 variant, obj, _fmt(d["feasible"]), _fmt(d["sigma"]), _fmt(d["value"]),
-                _fmt(d["admissible_interval"]),
+                _fmt_interval(d["admissible_interval"]),
             )  # fmt: skip
     con.print(t)
     for variant, designs in out.items():
@@ -455,18 +467,25 @@ def _print_design(out: dict[str, dict[str, Any]]) -> None:
             con.print(f"{variant} / {obj}: {d['advice']}")
 
 
-@cli.command("design", short_help="Choose sigma: smallest admissible, fastest, tightest.")
+@cli.command(
+    "design",
+    short_help="Choose sigma: smallest admissible, largest pi, fastest decay, smallest ball.",
+)
 @click.argument("scenario", metavar="SCENARIO")
 @click.option("--json", "as_json", is_flag=True, help="Print the designs as JSON.")
 @click.option(
     "--delta-l", "delta_l", type=float, default=None,
-    help="Relative quantization bound for the sigma maximising pi (default: the quantizer's).",
+    help="Relative quantization bound for the sigma maximising pi or the decay rate "
+    "(default: the quantizer's).",
 )  # fmt: skip
 def design_cmd(scenario: str, as_json: bool, delta_l: float | None) -> None:
-    """Choose sigma for the scenario: the smallest admissible one, the one maximising pi
-    (logarithmic quantizer or --delta-l) or minimising the uniform radius (uniform quantizer),
-    with the printed and the corrected formulas of Theorem 1. An infeasible design says which
-    condition fails, by how much, and the largest xi or delta_l that would work."""
+    """Choose sigma for the scenario: the smallest admissible one; with a logarithmic
+    quantizer or --delta-l, the one with the largest pi (max_pi) and the one with the fastest
+    certified decay of Eq. (esm) (max_rate, pi / lambda_max(P) printed, pi / (2 lambda_max(P))
+    corrected); with a uniform quantizer the one minimising the radius (min_radius). Both the
+    printed and the corrected formulas of Theorem 1 are used. An infeasible design says which
+    condition fails, by how much, and the largest xi or delta_l that would work. An admissible
+    interval without upper end (xi = 0) is shown as (lo, inf), in JSON as [lo, null]."""
     from .design import design_scenario
 
     res = design_scenario(_load(scenario), delta_l=delta_l)
@@ -489,12 +508,23 @@ def design_cmd(scenario: str, as_json: bool, delta_l: float | None) -> None:
 @click.option("--t-end", "t_end", type=float, default=None, help="Override simulation.t_end.")
 @click.option("--seed", type=int, default=None, help="Override initial.seed.")
 @click.option("--dt", type=float, default=None, help="Override simulation.dt.")
-@click.option("--save-every", "save_every", type=int, default=None,
-              help="Override simulation.save_every.")  # fmt: skip
+@click.option(
+    "--save-every", "save_every", type=int, default=None, help="Override simulation.save_every."
+)
 @click.option("--no-progress", is_flag=True, help="No progress bar.")
-def simulate_cmd(scenario: str, out: str, delta: float | None, sigma: float | None,
-                 t_end: float | None, seed: int | None, dt: float | None,
-                 save_every: int | None, no_progress: bool) -> None:  # fmt: skip
+@click.option("--force", is_flag=True, help="Replace FILE.nc if it exists.")
+def simulate_cmd(
+    scenario: str,
+    out: str,
+    delta: float | None,
+    sigma: float | None,
+    t_end: float | None,
+    seed: int | None,
+    dt: float | None,
+    save_every: int | None,
+    no_progress: bool,
+    force: bool,
+) -> None:
     """Integrate the scenario's quantized closed loop (Eq. (dyn1)) and write FILE.nc."""
     import time
 
@@ -511,7 +541,7 @@ def simulate_cmd(scenario: str, out: str, delta: float | None, sigma: float | No
         "simulation.save_every": save_every,
     }
     over = {k: v for k, v in over.items() if v is not None}
-    _check_output_file(out, ".nc")  # before any integration: a long run is not lost
+    _check_output_file(out, ".nc", force)  # before any integration: a long run is not lost
     sc = _load(scenario)
     sc = sc.with_overrides(over) if over else sc  # validated before the progress bar opens
     start = time.perf_counter()
@@ -523,7 +553,7 @@ def simulate_cmd(scenario: str, out: str, delta: float | None, sigma: float | No
     _print_sim_summary(res, out, wall)
 
 
-def _check_output_file(out: str, suffix: str) -> None:
+def _check_output_file(out: str, suffix: str, force: bool = False) -> None:
     """Refuse an output path that cannot be written, naming the option and the fix."""
     from pathlib import Path
 
@@ -534,6 +564,8 @@ def _check_output_file(out: str, suffix: str) -> None:
         raise ConfigError(f"expected a file name ending in {suffix}, got {out!r}", field="--out")
     if path.is_dir():
         raise ConfigError(f"{out!r} is a folder; give a file name", field="--out")
+    if path.exists() and not force:
+        raise ConfigError(f"{out!r} exists; pass --force to replace it", field="--out")
     parent = path.parent if str(path.parent) else Path(".")
     if not parent.is_dir():
         raise ConfigError(f"folder {str(parent)!r} does not exist; create it first", field="--out")
@@ -548,7 +580,7 @@ def _print_sim_summary(res: Any, out: str, wall: float) -> None:
         ("status", str(ds["status"].values)),
         ("stop time", _fmt_num(float(ds["stop_time"]))),
         ("t_end, dt, method", f"{ds.attrs['t_end']:g}, {ds.attrs['dt']:g}, {ds.attrs['method']}"),
-        ("quantizer", f"{ds.attrs['quantizer']} (delta = {float(ds['delta']):g})"),
+        ("quantizer", _quantizer_text(ds)),
         ("sigma", f"{float(ds['sigma']):g}"),
         ("final |z|", _fmt_num(float(ds["z_norm"][-1]))),
         ("final |z_T|", _fmt_num(float(ds["z_T_norm"][-1]))),
@@ -559,6 +591,11 @@ def _print_sim_summary(res: Any, out: str, wall: float) -> None:
     for k, v in rows:
         t.add_row(k, v)
     _console().print(t)
+
+
+def _quantizer_text(ds: Any) -> str:
+    kind = str(ds.attrs["quantizer"])
+    return kind if kind == "none" else f"{kind} (delta = {float(ds['delta']):g})"
 
 
 def _fmt_num(x: float) -> str:

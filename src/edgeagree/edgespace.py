@@ -274,6 +274,11 @@ def decompose(
     >>> es.T.ravel().tolist()
     [-1.0, -1.0, 0.0, -1.0]
     """
+    if not isinstance(g, Digraph):
+        raise TypeError(
+            f"g: expected a Digraph, got {type(g).__name__}; build one with Digraph.from_edges"
+            "(...), or use load_scenario(...).edge_space() for a scenario"
+        )
     roots = require_quasi_strongly_connected(g)
     if tree_edges is None:
         r = _choose_root(g, roots, root)
@@ -398,13 +403,13 @@ def _match_error(a: NDArray[Any], b: NDArray[Any]) -> float:
     return float(cost[r, c].max())
 
 
-def check_lemmas(es: EdgeSpace, rtol: float = 1e-8) -> tuple[LemmaCheck, ...]:
+def check_lemmas(es: EdgeSpace | Digraph, rtol: float = 1e-8) -> tuple[LemmaCheck, ...]:
     """Check Lemmas 1-3 and the block form of Eq. (simtrans) numerically on ``es``.
 
     Parameters
     ----------
-    es : EdgeSpace
-        The decomposition to check.
+    es : EdgeSpace or Digraph
+        The decomposition to check (a digraph is decomposed with its automatic tree).
     rtol : float
         Tolerance relative to ``max(1, ||L_e||_2)``.
 
@@ -416,6 +421,10 @@ def check_lemmas(es: EdgeSpace, rtol: float = 1e-8) -> tuple[LemmaCheck, ...]:
         of its minimal polynomial when the co-tree is not empty), ``lemma3`` (``L_hat_e`` holds
         exactly the nonzero eigenvalues) and ``simtrans``.
     """
+    if isinstance(es, Digraph):
+        es = decompose(es)
+    if not isinstance(es, EdgeSpace):
+        raise TypeError(f"es: expected an EdgeSpace or a Digraph, got {type(es).__name__}")
     g = es.graph
     N, L = g.num_nodes, g.num_edges
     _require_spectral(max(N, L), "check_lemmas")
