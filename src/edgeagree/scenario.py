@@ -49,7 +49,7 @@ import tomllib
 from collections.abc import Mapping
 from importlib import resources
 from pathlib import Path
-from typing import Annotated, Any, Literal
+from typing import Annotated, Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -155,7 +155,6 @@ class ProtocolConfig(_Section):
     sigma: PosFloat = 1.64
     alpha: PosFloat | None = None
     beta: PosFloat | None = None
-    measurement: Literal["relative", "edge"] = "relative"
 
     @property
     def alpha_value(self) -> float:
@@ -198,13 +197,19 @@ class InitialConfig(_Section):
 
 
 class SimulationConfig(_Section):
-    """``[simulation]``: horizon, fixed step, integrator and output thinning."""
+    """``[simulation]``: horizon, fixed step, integrator and output thinning.
+
+    ``max_state``: a run stops, marked diverged, when a node state's magnitude exceeds it or
+    is not finite (edge agreement does not need bounded node states, but states near the
+    float range make the edge states meaningless).
+    """
 
     t_end: PosFloat = 300.0
     dt: PosFloat = 0.01
     method: str = "rk4"
     save_every: Annotated[StrictInt, Field(ge=1)] = 10
     sample_period: PosFloat | None = None
+    max_state: PosFloat = 1e8
 
     @model_validator(mode="after")
     def _check(self) -> SimulationConfig:
