@@ -5,7 +5,9 @@ quantizer), estimates their Lipschitz constants, asks Theorem 1 for a certificat
 simulates them:
 
 * ``my_agents:pendulum`` (``f = -g sin x - c v``) is globally Lipschitz; the sampled estimate
-  approaches the exact ``(g, c)`` from below and the certificate holds;
+  approaches the exact ``(g, c)`` from below, but an estimate (a lower bound) proves nothing, so
+  the certificate fails ``xi_is_a_bound`` until the exact constants are given as
+  ``agents.lipschitz``; then it holds;
 * ``my_agents:cubic`` (``f = -k v^3``) is not: the estimate grows with the size of the
   sampling box, so there is no constant for the theorem, which certifies nothing, although the
   simulation still agrees.
@@ -82,8 +84,14 @@ def main():
     sc = load_scenario(path)
     info, an, z = report(sc, "globally Lipschitz")
     result("pendulum_xi", (round(info.xi1, 4), round(info.xi2, 4)))
-    result("pendulum_certified", an.corrected.feasible)
+    result("pendulum_estimate_certified", an.corrected.feasible)
     result("pendulum_final_z", float(z[-1]))
+
+    # The exact constants (g, c) = (0.02, 0.01) are known: give them, and the theorem certifies.
+    proven = sc.with_overrides({"agents.lipschitz": [0.02, 0.01]})
+    an = analyze_scenario(proven)
+    print(f"\nwith agents.lipschitz = [0.02, 0.01]: certified={an.corrected.feasible}")
+    result("pendulum_certified", an.corrected.feasible)
 
     cubic = sc.with_overrides({"agents.model": "my_agents:cubic", "agents.params": {"k": 0.05}})
     info, an, z = report(cubic, "not globally Lipschitz")

@@ -94,3 +94,105 @@ def test_design_table_and_coarse_delta_l(capsys):
     assert code == 0
     out = " ".join(out.split())
     assert "too coarse" in out
+
+
+# ------------------------------------------------------------------ review fixes
+DOUBLE_INTEGRATOR = """\
+name = "di"
+[graph]
+edges = [[1, 2], [2, 3], [3, 4], [3, 5], [5, 1]]
+weights = [0.12, 0.24, 0.44, 0.43, 0.09]
+spanning_tree = [1, 2, 3, 4]
+[agents]
+dim = 3
+model = "double-integrator"
+[protocol]
+sigma = 1.64
+[quantizer]
+kind = "logarithmic"
+delta = 0.01
+"""
+
+
+def test_design_without_upper_end(capsys, tmp_path):
+    # xi = 0: every sigma > sigma_min = 1.59176 is admissible; analyze --sigma 40 certifies
+    path = tmp_path / "di.toml"
+    path.write_text(DOUBLE_INTEGRATOR)
+    code, out, _ = run(capsys, "design", str(path), "--json")
+    assert code == 0
+    iv = json.loads(out)["corrected"]["smallest_sigma"]["admissible_interval"]
+    assert iv[0] == pytest.approx(1.5917622, abs=1e-6) and iv[1] is None
+    code, out, _ = run(capsys, "design", str(path))
+    out = " ".join(out.split())
+    assert "(1.59176, inf)" in out and "31.8352" not in out and "no upper end" in out
+    code, out, _ = run(capsys, "analyze", str(path), "--sigma", "40", "--json")
+    assert json.loads(out)["corrected"]["stability_margin"] > 0
+
+
+def test_design_help_and_rate_objective(capsys):
+    code, out, _ = run(capsys, "--help")
+    assert "largest pi, fastest decay" in " ".join(out.split())
+    code, out, _ = run(capsys, "design", "paper-logarithmic", "--json")
+    assert code == 0
+    d = json.loads(out)
+    # printed: the rate pi / lmax(P) peaks at 1.711, pi at 1.797 (corrected 1.850 / 1.965)
+    assert round(d["printed"]["max_rate"]["sigma"], 3) == 1.711
+    assert round(d["printed"]["max_pi"]["sigma"], 3) == 1.797
+    assert round(d["corrected"]["max_rate"]["sigma"], 3) == 1.850
+    assert "fastest certified decay" in d["corrected"]["max_rate"]["advice"]
+
+
+@pytest.mark.parametrize(
+    ("value", "match", "absent"),
+    [
+        ("0", "a relative bound must be positive", ">= 1"),
+        ("-0.1", "a relative bound must be positive", ">= 1"),
+        ("nan", "it is not a number", ">= 1"),
+        ("1.5", "delta_l >= 1 may map", "must be positive"),
+    ],
+)
+def test_delta_l_messages_match_the_value(capsys, value, match, absent):
+    code, _, err = run(capsys, "analyze", "paper-logarithmic", "--delta-l", value)
+    assert code == 2 and match in err and absent not in err
+
+
+@pytest.mark.parametrize("command", ["analyze", "design"])
+def test_huge_logarithmic_step_names_quantizer_delta(capsys, tmp_path, command):
+    from importlib import resources
+
+    text = resources.files("edgeagree.scenarios").joinpath("paper-logarithmic.toml").read_text()
+    path = tmp_path / "coarse.toml"
+    path.write_text(text.replace("delta = 0.01", "delta = 1500.0"))
+    code, _, err = run(capsys, command, str(path))
+    assert code == 2 and err.startswith("edgeagree: error: quantizer.delta:")
+    assert "delta_u = 1500" in err and "delta_l: expected" not in err
+
+
+def test_unsolvable_lyapunov_equation_is_exit_2(capsys, tmp_path):
+    path = tmp_path / "huge.toml"
+    path.write_text(
+        DOUBLE_INTEGRATOR.replace("[[1, 2], [2, 3], [3, 4], [3, 5], [5, 1]]", "[[1, 2]]")
+        .replace("[0.12, 0.24, 0.44, 0.43, 0.09]", "[1e308]")
+        .replace("spanning_tree = [1, 2, 3, 4]\n", "")
+    )
+    code, out, err = run(capsys, "analyze", str(path))
+    assert code == 2 and out == ""
+    assert "graph.weights:" in err and "rescale" in err and err.count("\n") == 1
+
+
+def test_estimated_xi_is_not_certified_in_the_table(capsys, tmp_path, monkeypatch):
+    (tmp_path / "review_agents3.py").write_text(
+        "import numpy as np\n\ndef pend(x, v, t):\n    return -0.02 * np.sin(x) - 0.01 * v\n"
+    )
+    monkeypatch.syspath_prepend(str(tmp_path))
+    path = tmp_path / "pend.toml"
+    path.write_text(DOUBLE_INTEGRATOR.replace('"double-integrator"', '"review_agents3:pend"'))
+    code, out, _ = run(capsys, "analyze", str(path))
+    out = " ".join(out.split())
+    assert code == 0 and "estimated" in out
+    assert "not a sampled estimate fails" in out
+    assert "give proven constants as agents.lipschitz" in out
+    code, out, _ = run(capsys, "analyze", str(path), "--json")
+    d = json.loads(out)
+    assert d["feasible"] is False and d["corrected"]["feasible"] is False
+    assert d["xi_computed_source"] == "estimated"

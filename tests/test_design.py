@@ -97,7 +97,7 @@ def test_too_coarse_delta_l(es):
 def test_design_scenario_shapes():
     out = design_scenario(load_scenario("paper-logarithmic"))
     assert set(out) == {"printed", "corrected"}
-    assert set(out["corrected"]) == {"smallest_sigma", "max_pi"}
+    assert set(out["corrected"]) == {"smallest_sigma", "max_pi", "max_rate"}
     assert out["corrected"]["max_pi"].feasible
     u = design_scenario(load_scenario("paper-uniform"))
     assert "min_radius" in u["printed"]
@@ -108,5 +108,78 @@ def test_errors(es):
         design_gain(es, XI_PUB, objective="fastest")
     with pytest.raises(ConfigError, match=r"delta_l"):
         design_gain(es, XI_PUB, objective="max_pi")
+    with pytest.raises(ConfigError, match=r"delta_l"):
+        design_gain(es, XI_PUB, objective="max_rate")
     with pytest.raises(ConfigError, match=r"delta_u"):
         design_gain(es, XI_PUB, objective="min_radius")
+
+
+# ------------------------------------------------------------------ review fixes
+def _random_graph(num_nodes: int, seed: int):
+    from edgeagree.audit import random_qsc_digraph
+
+    g, _ = random_qsc_digraph(np.random.default_rng(seed), num_nodes, extra_edges=num_nodes)
+    return decompose(g)
+
+
+@pytest.mark.parametrize("graph", ["paper", "random20"])
+def test_no_upper_end_when_xi_is_zero(es, graph):
+    # xi = 0 (double integrator): det of each 2 x 2 block of Q is s^2 h (2 s^2 - 2 - h) > 0
+    # for every s > sigma_min, so there is no upper end (it used to be the search cap 20 lo)
+    space = es if graph == "paper" else _random_graph(20, 3)
+    d = design_gain(space, (0.0, 0.0))
+    lo, hi = d.admissible_interval
+    assert hi == float("inf") and "no upper end" in d.advice
+    assert d.to_dict()["admissible_interval"] == [lo, None]
+    for s in (40.0, 1e3, 1e5):
+        assert analyze(space, s, (0.0, 0.0)).corrected.hypotheses_hold
+
+
+def test_upper_end_beyond_the_old_cap(es):
+    # a tiny xi puts the end of the margin near 2 h_min / (xi lambda_max(H)) >> 1e4 (the old cap)
+    xi = (0.0, 1e-7)
+    d = design_gain(es, xi)
+    hi = d.admissible_interval[1]
+    assert 1e4 < hi < float("inf")
+    assert analyze(es, hi * (1 - 1e-7), xi).corrected.hypotheses_hold
+    assert not analyze(es, hi * (1 + 1e-7), xi).corrected.hypotheses_hold
+
+
+@pytest.mark.parametrize("variant", ["printed", "corrected"])
+def test_max_rate_beats_a_fine_scan(es, variant):
+    # the certified decay rate of Eq. (esm): pi / lmax(P) printed, pi / (2 lmax(P)) corrected
+    xi, dl = (XI_PUB, 1 - np.exp(-0.01)) if variant == "printed" else (XI_CHUA, np.expm1(0.005))
+    d = design_gain(es, xi, n=3, objective="max_rate", delta_l=dl, variant=variant)
+    cert = getattr(analyze(es, d.sigma, xi, n=3, delta_l=dl), variant)
+    assert d.feasible and cert.decay_rate == pytest.approx(d.value, rel=1e-12)
+    scan = [getattr(analyze(es, s, xi, n=3, delta_l=dl), variant).decay_rate
+            for s in np.linspace(1.6, 3.0, 300)]  # fmt: skip
+    assert d.value >= max(r for r in scan if r is not None) - 1e-12
+    # the fastest decay is not where pi is largest (paper-logarithmic: printed 1.711 vs 1.797,
+    # corrected 1.850 vs 1.965)
+    p = design_gain(es, xi, n=3, objective="max_pi", delta_l=dl, variant=variant)
+    expected = {"printed": (1.711, 1.797), "corrected": (1.850, 1.965)}[variant]
+    assert (round(d.sigma, 3), round(p.sigma, 3)) == expected
+    assert getattr(analyze(es, p.sigma, xi, n=3, delta_l=dl), variant).decay_rate < d.value
+
+
+def test_objectives_say_what_they_maximise():
+    from edgeagree.design import OBJECTIVES
+
+    assert "largest pi" in OBJECTIVES["max_pi"] and "fastest" not in OBJECTIVES["max_pi"]
+    assert "fastest certified decay" in OBJECTIVES["max_rate"]
+
+
+def test_design_scenario_with_estimated_xi_is_not_certified(tmp_path, monkeypatch):
+    (tmp_path / "review_agents2.py").write_text(
+        "import numpy as np\n\ndef pend(x, v, t):\n    return -0.02 * np.sin(x) - 0.01 * v\n"
+    )
+    monkeypatch.syspath_prepend(str(tmp_path))
+    sc = load_scenario("paper-logarithmic").with_overrides(
+        {"agents.model": "review_agents2:pend", "agents.params": {}, "agents.lipschitz": None}
+    )
+    out = design_scenario(sc)
+    for designs in out.values():
+        for d in designs.values():
+            assert not d.feasible and d.failing == "xi_is_a_bound"
+            assert "agents.lipschitz" in d.advice and d.sigma is not None

@@ -90,6 +90,9 @@ def test_02_own_model(tmp_path: Path) -> None:
     # f = -g sin x - c v with g = 0.02, c = 0.01: exact constants (g, c); the sampled estimate
     # is a lower estimate that comes within 1e-4 of them.
     assert r["pendulum_xi"] == (0.02, 0.01)
+    # A sampled estimate is a lower bound, no proof: not certified until agents.lipschitz
+    # gives the exact constants.
+    assert r["pendulum_estimate_certified"] is False
     assert r["pendulum_certified"] is True and r["cubic_certified"] is False
     # Logarithmic quantizer: both runs agree exactly (|z| from ~15 to below 1e-6 in 60 s).
     assert r["pendulum_final_z"] < 1e-6 and r["cubic_final_z"] < 1e-6

@@ -261,5 +261,139 @@ def test_not_quasi_strongly_connected():
 def test_too_large_refuses_quickly():
     N = THEORY_MAX + 2
     g = Digraph.from_edges([(k, k + 1) for k in range(N - 1)])
-    with pytest.raises(TooLargeError, match=r"O\(N\^3\).*over the limit"):
+    with pytest.raises(TooLargeError, match=r"O\(N\^3\).*over the limit") as exc:
         analyze(g, 2.0, (0.0, 0.0))
+    # the message says why: the time at the limit and the time the refused size would take
+    assert "20 s on 2 cores at the limit" in str(exc.value) and "would take about" in str(exc.value)
+    # the limit keeps the analysis under a minute here (3000 took > 5 min; 1500 takes ~20 s)
+    assert THEORY_MAX <= 1500
+
+
+# ------------------------------------------------------------------ review fixes
+def test_lambda_min_Q_is_accurate_for_large_sigma():
+    # The 2 x 2 block of h has det s^2 h (2 s^2 - 2 - h) and tends to 2 h as sigma -> inf
+    # (closed form in the docstring of lambda_min_Q): at sigma = 1e4 the naive difference
+    # (a + c)/2 - hypot(...) loses all digits (terms ~ 5e15), the det / lambda_max form none.
+    h = np.array([0.3, 1.0, 3.0])
+    for s in (1.64, 2.0, 10.0):
+        ref = min(np.linalg.eigvalsh([[s**2, s**3 - s * x], [s**3 - s * x, s**4 - 2 * x]])[0]
+                  for x in h)  # fmt: skip
+        assert float(lambda_min_Q(h, s)) == pytest.approx(ref, rel=1e-12)
+    s = 1e4
+    a, b, c = s**2, s**3 - s * 0.3, s**4 - 0.6
+    exact = s**2 * 0.3 * (2 * s**2 - 2 - 0.3)  # the determinant, exactly
+    lam_max = 0.5 * (a + c) + math.hypot(0.5 * (a - c), b)
+    assert float(lambda_min_Q(h, s)) == pytest.approx(exact / lam_max, rel=1e-14)
+    assert float(lambda_min_Q(h, 1e6)) == pytest.approx(0.6, rel=1e-9)
+
+
+def test_no_upper_end_without_lipschitz_term(es):
+    # xi = 0: Q > 0 for every sigma > sigma_min (det > 0 iff s^2 > 1 + h/2), so the
+    # certificate holds at gains far beyond the old search cap 20 sigma_lo = 31.8
+    for s in (40.0, 1e3, 1e6):
+        assert analyze(es, s, (0.0, 0.0)).corrected.hypotheses_hold
+
+
+@pytest.mark.parametrize("weight", [1e308, 1e-300])
+def test_failed_lyapunov_solve_is_an_error(weight):
+    # w = 1e308: scipy returns H = 0 (residual 1); w = 1e-300: it perturbs the equation.
+    g = Digraph.from_edges([(1, 2)], weights=[weight])
+    with pytest.raises(ConfigError, match=r"graph\.weights: .*Lyapunov.*rescale them"):
+        solve_edge_lyapunov(g)
+    # a large but representable weight is fine: H = 1 / (2 w)
+    ok = solve_edge_lyapunov(Digraph.from_edges([(1, 2)], weights=[1e150]))
+    assert ok.lambda_max == pytest.approx(0.5e-150, rel=1e-14)
+    assert ok.relative_residual < 1e-15
+
+
+def test_printed_solution_is_minus_H(es):
+    # the printed equation's unique solution, solved independently, is -H
+    import scipy.linalg as sla
+
+    Hp = sla.solve_continuous_lyapunov(es.L_hat_e.T, -np.eye(4))
+    sol = solve_edge_lyapunov(es)
+    np.testing.assert_allclose(Hp, -sol.H, rtol=1e-12, atol=1e-14)
+    np.testing.assert_allclose(sol.eigenvectors @ np.diag(sol.eigenvalues) @ sol.eigenvectors.T,
+                               sol.H, atol=1e-13)  # fmt: skip
+
+
+def test_analyze_scenario_accepts_a_name_and_overrides(tmp_path):
+    a = analyze_scenario("paper-uniform", sigma=2.0, delta=0.5)
+    b = analyze_scenario(
+        load_scenario("paper-uniform"), {"protocol.sigma": 2.0, "quantizer.delta": 0.5}
+    )
+    assert a.sigma == 2.0 and a.printed.delta_u == 0.5
+    assert a.printed.uniform_radius == b.printed.uniform_radius
+    from importlib import resources
+
+    path = tmp_path / "u.toml"
+    path.write_text(
+        resources.files("edgeagree.scenarios").joinpath("paper-uniform.toml").read_text()
+    )
+    assert analyze_scenario(path).printed.uniform_radius == pytest.approx(
+        analyze_scenario("paper-uniform").printed.uniform_radius, rel=1e-15
+    )
+
+
+@pytest.mark.parametrize(
+    ("delta_l", "match"),
+    [
+        (0.0, r"got 0\.0; a relative bound must be positive"),
+        (-0.1, r"got -0\.1; a relative bound must be positive"),
+        (float("nan"), r"got nan; it is not a number"),
+        (1.5, r"got 1\.5; a logarithmic quantizer with delta_l >= 1"),
+    ],
+)
+def test_delta_l_message_matches_the_value(es, delta_l, match):
+    with pytest.raises(ConfigError, match=match) as exc:
+        analyze(es, 1.64, XI_PUBLISHED, delta_l=delta_l)
+    if delta_l <= 0 or delta_l != delta_l:
+        assert ">= 1" not in str(exc.value)
+
+
+@pytest.mark.parametrize("delta", [1.5, 1500.0])
+def test_coarse_logarithmic_step_names_quantizer_delta(delta):
+    # delta_u = 1.5: exp(0.75) - 1 = 1.117 (corrected); 1500: 1 - exp(-1500) = 1.0 (printed)
+    with pytest.raises(ConfigError, match=r"^quantizer\.delta: .*delta_u = 1\.?5") as exc:
+        analyze_scenario("paper-logarithmic", delta=delta)
+    assert "delta_l: expected" not in str(exc.value)
+
+
+def _user_model_scenario(tmp_path, monkeypatch, lipschitz=None):
+    (tmp_path / "review_agents.py").write_text(
+        "import numpy as np\n\ndef pend(x, v, t, g=0.02, c=0.01):\n"
+        "    return -g * np.sin(x) - c * v\n"
+    )
+    monkeypatch.syspath_prepend(str(tmp_path))
+    sc = load_scenario("paper-logarithmic")
+    over = {"agents.model": "review_agents:pend", "agents.params": {"g": 0.02, "c": 0.01},
+            "agents.lipschitz": lipschitz}  # fmt: skip
+    return sc.with_overrides(over)
+
+
+def test_estimated_lipschitz_constants_certify_nothing(tmp_path, monkeypatch):
+    # f = -g sin x - c v: the sampled estimate (~(0.02, 0.01), a lower bound) is no proof
+    sc = _user_model_scenario(tmp_path, monkeypatch)
+    a = analyze_scenario(sc)
+    for cert in (a.printed, a.corrected):
+        assert cert.xi_source == "estimated"
+        assert cert.hypotheses_hold and not cert.feasible
+        fail = [c for c in cert.failing if c.name == "xi_is_a_bound"]
+        assert len(fail) == 1 and "agents.lipschitz" in fail[0].advice
+    assert a.xi_computed_source == "estimated" and a.xi_computed[0] == pytest.approx(0.02, 1e-2)
+    d = json.loads(json.dumps(a.to_dict(), allow_nan=False))
+    assert d["feasible"] is False and d["xi_computed"] is not None
+    # the proven constants (g, c), given: certified, the estimate still shown
+    b = analyze_scenario(sc.with_overrides({"agents.lipschitz": [0.02, 0.01]}))
+    assert b.printed.feasible and b.corrected.feasible
+    assert b.corrected.xi == (0.02, 0.01) and b.xi_computed_source == "estimated"
+    # given constants below the sampled lower bound cannot hold
+    c = analyze_scenario(sc.with_overrides({"agents.lipschitz": [0.001, 0.01]}))
+    assert [f.name for f in c.printed.failing] == ["xi_is_a_bound"]
+    assert "below the model's sampled" in c.printed.failing[0].advice
+
+
+def test_exact_and_given_constants_still_certify():
+    a = analyze_scenario("paper-logarithmic", delta_l=0.01)
+    assert a.printed.feasible and a.corrected.feasible  # published, and computed exactly
+    assert all(c.holds for c in a.corrected.conditions if c.name == "xi_is_a_bound")

@@ -23,6 +23,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 from scipy.integrate import solve_ivp
+from scipy.linalg import solve_continuous_lyapunov
 
 from .edgespace import EdgeSpace
 from .graph import Digraph
@@ -235,7 +236,10 @@ def _rel(a: Array, b: Array) -> float:
 # ============================================================ the steps
 def _edgelyap_sign(case: AuditCase, w: _Worst) -> None:
     sol = solve_edge_lyapunov(case.space)
-    lam = sol.printed_solution_max_eigenvalue
+    # the printed equation H L + L^T H = -I, solved on its own (theory derives it as -H)
+    m = case.space.n_tree
+    printed = solve_continuous_lyapunov(case.space.L_hat_e.T, -np.eye(m))
+    lam = float(np.linalg.eigvalsh(0.5 * (printed + printed.T))[-1])
     # "ratio": 1 + how far the printed solution is from positive definite (> 1: not PD)
     w.add(1.0 - lam / max(sol.lambda_max, 1e-300), {
         "graph": case.label,

@@ -393,6 +393,9 @@ def _print_analysis(d: dict[str, Any]) -> None:
     con.print(t)
     for name, cert in (("printed", d), ("corrected", c)):
         for f in cert["failing"]:
+            if f.get("advice"):
+                con.print(f"[red]{name}: {f['statement']} fails[/red]: {f['advice']}")
+                continue
             con.print(
                 f"[red]{name}: {f['statement']} fails[/red]: value {f['value']:.6g}, "
                 f"bound {f['required']:.6g}, short by {f['shortfall']:.6g}"

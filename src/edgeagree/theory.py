@@ -44,9 +44,12 @@ log. ``delta_l``   ``1 - exp(-delta_u)``, Sec. 4.2   exact ``exp(delta_u/2) - 1`
 from __future__ import annotations
 
 import math
+import os
+import warnings
 from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
 from functools import cached_property
+from pathlib import Path
 from typing import Any, Literal
 
 import numpy as np
@@ -72,8 +75,20 @@ __all__ = [
     "theory_matrices",
 ]
 
-#: Largest number of tree edges ``N - 1`` for which the dense O(N^3) analysis runs.
-THEORY_MAX = 3000
+#: Largest number of tree edges ``N - 1`` for which the dense O(N^3) analysis runs: one
+#: Lyapunov solve (Bartels-Stewart on a real Schur form of ``L_hat_e``, about 90 % of the time)
+#: and one symmetric eigenvalue problem of size ``N - 1``. Measured on the 2-core development
+#: machine (a path graph, loaded by other work): ``analyze`` takes about 3 s at ``N = 500``,
+#: 6 s at 1000 and 17-20 s at 1500; 3000 would take 3 minutes or more. The limit keeps the
+#: largest accepted graph well under a minute.
+THEORY_MAX = 1500
+
+#: Relative residual ``||H L + L^T H - I|| / (1 + 2 ||H|| ||L||)`` (infinity norms) above
+#: which the Lyapunov solve of Eq. (edgelyap) is rejected as failed.
+LYAPUNOV_RTOL = 1e-8
+
+#: ``xi_source`` of Lipschitz constants obtained by sampling (a lower bound, not a proof).
+ESTIMATED = "estimated"
 
 #: Default radius ``r`` of the convergence-time estimate (remark after the proof).
 DEFAULT_RADIUS = 1e-2
@@ -129,10 +144,22 @@ def validate_delta_l(delta_l: Any, name: str = "delta_l") -> float:
     if not (0.0 < d < 1.0):
         raise ConfigError(
             f"expected a relative quantization bound 0 < delta_l < 1, got {delta_l!r}; "
-            "a logarithmic quantizer with delta_l >= 1 may map a value to zero or flip it",
+            + _why_not_delta_l(d),
             field=name,
         )
     return d
+
+
+def _why_not_delta_l(d: float) -> str:
+    """What is wrong with a relative bound ``d`` outside ``(0, 1)``, in words."""
+    if math.isnan(d):
+        return "it is not a number"
+    if d <= 0.0:
+        return (
+            "a relative bound must be positive (|q_l(a) - a| <= delta_l |a| with delta_l > 0, "
+            "Sec. 3.1); for an exact measurement use quantizer.kind = 'none'"
+        )
+    return "a logarithmic quantizer with delta_l >= 1 may map a value to zero or flip it"
 
 
 def validate_positive(value: Any, name: str) -> float:
@@ -161,9 +188,11 @@ def as_edge_space(space: EdgeSpace | Digraph) -> EdgeSpace:
     es = decompose(space) if isinstance(space, Digraph) else space
     if es.n_tree > THEORY_MAX:
         raise TooLargeError(
-            f"graph: the analysis of Theorem 1 solves a dense Lyapunov equation and "
-            f"eigen-decompositions of size N-1 = {es.n_tree}, which is O(N^3) time and "
-            f"O(N^2) memory, over the limit of {THEORY_MAX}; analyse a smaller graph"
+            f"graph: the analysis of Theorem 1 solves a dense Lyapunov equation and an "
+            f"eigenvalue problem of size N-1 = {es.n_tree}, which is O(N^3) time and O(N^2) "
+            f"memory, over the limit of {THEORY_MAX} (about 20 s on 2 cores at the limit, growing "
+            f"as N^3: N-1 = {es.n_tree} would take about "
+            f"{20.0 * (es.n_tree / THEORY_MAX) ** 3:.0f} s); analyse a smaller graph"
         )
     if es.n_tree == 0:
         raise ConfigError(
@@ -184,23 +213,32 @@ class LyapunovSolution:
         Symmetric positive definite solution of ``H L_hat_e + L_hat_e^T H = I``.
     eigenvalues : (N-1,) ndarray
         Eigenvalues of ``H``, ascending.
-    eigenvectors : (N-1, N-1) ndarray
-        Orthonormal eigenvectors (columns) of ``H``.
     residual : float
         ``||H L_hat_e + L_hat_e^T H - I||_F``.
     printed_solution_max_eigenvalue : float
         ``lambda_max`` of the solution of the printed equation ``... = -I``; it is ``< 0``
-        (the printed equation has no positive definite solution).
+        (the printed equation has no positive definite solution). The Lyapunov operator is
+        linear and, the spectrum of ``L_hat_e`` lying in ``Re > 0``, invertible, so that
+        solution is exactly ``-H`` and this is ``-lambda_min(H)``
+        (:func:`edgeagree.audit.audit_proof` solves the printed equation on its own).
     norm_H_LO : float
         ``||H L_hat_O||_2``.
+    relative_residual : float
+        ``||R||_inf / (1 + 2 ||H||_inf ||L_hat_e||_inf)`` with ``R = H L_hat_e + L_hat_e^T H
+        - I``; at most :data:`LYAPUNOV_RTOL` (else :func:`solve_edge_lyapunov` raises).
     """
 
     H: Array
     eigenvalues: Array
-    eigenvectors: Array
     residual: float
     printed_solution_max_eigenvalue: float
     norm_H_LO: float
+    relative_residual: float = 0.0
+
+    @cached_property
+    def eigenvectors(self) -> Array:
+        """Orthonormal eigenvectors (columns) of ``H``, computed on first access."""
+        return _ro(np.linalg.eigh(self.H)[1])
 
     @property
     def lambda_max(self) -> float:
@@ -245,14 +283,57 @@ def solve_edge_lyapunov(space: EdgeSpace | Digraph) -> LyapunovSolution:
     es = as_edge_space(space)
     L = es.L_hat_e
     eye = np.eye(es.n_tree)
-    H = sla.solve_continuous_lyapunov(L.T, eye)
-    H = 0.5 * (H + H.T)
-    H_printed = sla.solve_continuous_lyapunov(L.T, -eye)
-    w, U = np.linalg.eigh(H)
-    residual = float(np.linalg.norm(H @ L + L.T @ H - eye))
-    printed_max = float(np.linalg.eigvalsh(0.5 * (H_printed + H_printed.T))[-1])
-    norm_hlo = float(np.linalg.norm(H @ es.L_hat_O, 2))
-    return LyapunovSolution(_ro(H), _ro(w), _ro(U), residual, printed_max, norm_hlo)
+    # a failed solve (overflow, scipy's perturbation warning) is caught by the checks below
+    with np.errstate(all="ignore"), warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        H = sla.solve_continuous_lyapunov(L.T, eye)
+        H = 0.5 * (H + H.T)
+        R = H @ L + L.T @ H - eye
+        residual = float(np.linalg.norm(R))
+        rel = _inf_norm(R) / (1.0 + 2.0 * _inf_norm(H) * _inf_norm(L))
+    _check_lyapunov(es, H, rel)
+    w = np.linalg.eigvalsh(H)
+    if not w[0] > 0.0:
+        _raise_lyapunov(es, f"the solution H is not positive definite (lambda_min {w[0]:.3g})")
+    return LyapunovSolution(_ro(H), _ro(w), residual, -float(w[0]), _norm_2(H @ es.L_hat_O), rel)
+
+
+def _inf_norm(M: Array) -> float:
+    """``||M||_inf`` (largest absolute row sum), without squaring (no overflow)."""
+    return float(np.abs(M).sum(axis=1).max()) if M.size else 0.0
+
+
+def _norm_2(M: Array) -> float:
+    """Spectral norm of a (m, k) matrix from the largest eigenvalue of the smaller Gram matrix
+    (one symmetric eigenvalue, not a full SVD)."""
+    if M.size == 0:
+        return 0.0
+    G = M @ M.T if M.shape[0] <= M.shape[1] else M.T @ M
+    k = G.shape[0] - 1
+    top = sla.eigh(G, eigvals_only=True, subset_by_index=[k, k])
+    return float(math.sqrt(max(float(top[0]), 0.0)))
+
+
+def _check_lyapunov(es: EdgeSpace, H: Array, rel: float) -> None:
+    if not np.isfinite(H).all():
+        _raise_lyapunov(es, "the solution H has entries that are not finite (overflow)")
+    if not rel <= LYAPUNOV_RTOL:
+        _raise_lyapunov(
+            es, f"relative residual {rel:.3g} of H L_hat_e + L_hat_e^T H = I (tolerance "
+            f"{LYAPUNOV_RTOL:g})"
+        )  # fmt: skip
+
+
+def _raise_lyapunov(es: EdgeSpace, what: str) -> None:
+    w = es.graph.weights
+    lo, hi = float(np.min(np.abs(w))), float(np.max(np.abs(w)))
+    raise ConfigError(
+        f"the Lyapunov equation Eq. (edgelyap) could not be solved in floating point: {what}. "
+        f"The weights range from {lo:.3g} to {hi:.3g}: too large or too small (or too spread) "
+        "for H ~ 1/weight to be representable; rescale them towards 1 and analyse the "
+        "rescaled graph (the figures of Theorem 1 are not scale-invariant)",
+        field="graph.weights",
+    )
 
 
 def lambda_min_Q(h: ArrayLike, sigma: ArrayLike) -> NDArray[np.float64]:
@@ -274,15 +355,25 @@ def lambda_min_Q(h: ArrayLike, sigma: ArrayLike) -> NDArray[np.float64]:
     On an eigenvector ``u`` of ``H`` (eigenvalue ``h``) the closed form of ``Q`` acts on
     ``span{[u; 0], [0; u]}`` as :math:`\\begin{pmatrix} s^2 & s^3 - s h \\\\ s^3 - s h & s^4 -
     2h \\end{pmatrix}`, whose smaller eigenvalue is
-    :math:`\\frac{a + c}{2} - \\sqrt{(\\frac{a - c}{2})^2 + b^2}`.
+    :math:`\\frac{a + c}{2} - \\sqrt{(\\frac{a - c}{2})^2 + b^2}`. That difference cancels
+    catastrophically for large ``sigma`` (both terms are about ``s^4 / 2``); it is evaluated as
+    ``det / lambda_max`` with the exact determinant
+    :math:`ac - b^2 = s^2 h (2 s^2 - 2 - h)`, accurate for every ``sigma``. The determinant is
+    positive iff :math:`s^2 > 1 + h/2` and the trace is then positive, so ``Q > 0`` for every
+    ``sigma > sigma_min``, with :math:`\\lambda_{\\min}(Q) \\to 2 \\lambda_{\\min}(H)` as
+    ``sigma -> inf``: without a Lipschitz term the margin has no upper end.
 
     >>> float(lambda_min_Q([1.0], 2.0)) > 0
     True
+    >>> round(float(lambda_min_Q([1.0], 1e6)), 9)  # tends to 2 h
+    2.0
     """
     s = np.asarray(sigma, dtype=np.float64)[..., None]
     hh = np.asarray(h, dtype=np.float64)
     a, b, c = s**2, s**3 - s * hh, s**4 - 2.0 * hh
-    return np.asarray(np.min(0.5 * (a + c) - np.hypot(0.5 * (a - c), b), axis=-1))
+    big = 0.5 * (a + c) + np.hypot(0.5 * (a - c), b)
+    det = s**2 * hh * (2.0 * s**2 - 2.0 - hh)
+    return np.asarray(np.min(det / big, axis=-1))
 
 
 # ============================================================ dense matrices
@@ -380,13 +471,17 @@ class Condition:
     ----------
     name : str
         ``"sigma_gt_1"`` (P > 0), ``"sigma_gt_sigma_min"`` (Q > 0), ``"margin_positive"``
-        (``lambda_min(Q) - 2 xi ||P|| > 0``) or ``"delta_l_below_max"`` (``pi > 0``, Eq.
-        (lccond)).
+        (``lambda_min(Q) - 2 xi ||P|| > 0``), ``"xi_is_a_bound"`` (the Lipschitz constants of
+        Assumption 1 are proven bounds, not a sampled estimate) or ``"delta_l_below_max"``
+        (``pi > 0``, Eq. (lccond)).
     statement : str
         The condition in words.
     value, required : float
-        The quantity and the bound it must exceed (``delta_l_below_max``: stay below).
+        The quantity and the bound it must exceed (``delta_l_below_max``: stay below;
+        ``xi_is_a_bound``: 1 for a bound, 0 otherwise, against 1).
     holds : bool
+    advice : str
+        What to do when it fails, where the numbers alone do not say it (else empty).
     """
 
     name: str
@@ -394,6 +489,7 @@ class Condition:
     value: float
     required: float
     holds: bool
+    advice: str = ""
 
     @property
     def shortfall(self) -> float:
@@ -411,6 +507,7 @@ class Condition:
             "required": self.required,
             "holds": self.holds,
             "shortfall": self.shortfall,
+            "advice": self.advice,
         }
 
 
@@ -486,8 +583,16 @@ class Certificate:
 
     @property
     def hypotheses_hold(self) -> bool:
-        """``sigma > 1``, ``sigma > sigma_min`` and a positive margin."""
-        return all(c.holds for c in self.conditions if c.name != "delta_l_below_max")
+        """``sigma > 1``, ``sigma > sigma_min`` and a positive margin (the figures that follow
+        are computed when these hold, even from an estimated ``xi``; ``feasible`` also needs
+        ``xi_is_a_bound``)."""
+        skip = ("delta_l_below_max", "xi_is_a_bound")
+        return all(c.holds for c in self.conditions if c.name not in skip)
+
+    @property
+    def xi_is_a_bound(self) -> bool:
+        """Whether ``xi`` is a proven Lipschitz bound (given or computed exactly)."""
+        return all(c.holds for c in self.conditions if c.name == "xi_is_a_bound")
 
     @property
     def delta_l_max(self) -> float | None:
@@ -688,8 +793,38 @@ def _figures(sol: LyapunovSolution, sigma: float) -> _Figures:
     )
 
 
+def _xi_condition(
+    xi: tuple[float, float], xi_source: str, xi_lower: tuple[float, float] | None
+) -> Condition:
+    """``xi_is_a_bound``: a sampled estimate is a lower bound of the constant, not a proof."""
+    statement = "xi is a proven Lipschitz bound (Assumption 1), not a sampled estimate"
+    shown = f"({xi[0]:.6g}, {xi[1]:.6g})"
+    if xi_source == ESTIMATED:
+        advice = (
+            f"xi = {shown} is estimated by sampling difference quotients, a lower bound of "
+            "the model's Lipschitz constants and no proof of Assumption 1; give proven "
+            "constants as agents.lipschitz = [xi_1, xi_2] in the scenario (the estimate is "
+            "still shown as xi_computed)"
+        )
+        return Condition("xi_is_a_bound", statement, 0.0, 1.0, False, advice)
+    if xi_lower is not None and any(
+        g < e * (1.0 - 1e-6) - 1e-12 for g, e in zip(xi, xi_lower, strict=True)
+    ):
+        advice = (
+            f"xi = {shown} ({xi_source}) is below the model's sampled difference quotients "
+            f"({xi_lower[0]:.6g}, {xi_lower[1]:.6g}), a lower bound of its Lipschitz "
+            "constants, so it cannot satisfy Assumption 1; give larger agents.lipschitz"
+        )
+        return Condition("xi_is_a_bound", statement, 0.0, 1.0, False, advice)
+    return Condition("xi_is_a_bound", statement, 1.0, 1.0, True)
+
+
 def _conditions(
-    fig: _Figures, margin: float, delta_l: float | None, denom: float
+    fig: _Figures,
+    margin: float,
+    delta_l: float | None,
+    denom: float,
+    xi_condition: Condition | None = None,
 ) -> tuple[Condition, ...]:
     conds = [
         Condition("sigma_gt_1", "sigma > 1 (P positive definite)", fig.sigma, 1.0, fig.sigma > 1),
@@ -708,6 +843,8 @@ def _conditions(
             margin > 0.0,
         ),
     ]
+    if xi_condition is not None:
+        conds.append(xi_condition)
     if delta_l is not None:
         dmax = margin / denom
         conds.append(
@@ -732,12 +869,14 @@ def _certificate(
     quant: tuple[str, float | None, float | None, str | None],
     radius: float | None,
     z0_norm: float | None,
+    xi_lower: tuple[float, float] | None = None,
 ) -> Certificate:
     xi_eff = max(xi) if variant == "printed" else math.hypot(*xi)
     norm_RT = _norm_RT(es)
     margin = fig.lambda_min_Q - 2.0 * xi_eff * fig.lambda_max_P
     kind, delta_u, delta_l, dl_source = quant
-    conds = _conditions(fig, margin, delta_l, 2.0 * fig.norm_P_LT1 * norm_RT)
+    xi_cond = _xi_condition(xi, xi_source, xi_lower)
+    conds = _conditions(fig, margin, delta_l, 2.0 * fig.norm_P_LT1 * norm_RT, xi_cond)
     return Certificate(
         variant, fig.sigma, fig.sigma_min, xi, xi_source, xi_eff, n, es.graph.num_edges,
         fig.lambda_min_Q, fig.lambda_min_P, fig.lambda_max_P, fig.lambda_max_P, fig.norm_P_LT1,
@@ -747,8 +886,7 @@ def _certificate(
 
 def _norm_RT(es: EdgeSpace) -> float:
     # ||R^T||^2 = lambda_max(R R^T) = 1 + ||T||^2 (R = [I T])
-    T = es.T
-    return math.sqrt(1.0 + (float(np.linalg.norm(T, 2)) ** 2 if T.size else 0.0))
+    return math.sqrt(1.0 + _norm_2(es.T) ** 2)
 
 
 def quantizer_bounds(
@@ -786,11 +924,26 @@ def quantizer_bounds(
     qz = make_quantizer(kind, delta)
     if kind == "logarithmic":
         assert qz.paper_delta_l is not None
+        printed, corrected = "1 - exp(-delta_u)", "exp(delta_u/2) - 1"
         return {
-            "printed": (kind, None, validate_delta_l(qz.paper_delta_l), "1 - exp(-delta_u)"),
-            "corrected": (kind, None, validate_delta_l(qz.rel_bound), "exp(delta_u/2) - 1"),
+            "printed": (kind, None, _log_delta_l(qz.paper_delta_l, delta, printed), printed),
+            "corrected": (kind, None, _log_delta_l(qz.rel_bound, delta, corrected), corrected),
         }
     return {"printed": (kind, qz.delta, None, None), "corrected": (kind, qz.delta, None, None)}
+
+
+def _log_delta_l(value: float, delta: float, formula: str) -> float:
+    """The relative bound ``value`` derived from ``quantizer.delta``; an error names the step."""
+    if 0.0 < value < 1.0:
+        return value
+    raise ConfigError(
+        f"the logarithmic quantizer's step delta_u = {delta:g} gives the relative bound "
+        f"delta_l = {formula} = {value:.6g}, outside (0, 1) where Theorem 1 (2) is evaluated "
+        "(and far above what it certifies, Eq. (lccond)); choose a smaller quantizer.delta "
+        "(delta_u < 2 ln 2 = 1.386 for the exact bound), or give a relative bound delta_l "
+        "directly (option --delta-l)",
+        field="quantizer.delta",
+    )
 
 
 def analyze(
@@ -807,6 +960,7 @@ def analyze(
     xi_corrected_source: str | None = None,
     radius: float | None = DEFAULT_RADIUS,
     z0_norm: float | None = None,
+    xi_lower: tuple[float, float] | None = None,
 ) -> TheoremAnalysis:
     """Evaluate Theorem 1 with the formulas as printed and as corrected.
 
@@ -827,12 +981,17 @@ def analyze(
         A relative quantization bound in (0, 1) used as is by both certificates.
     xi_source : str
         Where ``xi`` came from (``"scenario (published)"``, ``"computed exactly"``, ...).
+        ``"estimated"`` (sampled difference quotients: a lower bound of the constant) fails
+        the condition ``xi_is_a_bound``, so nothing is certified.
     xi_corrected : (float, float), optional
         The constants for the corrected certificate (the exact ones, when known); ``xi`` if
         omitted.
     xi_corrected_source : str, optional
     radius, z0_norm : float, optional
         ``r`` and ``|z_T(0)|`` of the convergence-time estimate.
+    xi_lower : (float, float), optional
+        Sampled lower bounds of the model's constants: ``xi`` below them fails
+        ``xi_is_a_bound``.
 
     Returns
     -------
@@ -877,7 +1036,8 @@ def analyze(
     sol = solve_edge_lyapunov(es)
     fig = _figures(sol, s)
     src_c = xi_source if xi_corrected is None else (xi_corrected_source or "given")
-    args = (r, z0_norm)
+    lower = None if xi_lower is None else validate_xi(xi_lower, "xi_lower")
+    args = (r, z0_norm, lower)
     printed = _certificate("printed", fig, es, int(n), xi_p, xi_source, quant["printed"], *args)
     corrected = _certificate("corrected", fig, es, int(n), xi_c, src_c, quant["corrected"], *args)
     src_computed = xi_corrected_source if xi_corrected is not None else None
@@ -918,27 +1078,77 @@ def model_lipschitz(model: Any) -> tuple[tuple[float, float], str] | None:
     return xi, source
 
 
-def _scenario_xi(
-    sc: Any,
-) -> tuple[tuple[float, float], str, tuple[float, float] | None, str | None]:
-    """``(xi_printed, source, xi_computed, computed_source)`` for a scenario."""
+@dataclass(frozen=True)
+class ScenarioXi:
+    """The Lipschitz constants of a scenario, for each certificate, and where they came from.
+
+    Attributes
+    ----------
+    printed, corrected : (float, float)
+        The constants each certificate uses.
+    printed_source, corrected_source : str
+    computed : (float, float) or None
+        The model's own constants (``computed_source`` says whether exact or estimated).
+    computed_source : str or None
+    lower : (float, float) or None
+        A sampled estimate (a lower bound) that given constants must not fall below.
+    """
+
+    printed: tuple[float, float]
+    printed_source: str
+    corrected: tuple[float, float]
+    corrected_source: str
+    computed: tuple[float, float] | None
+    computed_source: str | None
+    lower: tuple[float, float] | None
+
+    @property
+    def is_estimate(self) -> bool:
+        """Whether the corrected certificate has nothing better than a sampled estimate."""
+        return self.corrected_source == ESTIMATED
+
+
+def scenario_xi(sc: Any) -> ScenarioXi:
+    """The Lipschitz constants of a scenario for the printed and the corrected certificates.
+
+    ``agents.lipschitz``, when given, is used by the printed certificate; the corrected one
+    uses the model's constants when they are computed exactly (e.g. Chua's, docs/errata.md E6),
+    else the given ones. A sampled estimate (user models) is used only when nothing is given,
+    and then certifies nothing (condition ``xi_is_a_bound``); given constants below the
+    estimate fail the same condition.
+    """
     try:
         computed = model_lipschitz(sc.model())
     except ImportError:
         computed = None
     given = sc.agents.lipschitz
-    if given is not None:
-        xi_g = validate_xi(given, "agents.lipschitz")
-        if computed is None:
-            return xi_g, "scenario (published)", None, None
-        return xi_g, "scenario (published)", computed[0], computed[1]
-    if computed is None:
+    pub = "scenario (published)"
+    if given is None and computed is None:
         raise ConfigError(
             f"agent model {sc.agents.model!r} has no Lipschitz constant (Assumption 1); give "
             "agents.lipschitz = [xi_1, xi_2] in the scenario",
             field="agents.lipschitz",
         )
-    return computed[0], computed[1], computed[0], computed[1]
+    if given is None:
+        assert computed is not None
+        xi, src = computed
+        lower = xi if src == ESTIMATED else None
+        return ScenarioXi(xi, src, xi, src, xi, src, lower)
+    xi_g = validate_xi(given, "agents.lipschitz")
+    if computed is None:
+        return ScenarioXi(xi_g, pub, xi_g, pub, None, None, None)
+    xi_m, src_m = computed
+    if src_m == ESTIMATED:
+        return ScenarioXi(xi_g, pub, xi_g, pub, xi_m, src_m, xi_m)
+    return ScenarioXi(xi_g, pub, xi_m, src_m, xi_m, src_m, None)
+
+
+def _scenario_xi(
+    sc: Any,
+) -> tuple[tuple[float, float], str, tuple[float, float] | None, str | None]:
+    """``(xi_printed, source, xi_corrected, corrected_source)`` for a scenario."""
+    x = scenario_xi(sc)
+    return x.printed, x.printed_source, x.corrected, x.corrected_source
 
 
 def z0_norm_of(es: EdgeSpace, x0: ArrayLike, v0: ArrayLike) -> float:
@@ -959,6 +1169,8 @@ def analyze_scenario(
     sc: Any,
     overrides: Mapping[str, Any] | None = None,
     *,
+    sigma: float | None = None,
+    delta: float | None = None,
     delta_l: float | None = None,
     radius: float | None = DEFAULT_RADIUS,
 ) -> TheoremAnalysis:
@@ -966,9 +1178,14 @@ def analyze_scenario(
 
     Parameters
     ----------
-    sc : Scenario
+    sc : Scenario, str or path
+        A scenario, a built-in scenario name (``"paper-uniform"``) or a TOML file, as for
+        :func:`edgeagree.simulate.simulate`.
     overrides : mapping, optional
         Dotted overrides (``{"protocol.sigma": 2.0}``) applied first.
+    sigma, delta : float, optional
+        Shorthands for the overrides ``protocol.sigma`` and ``quantizer.delta`` (applied
+        after ``overrides``).
     delta_l : float, optional
         A relative quantization bound to use instead of the scenario's quantizer.
     radius : float, optional
@@ -979,27 +1196,50 @@ def analyze_scenario(
     -------
     TheoremAnalysis
         The printed certificate uses ``agents.lipschitz`` when given, else the model's own
-        constants; the corrected one uses the model's constants when it has them.
+        constants; the corrected one uses the model's constants when computed exactly
+        (:func:`scenario_xi`). Constants that are only estimated by sampling certify nothing.
 
     Raises
     ------
     ConfigError
         If ``alpha``/``beta`` differ from ``sigma^2``/``sigma^3`` (Theorem 1 needs them), or
         no Lipschitz constant is known.
+
+    Examples
+    --------
+    >>> a = analyze_scenario("paper-logarithmic", sigma=1.64, delta_l=0.01)
+    >>> round(a.printed.pi, 4), a.printed.feasible
+    (0.5387, True)
     """
-    if overrides:
-        sc = sc.with_overrides(dict(overrides))
+    sc = _as_scenario(sc)
+    over = dict(overrides or {})
+    over.update({k: v for k, v in (("protocol.sigma", sigma), ("quantizer.delta", delta))
+                 if v is not None})  # fmt: skip
+    if over:
+        sc = sc.with_overrides(over)
     _check_gains(sc)
-    xi_p, src_p, xi_c, src_c = _scenario_xi(sc)
+    x = scenario_xi(sc)
     es = as_edge_space(sc.edge_space())
     x0, v0 = sc.initial_state()
     result = analyze(
-        es, sc.protocol.sigma, xi_p, n=sc.agents.dim, quantizer=sc.quantizer.kind,
-        delta=sc.quantizer.delta, delta_l=delta_l, xi_source=src_p, xi_corrected=xi_c,
-        xi_corrected_source=src_c, radius=radius, z0_norm=z0_norm_of(es, x0, v0),
+        es, sc.protocol.sigma, x.printed, n=sc.agents.dim, quantizer=sc.quantizer.kind,
+        delta=sc.quantizer.delta, delta_l=delta_l, xi_source=x.printed_source,
+        xi_corrected=x.corrected, xi_corrected_source=x.corrected_source, radius=radius,
+        z0_norm=z0_norm_of(es, x0, v0), xi_lower=x.lower,
     )  # fmt: skip
-    given = None if sc.agents.lipschitz is None else xi_p
-    return replace(result, xi_given=given, xi_computed=xi_c, xi_computed_source=src_c)
+    given = None if sc.agents.lipschitz is None else x.printed
+    return replace(
+        result, xi_given=given, xi_computed=x.computed, xi_computed_source=x.computed_source
+    )
+
+
+def _as_scenario(sc: Any) -> Any:
+    """A scenario object as is; a name or a path through :func:`load_scenario`."""
+    if isinstance(sc, (str, os.PathLike)):
+        from .scenario import load_scenario
+
+        return load_scenario(sc if isinstance(sc, str) else Path(sc))
+    return sc
 
 
 def _check_gains(sc: Any) -> None:
