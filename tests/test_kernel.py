@@ -161,14 +161,3 @@ def test_user_model_numpy_path_matches_reference(tmp_path, monkeypatch):
     xr, vr = reference_run(G, model, q, 1.44, 1.728, x0, v0, 0.01, 30)
     assert np.allclose(r["x"][-1], xr, rtol=0, atol=1e-12)
     assert np.allclose(r["v"][-1], vr, rtol=0, atol=1e-12)
-
-
-def test_measurement_edge_equals_relative_bitwise():
-    # x_e = E^T x has entries x_tail - x_head = x_j - x_i: Eq. (dyn1) quantizes the same number
-    model, q = resolve_model("chua", {}, 3), make_quantizer("uniform", 1.0)
-    x0, v0 = _initial(3)
-    a, b = (
-        S.simulate_system(G, model, q, x0, v0, t_end=1.0, dt=0.01, measurement=m)
-        for m in ("relative", "edge")
-    )
-    assert np.array_equal(a["x"].values, b["x"].values)

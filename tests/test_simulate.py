@@ -146,7 +146,6 @@ def no_integration(monkeypatch):
         ({"method": "rk45"}, "valid methods are euler, heun, rk4"),
         ({"sample_period": 0.015}, "multiple of dt"),
         ({"delta": -1.0}, r"quantizer\.delta"),
-        ({"measurement": "absolute"}, r"protocol\.measurement"),
     ],
 )
 def test_bad_input_is_refused_before_integration(no_integration, kw, match):
@@ -155,3 +154,126 @@ def test_bad_input_is_refused_before_integration(no_integration, kw, match):
     with pytest.raises(ConfigError, match=match):
         S.simulate_system(G, resolve_model("double-integrator", {}, 2),
                           make_quantizer("uniform", 1.0), **args)  # fmt: skip
+
+
+# ---------------------------------------------------------------- simulate_batch sizes (review)
+@pytest.mark.parametrize(
+    ("kw", "match"),
+    [
+        ({"seeds": []}, r"seeds: expected at least one seed, got \[\]"),
+        ({"n_runs": 0}, r"n_runs: expected an integer >= 1, got 0"),
+        ({"n_runs": -2}, r"n_runs: expected an integer >= 1, got -2"),
+        ({"n_runs": 2.5}, r"n_runs: expected an integer >= 1, got 2\.5"),
+        ({"n_runs": True}, r"n_runs: expected an integer >= 1, got True"),
+        ({"seeds": range(3), "n_runs": 2}, r"n_runs.*2.*seeds.*3"),
+        ({"seeds": [0, 1], "delta": [1.0, 0.5, 0.1]}, r"delta.*3.*seeds.*2"),
+        ({"x0": np.zeros((2, 5, 3))}, r"v0: .*give both x0 and v0 or neither"),
+        ({"v0": np.zeros((2, 5, 3))}, r"x0: .*give both x0 and v0 or neither"),
+        ({"x0": np.zeros((5, 3)), "v0": np.zeros((5, 3))},
+         r"x0: expected a \(B, N, dim\) = \(B, 5, 3\) array.*got shape \(5, 3\).*simulate\(\)"),
+        ({"x0": np.zeros((2, 4, 3)), "v0": np.zeros((2, 4, 3))},
+         r"x0: expected a \(B, N, dim\) = \(B, 5, 3\) array.*got shape \(2, 4, 3\)"),
+        ({"x0": np.zeros((2, 5, 3)), "v0": np.zeros((3, 5, 3))}, r"v0.*3.*x0.*2"),
+        ({"x0": np.zeros((2, 5, 3)), "v0": np.zeros((2, 5, 3)), "seeds": [0, 1]},
+         r"seeds.*x0"),
+        ({"seeds": 3}, r"seeds: expected a sequence of integers"),
+        ({"seeds": [0, 1.5]}, r"seeds: expected integers, got \[0, 1\.5\]"),
+        ({"seeds": [True, 1]}, r"seeds: expected integers"),
+    ],
+)  # fmt: skip
+def test_simulate_batch_refuses_bad_or_conflicting_sizes(no_integration, kw, match):
+    with pytest.raises(ConfigError, match=match):
+        S.simulate_batch("paper-uniform", **kw)
+
+
+def test_simulate_batch_sizes_that_agree_are_accepted():
+    sc = load_scenario("paper-uniform").with_overrides({"simulation.t_end": 0.05})
+    rb = S.simulate_batch(sc, seeds=range(3), n_runs=3, delta=[1.0, 0.5, 0.1], sigma=2.0)
+    assert rb.ds.sizes["run"] == 3
+    assert rb["delta"].values.tolist() == [1.0, 0.5, 0.1]
+
+
+# ------------------------------------------------------------------- booleans (review)
+@pytest.mark.parametrize(
+    "kw",
+    [{"dt": True}, {"t_end": True}, {"delta": True}, {"sigma": True}, {"seed": True},
+     {"save_every": True}, {"threshold": True}],
+)  # fmt: skip
+def test_simulate_refuses_booleans_for_numbers(no_integration, kw):
+    name = next(iter(kw))
+    with pytest.raises(ConfigError, match=rf"{name}: expected (a number|an integer), got True "):
+        S.simulate("paper-uniform", **kw)
+
+
+@pytest.mark.parametrize(
+    "kw",
+    [{"dt": True}, {"t_end": True}, {"delta": True}, {"sigma": np.True_},
+     {"threshold": True}, {"delta": [True, False]}],
+)  # fmt: skip
+def test_simulate_system_refuses_booleans_for_numbers(no_integration, kw):
+    x0, v0 = _x0()
+    args = {"t_end": 1.0, "dt": 0.01, **kw}
+    name = next(iter(kw))
+    with pytest.raises(ConfigError, match=rf"{name}: expected a number"):
+        S.simulate_system(G, resolve_model("double-integrator", {}, 2),
+                          make_quantizer("uniform", 1.0), x0, v0, **args)  # fmt: skip
+
+
+def test_simulate_batch_refuses_boolean_gains(no_integration):
+    with pytest.raises(ConfigError, match=r"sigma: expected a number"):
+        S.simulate_batch("paper-uniform", sigma=[True, 2.0])
+    with pytest.raises(ConfigError, match=r"threshold: expected a number"):
+        S.simulate_batch("paper-uniform", n_runs=2, threshold=True)
+
+
+# ------------------------------------------------------------ divergence reasons (review)
+TRIANGLE = Digraph.from_edges([(0, 1), (1, 2), (2, 0)])
+
+
+def _unstable_agreeing(**kw):
+    # f = +x (Ax_1_1 = 1): the node states grow like e^t while the edge states converge
+    m = resolve_model("linear", {"Ax_1_1": 1.0}, 1)
+    x0, v0 = np.array([[1.0], [4.0], [-3.0]]), np.zeros((3, 1))
+    return S.simulate_system(TRIANGLE, m, make_quantizer("none", 1.0), x0, v0, t_end=25.0,
+                             dt=0.01, sigma=3.0, save_every=10, **kw)  # fmt: skip
+
+
+def test_divergence_says_which_bound_was_exceeded():
+    # the review's case: |z| falls from 8.5 to about 0.1, but |x| passes 1e8 near t = 19.6 s
+    r = _unstable_agreeing()
+    assert str(r["status"].values) == "diverged"
+    assert 19.0 < float(r["stop_time"]) < 20.5
+    reason = str(r["stop_reason"].values)
+    assert "node state" in reason and "> threshold = 1e+08" in reason, reason
+    assert float(r["z_norm"][0]) == pytest.approx(np.sqrt(9 + 49 + 16))  # x_e = (-3, 7, -4)
+    assert float(r["z_norm"][-1]) < 0.5  # the agents agree
+    assert "threshold" in r.ds.attrs["divergence_rule"]
+
+
+def test_a_higher_threshold_lets_the_agreeing_run_finish():
+    r = _unstable_agreeing(threshold=1e15)
+    assert str(r["status"].values) == "ok" and str(r["stop_reason"].values) == ""
+    assert float(r["time"][-1]) == 25.0 and float(r["z_norm"][-1]) < 0.01
+
+
+def test_overflow_is_reported_as_non_finite():
+    # threshold at the largest double: only an overflow to inf (then NaN) can stop the run
+    m = resolve_model("linear", {"Ax_1_1": 1e6}, 1)
+    x0 = np.array([[1.0], [2.0], [3.0]])
+    for xs, vs in ((x0, np.zeros((3, 1))), (np.stack([x0, 0 * x0]), np.zeros((2, 3, 1)))):
+        r = S.simulate_system(TRIANGLE, m, make_quantizer("uniform", 0.1), xs, vs, t_end=5.0,
+                              dt=0.01, threshold=1.7976931348623157e308)  # fmt: skip
+        reasons = np.atleast_1d(r["stop_reason"].values).tolist()
+        assert reasons[0].startswith("non-finite node state"), reasons
+
+
+def test_scenario_max_state_is_the_default_threshold():
+    sc = load_scenario("paper-uniform").with_overrides(
+        {"simulation.t_end": 30.0, "simulation.max_state": 5.0}
+    )
+    r = S.simulate(sc, sigma=0.05)  # as test_divergence_stops_with_status_time_and_agent
+    assert str(r["status"].values) == "diverged" and r.ds.attrs["threshold"] == 5.0
+    assert "> threshold = 5" in str(r["stop_reason"].values)
+    rb = S.simulate_batch(sc, sigma=[0.05, 0.05])
+    assert rb["status"].values.tolist() == ["diverged", "diverged"]
+    assert S.simulate(sc, sigma=0.05, threshold=1e8).ok  # an explicit threshold wins

@@ -514,6 +514,13 @@ def design_cmd(scenario: str, as_json: bool, delta_l: float | None) -> None:
 @click.option(
     "--save-every", "save_every", type=int, default=None, help="Override simulation.save_every."
 )
+@click.option(
+    "--max-state",
+    "max_state",
+    type=float,
+    default=None,
+    help="Override simulation.max_state (divergence bound on |x_i|, |v_i|).",
+)
 @click.option("--no-progress", is_flag=True, help="No progress bar.")
 @click.option("--force", is_flag=True, help="Replace FILE.nc if it exists.")
 def simulate_cmd(
@@ -525,6 +532,7 @@ def simulate_cmd(
     seed: int | None,
     dt: float | None,
     save_every: int | None,
+    max_state: float | None,
     no_progress: bool,
     force: bool,
 ) -> None:
@@ -542,6 +550,7 @@ def simulate_cmd(
         "initial.seed": seed,
         "simulation.dt": dt,
         "simulation.save_every": save_every,
+        "simulation.max_state": max_state,
     }
     over = {k: v for k, v in over.items() if v is not None}
     _check_output_file(out, ".nc", force)  # before any integration: a long run is not lost
@@ -580,7 +589,7 @@ def _print_sim_summary(res: Any, out: str, wall: float) -> None:
     ds = res.ds
     t = Table(title=f"simulate {ds.attrs.get('scenario_name', '')}", show_header=False)
     rows = [
-        ("status", str(ds["status"].values)),
+        *_sim_status_rows(ds),
         ("stop time", _fmt_num(float(ds["stop_time"]))),
         ("t_end, dt, method", f"{ds.attrs['t_end']:g}, {ds.attrs['dt']:g}, {ds.attrs['method']}"),
         ("quantizer", _quantizer_text(ds)),
@@ -594,6 +603,18 @@ def _print_sim_summary(res: Any, out: str, wall: float) -> None:
     for k, v in rows:
         t.add_row(k, v)
     _console().print(t)
+
+
+def _sim_status_rows(ds: Any) -> list[tuple[str, str]]:
+    """``status``, and for a stopped run what was exceeded and what to do about it."""
+    status = str(ds["status"].values)
+    if status == "ok":
+        return [("status", status)]
+    reason = str(ds["stop_reason"].values) if "stop_reason" in ds else ""
+    return [
+        ("status", f"{status}: {reason} (agent {ds['stop_agent'].values})"),
+        ("hint", "the edge states may still converge: raise simulation.max_state (--max-state)"),
+    ]
 
 
 def _quantizer_text(ds: Any) -> str:

@@ -39,7 +39,8 @@ Compilation is cached on disk (``cache=True``).
 
 Divergence: after every step each run is checked (fused with the final stage update); a run
 with a state entry that is not finite or exceeds ``thr`` in magnitude is stopped
-(``status = 1``), its stopping step and lowest offending agent are recorded, nothing is saved
+(``status`` 1, 2 or 3: see ``STOP_REASONS``), its stopping step and lowest offending agent
+are recorded, nothing is saved
 for it afterwards and (in a batch) its state is zeroed so that it costs no further NaN
 arithmetic.
 """
@@ -80,6 +81,8 @@ from .quantizers import (
 )
 
 __all__ = [
+    "STOP_REASONS",
+    "agent_stop_code",
     "aligned_zeros",
     "couple_block",
     "csr_by_head",
@@ -91,6 +94,13 @@ __all__ = [
     "padded_dim",
     "quantize",
 ]
+
+#: What a kernel's ``status`` code means (0: the run finished).
+STOP_REASONS = {
+    1: "node state magnitude |x_i| > threshold",
+    2: "node state magnitude |v_i| > threshold",
+    3: "non-finite node state (overflow to inf, or NaN)",
+}
 
 _GRID = 2.0**52
 _FMAX = 1.7976931348623157e308
@@ -393,6 +403,26 @@ def _block(
             break
 
 
+@njit(cache=True, error_model="numpy", inline="always")
+def _stop_code(x, v, thr):
+    """Why an entry pair stops a run: 0 in bounds, 1 ``|x| > thr``, 2 ``|v| > thr``,
+    3 not finite (``STOP_REASONS``; the highest code of an agent's entries is reported)."""
+    if not (math.isfinite(x) and math.isfinite(v)):
+        return 3
+    if abs(x) > thr:
+        return 1
+    return 2 if abs(v) > thr else 0
+
+
+@njit(cache=True, error_model="numpy")
+def agent_stop_code(x, v, thr):
+    """:func:`_stop_code` of one agent: the highest over its entries ``x``, ``v`` ``(dim,)``."""
+    code = 0
+    for c in range(x.size):
+        code = max(code, _stop_code(x[c], v[c], thr))
+    return code
+
+
 @njit(cache=True, error_model="numpy")
 def _stop(X, V, thr, ok, alive, stop_step, stop_agent, status, b0, step):
     """Stop the runs flagged in ``ok``: record step and lowest offending agent, zero them."""
@@ -402,16 +432,15 @@ def _stop(X, V, thr, ok, alive, stop_step, stop_agent, status, b0, step):
         if ok[b] or not alive[b]:
             ok[b] = True
             continue
+        code = 0
         for n in range(N):
-            bad = False
             for c in range(dim):
-                if not (abs(X[n, c, b]) <= thr and abs(V[n, c, b]) <= thr):
-                    bad = True
-            if bad:
+                code = max(code, _stop_code(X[n, c, b], V[n, c, b], thr))
+            if code:
                 stop_agent[b0 + b] = n
                 break
         alive[b] = False
-        status[b0 + b] = 1
+        status[b0 + b] = code
         stop_step[b0 + b] = step
         X[:, :, b] = 0.0
         V[:, :, b] = 0.0
@@ -708,7 +737,10 @@ def _csr_serial(
                 if not (abs(Y[n * D + c]) <= thr and abs(Y[n * D + dp + c]) <= thr):
                     bad = n
             if bad >= 0:
-                return 1, step + 1, bad, s_idx
+                code = 0
+                for c in range(dim):
+                    code = max(code, _stop_code(Y[bad * D + c], Y[bad * D + dp + c], thr))
+                return code, step + 1, bad, s_idx
         if (step + 1) % save_every == 0 or step + 1 == n_steps:
             for n in range(N):
                 for c in range(dim):
@@ -857,7 +889,8 @@ def integrate_csr(
             bad = csr_step(Y, dim, B1, B2, ACC, indptr, tails, heads, w, al, be, de, qcode, mcode,
                            mp, A, bw, dt, thr, chunks, nt)  # fmt: skip
             if bad >= 0:
-                res = (1, step + 1, int(bad), s_idx)
+                code = agent_stop_code(Y[bad, :dim], Y[bad, dp : dp + dim], thr)
+                res = (int(code), step + 1, int(bad), s_idx)
                 break
             if (step + 1) % save_every == 0 or step + 1 == n_steps:
                 out_x[s_idx], out_v[s_idx] = Y[:, :dim], Y[:, dp : dp + dim]

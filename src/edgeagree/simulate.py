@@ -23,6 +23,7 @@ variable                dims                                        meaning
 ``status``              (run,)                                      ``"ok"`` or ``"diverged"``
 ``stop_time``           (run,)                                      time of the stop (NaN if ok)
 ``stop_agent``          (run,)                                      agent that left the bounds
+``stop_reason``         (run,)                                      what it exceeded (``""``: ok)
 ======================  ==========================================  ============================
 
 The ``run`` dimension is present for batches only. ``edge`` follows the graph's edge order;
@@ -43,10 +44,14 @@ Sampled-data mode (``sample_period = h``): each agent measures and quantizes at 
 holds ``u_i`` constant until the next sample (zero-order hold); ``h`` must be a multiple of
 ``dt``.
 
-Divergence: a run whose ``|x|`` or ``|v|`` exceeds ``threshold`` (default ``1e8``) or becomes
-NaN is stopped at that step (``status = "diverged"``, ``stop_time``, ``stop_agent``). A single
-run's dataset ends at the last saved time before the stop; in a batch, saved times after a
-run's stop hold NaN for that run only, and the time axis ends when the last run stops.
+Divergence: a run with a node state entry (of ``x_i`` or ``v_i``) above ``threshold`` in
+magnitude or not finite is stopped at that step (``status = "diverged"``, ``stop_time``,
+``stop_agent``, ``stop_reason`` saying which; attribute ``divergence_rule``). The bound is on the
+node states, so a run can stop while its edge states still converge (node states near the
+float range make ``x_j - x_i`` meaningless); for a scenario it defaults to
+``simulation.max_state``. A single run's dataset ends at the last saved time before the stop;
+in a batch, saved times after a run's stop hold NaN for that run only, and the time axis ends
+when the last run stops.
 """
 
 from __future__ import annotations
@@ -66,6 +71,7 @@ from .edgespace import EdgeSpace, decompose
 from .errors import ConfigError, SimulationError
 from .graph import Digraph
 from .integrators import ButcherTableau, get_method
+from .kernel import STOP_REASONS
 from .models import AgentModel
 from .quantizers import Quantizer
 
@@ -84,8 +90,6 @@ Array = NDArray[np.float64]
 
 #: Single runs on graphs with at least this many agents split each stage over the threads.
 CSR_MIN_NODES = 20_000
-
-_MEASUREMENTS = ("relative", "edge")
 
 
 # ============================================================================ result
@@ -128,7 +132,20 @@ def load_result(path: str) -> SimulationResult:
 
 
 # ============================================================================ validation
+def _not_bool(name: str, value: Any, kind: str = "a number") -> None:
+    """Refuse ``True``/``False`` (and boolean arrays) where a number is meant: Python would
+    otherwise take ``dt=True`` as ``dt = 1.0`` without a word."""
+    is_bool = isinstance(value, bool | np.bool_)
+    if not is_bool and isinstance(value, list | tuple | np.ndarray):
+        is_bool = any(isinstance(a, bool | np.bool_) for a in np.asarray(value, object).flat)
+    if is_bool:
+        raise ConfigError(
+            f"expected {kind}, got {value!r} (a boolean); give the value itself", field=name
+        )
+
+
 def _positive(name: str, value: Any) -> float:
+    _not_bool(name, value)
     try:
         x = float(value)
     except (TypeError, ValueError):
@@ -156,6 +173,7 @@ def _states(name: str, a: ArrayLike, N: int, dim: int) -> Array:
 
 
 def _per_run(name: str, value: ArrayLike, B: int) -> Array:
+    _not_bool(name, value)
     arr = np.asarray(value, dtype=np.float64)
     if arr.ndim == 0:
         arr = np.full(B, float(arr))
@@ -266,7 +284,7 @@ def _integrate(
             stop_agent,
             1 if done else 0,
         )
-        stop_step[(status == 1) & (before == 0)] += done  # the kernel counts from the chunk
+        stop_step[(status != 0) & (before == 0)] += done  # the kernel counts from the chunk
         done += n
         s0 += n_saved
         if progress is not None:
@@ -404,12 +422,13 @@ def _integrate_numpy(
         )
         for b in np.flatnonzero(bad & alive):
             alive[b] = False
-            status[b], stop_step[b] = 1, step + 1
             rows = ~(
                 np.all(np.abs(x[:, :, b]) <= p.threshold, axis=1)
                 & np.all(np.abs(v[:, :, b]) <= p.threshold, axis=1)
             )
-            stop_agent[b] = int(np.flatnonzero(rows)[0])
+            n = int(np.flatnonzero(rows)[0])
+            code = kernel.agent_stop_code(x[n, :, b].copy(), v[n, :, b].copy(), p.threshold)
+            status[b], stop_step[b], stop_agent[b] = code, step + 1, n
         x[:, :, ~alive] = 0.0
         v[:, :, ~alive] = 0.0
         if (step + 1) % p.save_every == 0 or step + 1 == p.n_steps:
@@ -429,6 +448,11 @@ def _save_steps(n_steps: int, save_every: int) -> NDArray[np.int64]:
     if steps[-1] != n_steps:
         steps = np.append(steps, n_steps)
     return steps
+
+
+def _quiet_norm(a: Array, axis: tuple[int, ...]) -> Array:
+    with np.errstate(over="ignore"):
+        return np.asarray(np.sqrt(np.sum(a * a, axis=axis)))
 
 
 def _dataset(
@@ -458,7 +482,8 @@ def _dataset(
     v_e = vs[:, :, g.tails] - vs[:, :, g.heads]
     tree = es.tree_edges
     z_T = np.stack([x_e[:, :, tree], v_e[:, :, tree]], axis=2)
-    nrm = lambda a, ax: np.sqrt(np.sum(a * a, axis=ax))  # noqa: E731 - a one-line helper
+    # norms of states near the float range overflow to inf: that is the answer, not a fault
+    nrm = lambda a, ax: _quiet_norm(a, ax)  # noqa: E731 - a one-line helper
     dis = np.concatenate(
         [xs - xs.mean(axis=2, keepdims=True), vs - vs.mean(axis=2, keepdims=True)], axis=2
     )
@@ -484,9 +509,10 @@ def _dataset(
         "disagreement": ((T, R), nrm(dis, (2, 3)), {"long_name": "|[x - 1 xbar; v - 1 vbar]|"}),
     }
     alpha, beta, delta, sigma = gains
-    stop_time = np.where(status == 1, stop_step * p.dt, np.nan)
+    stop_time = np.where(status != 0, stop_step * p.dt, np.nan)
     per_run: dict[str, tuple[Any, dict[str, str]]] = {
-        "status": (np.where(status == 1, "diverged", "ok").astype(str), {}),
+        "status": (np.where(status != 0, "diverged", "ok").astype(str), {}),
+        "stop_reason": (_stop_reasons(status, p.threshold), {}),
         "stop_time": (stop_time, {"units": "s"}),
         "stop_agent": (np.array([str(g.nodes[a]) if a >= 0 else "" for a in stop_agent]), {}),
         "last_index": (last, {}),
@@ -521,6 +547,20 @@ def _dataset(
     return ds
 
 
+def _stop_reasons(status: NDArray[np.int64], thr: float) -> NDArray[np.str_]:
+    """Per run: ``""`` if it finished, else what stopped it (``kernel.STOP_REASONS``)."""
+    text = {c: r.replace("threshold", f"threshold = {thr:g}") for c, r in STOP_REASONS.items()}
+    return np.array([text.get(int(c), "") for c in status], dtype=str)
+
+
+_DIVERGENCE_RULE = (
+    "a run stops, status 'diverged', at the first step where an entry of a node state x_i or "
+    "v_i exceeds threshold in magnitude or is not finite (see stop_reason); the edge states "
+    "may still converge: raise simulation.max_state (or threshold) if the node states "
+    "legitimately grow"
+)
+
+
 def _problem_attrs(p: _Problem) -> dict[str, Any]:
     q = p.quantizer
     return {
@@ -535,6 +575,7 @@ def _problem_attrs(p: _Problem) -> dict[str, Any]:
         "save_every": p.save_every,
         "sample_period": p.sample_steps * p.dt if p.sample_steps else 0.0,
         "threshold": p.threshold,
+        "divergence_rule": _DIVERGENCE_RULE,
         "equation": "Eq. (dyn1) / (quantizedpro) of Zeng, Wang, Zheng",
     }
 
@@ -556,7 +597,6 @@ def simulate_system(
     method: str | ButcherTableau = "rk4",
     save_every: int = 1,
     sample_period: float | None = None,
-    measurement: str = "relative",
     edge_space: EdgeSpace | None = None,
     threshold: float = 1e8,
     attrs: Mapping[str, Any] | None = None,
@@ -586,15 +626,10 @@ def simulate_system(
         Keep every ``save_every``-th step (and the last).
     sample_period : float, optional
         Zero-order-hold period ``h`` (a multiple of ``dt``); ``None`` measures at every stage.
-    measurement : {"relative", "edge"}
-        ``"relative"``: agent ``i`` quantizes ``x_j - x_i`` (Eq. (quantizedpro));
-        ``"edge"``: the edge state ``x_e = E^T x`` is quantized (Eq. (dyn1)). With the paper's
-        sign convention (``E = +1`` at the tail) both are the same number, so both options
-        give identical results; it is kept so that a scenario can state its reading.
     edge_space : EdgeSpace, optional
         Spanning tree for ``z_T`` (default: :func:`~edgeagree.edgespace.decompose`).
     threshold : float
-        Divergence bound on ``|x|`` and ``|v|``.
+        Divergence bound on every entry of ``x_i`` and ``v_i`` (see the module docstring).
     attrs : mapping, optional
         Extra dataset attributes (a scenario's JSON goes here).
     progress : callable, optional
@@ -608,7 +643,8 @@ def simulate_system(
     ------
     ConfigError
         Before any integration, for a non-positive ``dt``, ``t_end < dt``, initial states of
-        the wrong shape or with NaN, bad gains or steps, or an unknown method.
+        the wrong shape or with NaN, bad gains or steps, booleans given as numbers, or an
+        unknown method.
 
     Notes
     -----
@@ -641,10 +677,6 @@ def simulate_system(
         raise ConfigError(
             f"expected an integer >= 1, got {save_every!r}", field="simulation.save_every"
         )
-    if measurement not in _MEASUREMENTS:
-        raise ConfigError(
-            f"expected one of {_MEASUREMENTS}, got {measurement!r}", field="protocol.measurement"
-        )
     N, dim = graph.num_nodes, model.dim
     X = _states("initial.x", x0, N, dim)
     V = _states("initial.v", v0, N, dim)
@@ -667,8 +699,7 @@ def simulate_system(
     )
     es = edge_space if edge_space is not None else decompose(graph)
     xs, vs, st, stop, agent, _ = _integrate(p, X, V, al, be, de, progress)
-    all_attrs = {"measurement": measurement, **(attrs or {})}
-    ds = _dataset(p, es, xs, vs, st, stop, agent, (al, be, de, sg), batch, all_attrs)
+    ds = _dataset(p, es, xs, vs, st, stop, agent, (al, be, de, sg), batch, attrs or {})
     return SimulationResult(ds)
 
 
@@ -685,7 +716,20 @@ def _gains(
 
 def _scenario_args(sc: Any, overrides: Mapping[str, Any]) -> Any:
     clean = {k: v for k, v in overrides.items() if v is not None}
+    for k, v in clean.items():
+        _not_bool(k, v, "an integer" if k in _INT_FIELDS else "a number")
     return sc.with_overrides(clean) if clean else sc
+
+
+_INT_FIELDS = ("initial.seed", "simulation.save_every")
+
+
+def _threshold(sc: Any, threshold: float | None) -> float:
+    """The divergence bound: ``threshold`` if given, else the scenario's
+    ``simulation.max_state`` (``1e8`` when the scenario has no such field)."""
+    if threshold is None:
+        return float(getattr(sc.simulation, "max_state", 1e8))
+    return _positive("threshold", threshold)
 
 
 def simulate(
@@ -697,7 +741,7 @@ def simulate(
     dt: float | None = None,
     seed: int | None = None,
     save_every: int | None = None,
-    threshold: float = 1e8,
+    threshold: float | None = None,
     progress: Callable[[float], None] | None = None,
 ) -> SimulationResult:
     """Simulate one run of a scenario (overrides are validated through the scenario).
@@ -710,9 +754,10 @@ def simulate(
     delta, sigma, t_end, dt, seed, save_every : optional
         Override ``quantizer.delta``, ``protocol.sigma`` (and drop explicit ``alpha``/``beta``
         only if they were not given), ``simulation.t_end``, ``simulation.dt``,
-        ``initial.seed``, ``simulation.save_every``.
-    threshold : float
-        Divergence bound.
+        ``initial.seed``, ``simulation.save_every``. Booleans are refused.
+    threshold : float, optional
+        Divergence bound on every node state entry (default: the scenario's
+        ``simulation.max_state``).
     progress : callable, optional
         See :func:`simulate_system`.
 
@@ -723,6 +768,7 @@ def simulate(
     """
     from .scenario import Scenario, load_scenario
 
+    _not_bool("threshold", threshold)
     sc = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
     sc = _scenario_args(
         sc,
@@ -736,7 +782,7 @@ def simulate(
         },
     )
     x0, v0 = sc.initial_state()
-    return _run_scenario(sc, x0, v0, None, None, threshold, progress)
+    return _run_scenario(sc, x0, v0, None, None, _threshold(sc, threshold), progress)
 
 
 def _run_scenario(
@@ -768,7 +814,6 @@ def _run_scenario(
         method=sim.method,
         save_every=sim.save_every,
         sample_period=sim.sample_period,
-        measurement=getattr(pr, "measurement", "relative"),
         edge_space=sc.edge_space(),
         threshold=threshold,
         attrs={"scenario": json.dumps(sc.to_dict()), "scenario_name": sc.name},
@@ -785,66 +830,144 @@ def simulate_batch(
     sigma: ArrayLike | None = None,
     seeds: ArrayLike | None = None,
     n_runs: int | None = None,
-    threshold: float = 1e8,
+    threshold: float | None = None,
     progress: Callable[[float], None] | None = None,
 ) -> SimulationResult:
     """Simulate ``B`` runs of a scenario that share its graph, model and quantizer kind.
+
+    Every argument that has a run axis fixes ``B``; they must agree (a conflict is refused,
+    naming both).
 
     Parameters
     ----------
     scenario : Scenario or str
     x0, v0 : (B, N, dim) array_like, optional
-        Initial states; default: the scenario's, repeated (or drawn per seed in ``seeds``).
-    delta : (B,) array_like, optional
+        Initial states, both or neither (one run is ``simulate``'s job: a 2-D array is
+        refused); default: the scenario's, repeated, or drawn per seed in ``seeds``.
+    delta : float or (B,) array_like, optional
         Per-run quantizer steps.
-    sigma : (B,) array_like, optional
+    sigma : float or (B,) array_like, optional
         Per-run ``sigma`` (``alpha = sigma^2``, ``beta = sigma^3`` unless the scenario fixes
         them).
-    seeds : (B,) array_like of int, optional
-        Draw run ``b``'s initial state as the scenario would with ``initial.seed = seeds[b]``.
+    seeds : (B,) sequence of int, optional
+        Draw run ``b``'s initial state as the scenario would with ``initial.seed = seeds[b]``
+        (not together with ``x0``, ``v0``).
     n_runs : int, optional
-        ``B`` when nothing else fixes it.
+        ``B``, an integer >= 1.
+    threshold : float, optional
+        Divergence bound (default: the scenario's ``simulation.max_state``).
+    progress : callable, optional
+        See :func:`simulate_system`.
 
     Returns
     -------
     SimulationResult
         With a ``run`` dimension.
+
+    Raises
+    ------
+    ConfigError
+        Before any integration: no size given, sizes that disagree, an empty ``seeds``,
+        ``n_runs < 1``, only one of ``x0``/``v0``, ``x0``/``v0`` not ``(B, N, dim)``, or
+        ``seeds`` together with ``x0``/``v0``.
     """
     from .scenario import Scenario, load_scenario
 
+    _not_bool("threshold", threshold)
     sc = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
-    B = _batch_size(x0, delta, sigma, seeds, n_runs)
-    if x0 is None or v0 is None:
-        if seeds is not None:
-            pairs = [
-                sc.with_overrides({"initial.seed": int(s)}).initial_state()
-                for s in np.asarray(seeds)
-            ]
-            xs, vs = np.stack([p[0] for p in pairs]), np.stack([p[1] for p in pairs])
-        else:
-            a, b = sc.initial_state()
-            xs, vs = np.repeat(a[None], B, 0), np.repeat(b[None], B, 0)
-        x0 = xs if x0 is None else x0
-        v0 = vs if v0 is None else v0
-    if np.ndim(x0) != 3 or np.ndim(v0) != 3:
+    X, V = _batch_states(sc, x0, v0, delta, sigma, seeds, n_runs)
+    return _run_scenario(sc, X, V, delta, sigma, _threshold(sc, threshold), progress)
+
+
+def _batch_states(sc: Any, *args: Any) -> tuple[Array, Array]:
+    """Check ``simulate_batch``'s sizes; return the ``(B, N, dim)`` initial states."""
+    x0, v0, delta, sigma, seeds, n_runs = args
+    N, dim = len(sc.digraph().nodes), sc.agents.dim
+    if (x0 is None) != (v0 is None):
         raise ConfigError(
-            f"expected (B, N, dim) arrays for a batch, got shapes {np.shape(x0)} and "
-            f"{np.shape(v0)}; use simulate() for one run",
-            field="x0",
+            "got only one of x0 and v0; give both x0 and v0 or neither (then the initial "
+            "states are the scenario's)",
+            field="x0" if x0 is None else "v0",
         )
-    return _run_scenario(sc, x0, v0, delta, sigma, threshold, progress)
-
-
-def _batch_size(*args: Any) -> int:
-    x0, delta, sigma, seeds, n_runs = args
-    for a in (x0, delta, sigma, seeds):
+    sizes: dict[str, int] = {}
+    X = V = None
+    if x0 is not None:
+        X, V = _batch_array("x0", x0, N, dim), _batch_array("v0", v0, N, dim)
+        sizes["x0"], sizes["v0"] = X.shape[0], V.shape[0]
+    seed_list = None if seeds is None else _seed_list(seeds)
+    if seed_list is not None:
+        if X is not None:
+            raise ConfigError(
+                "seeds draw the initial states, but x0 and v0 give them too; give one of them",
+                field="seeds",
+            )
+        sizes["seeds"] = len(seed_list)
+    for name, a in (("delta", delta), ("sigma", sigma)):
         if a is not None and np.ndim(a) >= 1:
-            return int(np.shape(a)[0])
-    if n_runs is None:
+            sizes[name] = int(np.shape(a)[0])
+    if n_runs is not None:
+        sizes["n_runs"] = _n_runs(n_runs)
+    _sizes_agree(sizes)
+    if X is not None and V is not None:
+        return X, V
+    return _scenario_states(sc, seed_list, next(iter(sizes.values())))
+
+
+def _batch_array(name: str, a: ArrayLike, N: int, dim: int) -> Array:
+    arr = np.asarray(a, dtype=np.float64)
+    if arr.ndim != 3 or arr.shape[1:] != (N, dim) or arr.shape[0] < 1:
         raise ConfigError(
-            "give x0, delta, sigma, seeds or n_runs to size the batch", field="n_runs"
+            f"expected a (B, N, dim) = (B, {N}, {dim}) array with B >= 1 for a batch, got "
+            f"shape {arr.shape}; for one run use simulate()",
+            field=name,
         )
+    return arr
+
+
+def _seed_list(seeds: Any) -> list[int]:
+    try:
+        if isinstance(seeds, str | bytes):
+            raise TypeError
+        vals = [s.item() if isinstance(s, np.generic) else s for s in seeds]
+    except TypeError:
+        raise ConfigError(
+            f"expected a sequence of integers (one seed per run), got {seeds!r}", field="seeds"
+        ) from None
+    if not vals:
+        raise ConfigError(f"expected at least one seed, got {vals}", field="seeds")
+    if any(isinstance(s, bool) or not isinstance(s, int) for s in vals):
+        raise ConfigError(f"expected integers, got {vals}", field="seeds")
+    return vals
+
+
+def _n_runs(n_runs: Any) -> int:
+    if isinstance(n_runs, bool | np.bool_) or not isinstance(n_runs, int | np.integer):
+        raise ConfigError(f"expected an integer >= 1, got {n_runs!r}", field="n_runs")
+    if n_runs < 1:
+        raise ConfigError(f"expected an integer >= 1, got {int(n_runs)}", field="n_runs")
     return int(n_runs)
+
+
+def _sizes_agree(sizes: Mapping[str, int]) -> None:
+    if not sizes:
+        raise ConfigError(
+            "give x0 and v0, delta, sigma, seeds or n_runs to size the batch", field="n_runs"
+        )
+    (first, b), *rest = sizes.items()
+    for name, n in rest:
+        if n != b:
+            raise ConfigError(
+                f"got {n} runs but {first} has {b}; give sizes that agree, or only one of them",
+                field=name,
+            )
+
+
+def _scenario_states(sc: Any, seeds: list[int] | None, B: int) -> tuple[Array, Array]:
+    if seeds is None:
+        a, b = sc.initial_state()
+        return np.repeat(a[None], B, 0), np.repeat(b[None], B, 0)
+    pairs = [sc.with_overrides({"initial.seed": s}).initial_state() for s in seeds]
+    return np.stack([p[0] for p in pairs]), np.stack([p[1] for p in pairs])
 
 
 # ============================================================================ refinement
