@@ -80,3 +80,48 @@ def test_bad_input_is_one_line_and_status_2(
     assert code == 2
     assert err.count("\n") == 1 and err.startswith("edgeagree: error:") and match in err
     assert not (tmp_path / "o").exists()
+
+
+# ============================================================================ review fixes
+def test_messages_name_options_not_parameters(capsys, short: str, tmp_path: Path) -> None:
+    out = tmp_path / "o"
+    code, _, err = run(capsys, "sweep", short, "--out", str(out), "--metric", "nosuch")
+    assert code == 2 and "metric: unknown metric 'nosuch'" in err and "metric: metric:" not in err
+    code, _, err = run(capsys, "sweep", short, "--out", str(out), "--grid",
+                       "quantizer.delta=0.5,2", "--max-runs", "1")  # fmt: skip
+    assert code == 2 and "--max-runs: the sweep has 2 runs" in err
+    assert "confirm with --yes" in err and "yes=True" not in err
+    base = ["sweep", short, "--grid", "quantizer.delta=1", "--out", str(out),
+            "--scheduler", "synchronous", "--no-progress", "--no-plots"]  # fmt: skip
+    assert run(capsys, *base)[0] == 0
+    code, _, err = run(capsys, *base)
+    assert code == 2 and "complete it with --resume" in err and "resume=True" not in err
+
+
+def test_resume_needs_a_stored_sweep(capsys, short: str, tmp_path: Path) -> None:
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    code, _, err = run(capsys, "sweep", short, "--grid", "quantizer.delta=1", "--out", str(empty),
+                       "--scheduler", "synchronous", "--resume")  # fmt: skip
+    assert code == 2 and err.count("\n") == 1
+    assert "--resume: nothing to resume in" in err and "run without --resume" in err
+    assert list(empty.iterdir()) == []
+
+
+def test_table_shows_both_radii_untruncated(capsys, short: str, tmp_path: Path) -> None:
+    code, text, err = run(
+        capsys, "sweep", short, "--grid", "quantizer.delta=0.5,2", "--grid",
+        "protocol.sigma=1.7", "--grid", "initial.high=3", "--seeds", "1",
+        "--out", str(tmp_path / "o"), "--scheduler", "synchronous", "--no-progress", "--no-plots",
+    )  # fmt: skip
+    assert code == 0, err
+    # stdout is not a terminal here: every header and cell in full, one line per row
+    for word in ("quantizer_delta", "protocol_sigma", "initial_high", "printed radius",
+                 "corrected bound", "paper-uniform"):  # fmt: skip
+        assert word in text, word
+    assert "…" not in text and "quantiz…" not in text
+    assert "not a valid bound (docs/errata.md, E3)" in " ".join(text.split())
+    summary = pd.read_csv(tmp_path / "o" / "summary.csv")
+    row = next(ln for ln in text.splitlines() if "paper-uniform" in ln and " 2 " in ln)
+    assert f"{summary['bound_z'].iloc[1]:.4g}" in row
+    assert f"{summary['bound_z_corrected'].iloc[1]:.4g}" in row

@@ -9,6 +9,7 @@ milliseconds; the batched kernel itself is used in ``test_real_kernel_*`` and in
 from __future__ import annotations
 
 import json
+import math
 from pathlib import Path
 from typing import Any
 
@@ -317,7 +318,7 @@ def test_manifest_entries_carry_the_checksum(sc: Any, tmp_path: Path) -> None:
 def test_folder_guards(sc: Any, tmp_path: Path) -> None:
     out = tmp_path / "o"
     sweep(sc, out, runner=fake_runner, chunk_size=4)
-    with pytest.raises(ConfigError, match=r"out: .* already holds a sweep; pass --resume"):
+    with pytest.raises(ConfigError, match=r"out: .* already holds a sweep; pass resume=True"):
         sweep(sc, out, runner=fake_runner)
     with pytest.raises(
         ConfigError, match=r"out: .*holds a different sweep \(differs in \['grid'\]\)"
@@ -398,11 +399,72 @@ def test_plot_draws_median_bands_and_bound(sc: Any, tmp_path: Path) -> None:
     fig, ax = plt.subplots()
     plot_metric(ax, res.summary, "quantizer_delta", "ss_zT_tail_max", "protocol_sigma")
     labels = [line.get_label() for line in ax.get_lines()]
-    assert labels.count("Theorem 1 bound (Eq. uccond)") == 1
+    # the printed radius is labelled as such (docs/errata.md, E3), the corrected bound beside
+    assert labels.count("Eq. (uccond) as printed (not a bound, errata E3)") == 1
+    assert labels.count("Theorem 1 bound, corrected") == 1
+    assert not any(lb == "Theorem 1 bound (Eq. uccond)" for lb in labels)
+    assert ax.get_ylabel() == "steady-state |z_T| (max over the tail)"
+    assert ax.get_xscale() == "log"  # quantizer.delta = 0.1, 1, 6: positive, over a decade
     medians = [ln for ln in ax.get_lines() if ln.get_label().startswith("protocol_sigma")]
     assert len(medians) == 2  # one line per sigma
     s = res.summary[res.summary["protocol_sigma"] == 1.6].sort_values("quantizer_delta")
     np.testing.assert_allclose(medians[0].get_ydata(), s["ss_zT_tail_max_median"])
     bound = next(ln for ln in ax.get_lines() if ln.get_linestyle() == "--")
     np.testing.assert_allclose(bound.get_ydata(), s["bound_zT"])
+    corrected = next(ln for ln in ax.get_lines() if ln.get_label() == "Theorem 1 bound, corrected")
+    # at sigma = 1.6 the corrected hypotheses fail (sigma < 1.61029): drawn for sigma = 2 only
+    assert s["bound_zT_corrected"].isna().all()
+    s2 = res.summary[res.summary["protocol_sigma"] == 2.0].sort_values("quantizer_delta")
+    np.testing.assert_allclose(corrected.get_ydata(), s2["bound_zT_corrected"])
     plt.close(fig)
+
+
+# ============================================================================ review fixes
+def test_a_single_string_is_one_axis(sc: Any, tmp_path: Path) -> None:
+    # it used to be iterated character by character ("got 'q'")
+    for grid in ("quantizer.delta=0.1,1", ("quantizer.delta", [0.1, 1.0]),
+                 GridAxis("quantizer.delta", (0.1, 1.0))):  # fmt: skip
+        plan = plan_sweep(sc, grid, 2)
+        assert [(a.field, a.values) for a in plan.axes] == [("quantizer.delta", (0.1, 1.0))]
+    res = sweep(sc, tmp_path / "o", runner=fake_runner, grid="quantizer.delta=0.1,1", seeds=2)
+    assert sorted(set(res.runs["quantizer_delta"])) == [0.1, 1.0] and len(res.runs) == 4
+    # two strings are still two axes
+    assert len(plan_sweep(sc, ("quantizer.delta=0.1", "protocol.sigma=2"), 1).axes) == 2
+
+
+def test_resume_of_a_folder_without_a_sweep_is_an_error(sc: Any, tmp_path: Path) -> None:
+    with pytest.raises(ConfigError, match=r"resume: nothing to resume in .*is not there"):
+        sweep(sc, tmp_path / "new", runner=fake_runner, resume=True)
+    assert not (tmp_path / "new").exists()
+    (tmp_path / "empty").mkdir()
+    with pytest.raises(ConfigError, match=r"nothing to resume .*holds no sweep\.json; run without"):
+        sweep(sc, tmp_path / "empty", runner=fake_runner, resume=True)
+    assert list((tmp_path / "empty").iterdir()) == []
+
+
+def test_python_messages_name_parameters(sc: Any, tmp_path: Path) -> None:
+    with pytest.raises(ConfigError, match=r"max_runs: .*confirm with yes=True") as exc:
+        sweep(sc, tmp_path / "o", runner=fake_runner, max_runs=2)
+    assert "--" not in str(exc.value)
+    # the command line's phrasing travels with it
+    assert "confirm with --yes, raise --max-runs" in exc.value.cli_message  # type: ignore[attr-defined]
+    with pytest.raises(UnknownChoiceError) as exc2:
+        sweep(sc, tmp_path / "o", runner=fake_runner, metric="nosuch")
+    assert str(exc2.value).startswith("metric: unknown metric 'nosuch'")
+    assert str(exc2.value).count("metric:") == 1
+
+
+def test_theorem_bounds_need_a_proven_xi(tmp_path: Path, monkeypatch: Any) -> None:
+    from edgeagree.sweep import theorem_bounds
+
+    (tmp_path / "review_agents4.py").write_text(
+        "import numpy as np\n\ndef pend(x, v, t):\n    return -0.02 * np.sin(x) - 0.01 * v\n"
+    )
+    monkeypatch.syspath_prepend(str(tmp_path))
+    base = load_scenario("paper-uniform")
+    est = base.with_overrides(
+        {"agents.model": "review_agents4:pend", "agents.params": {}, "agents.lipschitz": None}
+    )
+    assert all(math.isnan(v) for v in theorem_bounds(est).values())
+    given = est.with_overrides({"agents.lipschitz": [0.02, 0.01]})
+    assert all(v > 0 for v in theorem_bounds(given).values())

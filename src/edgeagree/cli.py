@@ -631,6 +631,8 @@ def _fmt_num(x: float) -> str:
 
 # ============================================================================ sweep
 def _print_sweep(res: Any, metric: str) -> None:
+    from .sweepplot import bound_column
+
     con = _console()
     rate = f"; {res.runs_per_second:.1f} runs/s" if res.chunks_computed else ""
     con.print(
@@ -638,20 +640,38 @@ def _print_sweep(res: Any, metric: str) -> None:
         f"({res.chunks_computed} computed, {res.chunks_reused} reused) on {res.executor}{rate}"
     )
     dims = [a.dim for a in res.plan.axes]
+    bound = bound_column(metric)
+    bounds: list[tuple[str, str]] = []
+    if bound is not None:
+        bounds = [(bound, "printed radius"), (f"{bound}_corrected", "corrected bound")]
+    cols = ("scenario", *dims, "runs", "diverged", "median", "q05", "q95", *(b[1] for b in bounds))
+    rows = [_sweep_row(row, dims, metric, bounds) for _, row in res.summary.head(40).iterrows()]
     table = Table(title=f"{metric} over seeds (runs that did not diverge)", show_edge=False)
-    for col in ("scenario", *dims, "runs", "diverged", "median", "q05", "q95", "bound"):
-        table.add_column(col, justify="left" if col == "scenario" else "right")
-    bound = "bound_zT" if "zT" in metric else "bound_z"
-    for _, row in res.summary.head(40).iterrows():
-        table.add_row(
-            str(row["scenario"]), *(f"{row[d]:g}" for d in dims), str(row["n_runs"]),
-            f"{row['fraction_diverged']:.0%}", *(f"{row[f'{metric}_{s}']:.4g}"
-            for s in ("median", "q05", "q95")), f"{row[bound]:.4g}" if bound in row else "",
-        )  # fmt: skip
+    for col in cols:  # never truncated: names and grid values are read in full
+        table.add_column(col, justify="left" if col == "scenario" else "right", overflow="fold")
+    for r in rows:
+        table.add_row(*r)
+    if not sys.stdout.isatty():  # a pipe or a file: one line per row, however wide
+        widths = [max(len(c), *(len(r[i]) for r in rows)) for i, c in enumerate(cols)]
+        con.width = max(con.width, sum(widths) + 3 * len(cols))
     con.print(table)
+    if bounds:
+        con.print(
+            "printed radius: Eq. (uccond) as printed, not a valid bound (docs/errata.md, E3); "
+            "corrected bound: the radius the proof supports"
+        )
     if len(res.diverged):
         con.print(f"[red]{len(res.diverged)} runs diverged[/red] (see runs.csv, column diverged)")
     con.print(f"results in {res.out}: " + ", ".join(p.name for p in res.files))
+
+
+def _sweep_row(row: Any, dims: list[str], metric: str, bounds: list[tuple[str, str]]) -> list[str]:
+    stats = (f"{row[f'{metric}_{s}']:.4g}" for s in ("median", "q05", "q95"))
+    radii = (f"{row[b]:.4g}" if b in row and row[b] == row[b] else "-" for b, _ in bounds)
+    return [
+        str(row["scenario"]), *(f"{row[d]:g}" for d in dims), str(row["n_runs"]),
+        f"{row['fraction_diverged']:.0%}", *stats, *radii,
+    ]  # fmt: skip
 
 
 @cli.command("sweep")
@@ -701,13 +721,19 @@ def sweep_cmd(
 
     if scheduler is not None and workers is not None:
         raise ConfigError("give --scheduler or --workers, not both", field="workers")
-    res = run_sweep(
-        list(scenarios), list(grid), seeds, out, scheduler=scheduler, workers=workers,
-        processes=not threads, resume=resume, chunk_size=chunk_size, max_runs=max_runs,
-        yes=yes, metric=metric, plot_axis=plot_axis, plots=not no_plots,
-        streams=streams,  # type: ignore[arg-type]
-        save_trajectories=save_trajectories, progress=not no_progress and not as_json,
-    )  # fmt: skip
+    try:
+        res = run_sweep(
+            list(scenarios), list(grid), seeds, out, scheduler=scheduler, workers=workers,
+            processes=not threads, resume=resume, chunk_size=chunk_size, max_runs=max_runs,
+            yes=yes, metric=metric, plot_axis=plot_axis, plots=not no_plots,
+            streams=streams,  # type: ignore[arg-type]
+            save_trajectories=save_trajectories, progress=not no_progress and not as_json,
+        )  # fmt: skip
+    except ConfigError as exc:  # the sweep's Python phrasing (yes=True) becomes the options'
+        cli_message = getattr(exc, "cli_message", None)
+        if cli_message is None:
+            raise
+        raise ConfigError(cli_message, field=getattr(exc, "cli_field", exc.field)) from None
     if as_json:
         _dump_json(json.loads(res.summary.to_json(orient="records")))
     else:

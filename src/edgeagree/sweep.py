@@ -384,7 +384,10 @@ def _validate_counts(seeds: int, chunk_size: int) -> None:
 
 def plan_sweep(
     scenarios: Sequence[str | Path | Scenario] | str | Path | Scenario,
-    grid: Sequence[str | tuple[str, Sequence[float]] | GridAxis] | Mapping[str, Sequence[float]],
+    grid: Sequence[str | tuple[str, Sequence[float]] | GridAxis]
+    | Mapping[str, Sequence[float]]
+    | str
+    | GridAxis,
     seeds: int,
     *,
     chunk_size: int = DEFAULT_CHUNK_SIZE,
@@ -400,7 +403,8 @@ def plan_sweep(
     ----------
     scenarios : scenario, path or name, or a sequence of them
     grid : sequence of "field=values" strings, (field, values) pairs or GridAxis; or a mapping
-        ``{field: values}``. May be empty (one point: the scenario as it is).
+        ``{field: values}``; or a single one of these axes. May be empty (one point: the
+        scenario as it is).
     seeds : int
         Random initial states per point.
     chunk_size : int
@@ -426,7 +430,7 @@ def plan_sweep(
             field="streams",
         )
     scs = _load_all(scenarios)
-    items = list(grid.items()) if isinstance(grid, Mapping) else list(grid)
+    items = _grid_items(grid)
     axes = [parse_axis(a) for a in items]
     fields = [a.field for a in axes]
     if len(set(fields)) != len(fields):
@@ -447,13 +451,44 @@ def plan_sweep(
     )  # fmt: skip
 
 
+def _grid_items(grid: Any) -> list[Any]:
+    """The axes of ``grid``: a single ``"field=values"`` string, :class:`GridAxis` or
+    ``(field, values)`` pair is one axis (not a sequence of characters or of two items)."""
+    if isinstance(grid, Mapping):
+        return list(grid.items())
+    if isinstance(grid, (str, GridAxis)):
+        return [grid]
+    if (
+        isinstance(grid, tuple)
+        and len(grid) == 2
+        and isinstance(grid[0], str)
+        and "=" not in grid[0]
+        and not isinstance(grid[1], str)
+    ):
+        return [grid]
+    return list(grid)
+
+
 def _check_limit(n_runs: int, max_runs: int | None) -> None:
     if max_runs is not None and n_runs > max_runs:
-        raise ConfigError(
+        raise _error(
             f"the sweep has {n_runs} runs, more than the limit of {max_runs}; confirm with "
-            "--yes (yes=True), raise --max-runs, or shrink the grid or --seeds",
-            field="max_runs",
+            "yes=True, raise max_runs, or shrink the grid or seeds",
+            "max_runs",
+            f"the sweep has {n_runs} runs, more than the limit of {max_runs}; confirm with "
+            "--yes, raise --max-runs, or shrink the grid or --seeds",
+            "--max-runs",
         )
+
+
+def _error(message: str, field: str, cli_message: str, cli_field: str) -> ConfigError:
+    """A :class:`ConfigError` phrased for Python callers (parameter names) that also carries
+    the command line's phrasing (option names) as ``cli_message`` / ``cli_field``, which
+    ``edgeagree sweep`` shows instead."""
+    exc = ConfigError(message, field=field)
+    exc.cli_message = cli_message  # type: ignore[attr-defined]
+    exc.cli_field = cli_field  # type: ignore[attr-defined]
+    return exc
 
 
 def _check_axes_apply(sc: Scenario, axes: Sequence[GridAxis]) -> None:
@@ -693,9 +728,11 @@ class SweepStore:
         try:
             meta: dict[str, Any] = json.loads(self.meta_path.read_text())
         except (OSError, json.JSONDecodeError) as exc:
-            raise ConfigError(
+            raise _error(
+                f"cannot read {self.meta_path}: {exc}; remove the folder or choose another out",
+                "out",
                 f"cannot read {self.meta_path}: {exc}; remove the folder or choose another --out",
-                field="out",
+                "--out",
             ) from None
         return meta
 
@@ -705,19 +742,36 @@ class SweepStore:
         if meta is None:
             if self.out.exists() and not self.out.is_dir():
                 raise ConfigError(f"{self.out} exists and is not a folder", field="out")
+            if resume:
+                what = "is not there" if not self.out.exists() else "holds no sweep.json"
+                raise _error(
+                    f"nothing to resume in {self.out}: it {what}; run without resume=True to "
+                    "start the sweep there",
+                    "resume",
+                    f"nothing to resume in {self.out}: it {what}; run without --resume to "
+                    "start the sweep there",
+                    "--resume",
+                )
             return
         if not resume:
-            raise ConfigError(
-                f"{self.out} already holds a sweep; pass --resume (resume=True) to complete it, "
-                "or choose another --out",
-                field="out",
+            raise _error(
+                f"{self.out} already holds a sweep; pass resume=True to complete it, or choose "
+                "another out",
+                "out",
+                f"{self.out} already holds a sweep; complete it with --resume, or choose another "
+                "--out",
+                "--out",
             )
         if meta.get("identity") != json.loads(json.dumps(identity)):
             diff = _diff_keys(meta.get("identity", {}), identity)
-            raise ConfigError(
+            same = "same scenarios, grid, seeds and metric settings"
+            raise _error(
                 f"{self.out} holds a different sweep (differs in {diff}); resume it with the "
-                "same scenarios, grid, seeds and metric settings, or choose another --out",
-                field="out",
+                f"{same}, or choose another out",
+                "out",
+                f"{self.out} holds a different sweep (differs in {diff}); resume it with the "
+                f"{same}, or choose another --out",
+                "--out",
             )
 
     def init(self, identity: Mapping[str, Any], chunk_size: int) -> None:
@@ -1060,8 +1114,10 @@ def assemble_runs(plan: SweepPlan, store: SweepStore) -> pd.DataFrame:
     )
     missing = int(runs["status"].isna().sum())
     if missing:
-        raise ConfigError(f"{missing} runs have no stored result; run again with --resume",
-                          field="out")  # fmt: skip
+        raise _error(
+            f"{missing} runs have no stored result; run again with resume=True", "out",
+            f"{missing} runs have no stored result; run again with --resume", "--out",
+        )  # fmt: skip
     runs["diverged"] = runs["diverged"].astype(bool)
     return runs
 
@@ -1101,10 +1157,11 @@ def theorem_bounds(sc: Scenario) -> dict[str, float]:
     Returns
     -------
     dict
-        ``bound_zT``: Eq. (uccond), on ``|z_T|``; ``bound_z``: times ``||R^T||`` (Eq. (xext)
-        gives ``|z| <= ||R^T|| |z_T|``); the same with ``_corrected`` from
-        :mod:`edgeagree.theory`. ``nan`` where the theorem gives no radius (logarithmic
-        quantizer, hypotheses failing, no Lipschitz constant).
+        ``bound_zT``: Eq. (uccond), on ``|z_T|``, as printed (not a valid bound: docs/errata.md,
+        E3); ``bound_z``: times ``||R^T||`` (Eq. (xext) gives ``|z| <= ||R^T|| |z_T|``); the
+        same with ``_corrected`` from :mod:`edgeagree.theory` (the valid bound). ``nan`` where
+        the theorem gives no radius (logarithmic quantizer, hypotheses failing, no Lipschitz
+        constant or only a sampled estimate of it).
     """
     out = dict.fromkeys(("bound_zT", "bound_z", "bound_zT_corrected", "bound_z_corrected"),
                         float("nan"))  # fmt: skip
@@ -1116,7 +1173,7 @@ def theorem_bounds(sc: Scenario) -> dict[str, float]:
         return out
     for cert, suffix in ((an.printed, ""), (an.corrected, "_corrected")):
         r = cert.uniform_radius
-        if r is not None and math.isfinite(r):
+        if r is not None and math.isfinite(r) and cert.xi_is_a_bound:
             out[f"bound_zT{suffix}"] = float(r)
             out[f"bound_z{suffix}"] = float(r) * float(cert.norm_RT)
     return out
@@ -1142,8 +1199,7 @@ def to_dataset(runs: pd.DataFrame, plan: SweepPlan) -> Any:
 def _check_metric(metric: str) -> str:
     if metric not in METRICS:
         raise UnknownChoiceError(
-            f"metric: unknown metric {metric!r}; valid names are {sorted(METRICS)}",
-            field="metric",
+            f"unknown metric {metric!r}; valid names are {sorted(METRICS)}", field="metric"
         )
     return metric
 
@@ -1154,17 +1210,20 @@ def _resolve_chunk_size(store: SweepStore, chunk_size: int | None, resume: bool)
     if chunk_size is None:
         return stored if stored is not None else DEFAULT_CHUNK_SIZE
     if stored is not None and int(chunk_size) != stored:
-        raise ConfigError(
-            f"{store.out} was started with chunk size {stored}, got {chunk_size}; resume with "
-            f"the same --chunk-size (or leave it out)",
-            field="chunk_size",
-        )
+        msg = f"{store.out} was started with chunk size {stored}, got {chunk_size}; resume with "
+        raise _error(
+            msg + "the same chunk_size (or leave it out)", "chunk_size",
+            msg + "the same --chunk-size (or leave it out)", "--chunk-size",
+        )  # fmt: skip
     return int(chunk_size)
 
 
 def run_sweep(
     scenarios: Sequence[str | Path | Scenario] | str | Path | Scenario,
-    grid: Sequence[str | tuple[str, Sequence[float]] | GridAxis] | Mapping[str, Sequence[float]],
+    grid: Sequence[str | tuple[str, Sequence[float]] | GridAxis]
+    | Mapping[str, Sequence[float]]
+    | str
+    | GridAxis,
     seeds: int,
     out: str | Path,
     *,
@@ -1202,7 +1261,8 @@ def run_sweep(
         Local workers as processes (default: the kernel and the metrics then run in parallel
         whatever they do with the GIL, and a crashing worker cannot take the driver down).
     resume : bool
-        Complete the sweep stored in ``out``: keep every intact chunk, redo the others.
+        Complete the sweep stored in ``out``: keep every intact chunk, redo the others. An
+        ``out`` that holds no sweep is an error (nothing to resume).
     chunk_size : int, optional
         Runs per task (default :data:`DEFAULT_CHUNK_SIZE`, or the stored one on resume).
     max_runs, yes : int, bool

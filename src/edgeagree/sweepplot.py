@@ -2,15 +2,18 @@
 
 Plotting only: every number comes from the ``summary`` table of :mod:`edgeagree.sweep`
 (columns ``<metric>_median``, ``_q05``/``_q95``, ``_q25``/``_q75`` over the runs that did not
-diverge, and the bounds ``bound_zT``/``bound_z`` of Eq. (uccond), ``|z| <= ||R^T|| |z_T|``
-by Eq. (xext)). The module is the only one of the sweep machinery that imports matplotlib,
-with the non-interactive ``Agg`` backend.
+diverge, and the radii ``bound_zT``/``bound_z`` of Eq. (uccond), ``|z| <= ||R^T|| |z_T|``
+by Eq. (xext): as printed, which docs/errata.md (E3) shows is *not* a valid bound, dashed and
+labelled "printed"; the corrected bound ``*_corrected`` solid). The module is the only one
+of the sweep machinery that imports matplotlib, with the non-interactive ``Agg`` backend.
 
 One figure per scenario and per combination of the other axes' values (at most
 :data:`MAX_LINES` lines per figure: the other axes beyond the first are fixed at each of their
 values in turn). Each line is the median over seeds; the light band spans the 5-95 % quantiles
-and the darker one the 25-75 % quantiles. Files: ``plot_<metric>_vs_<axis>[_<scenario>]``
-``.png`` and ``.pdf`` in the output folder.
+and the darker one the 25-75 % quantiles. The y label is the metric in words
+(:data:`METRIC_LABELS`); the x axis is logarithmic when its values are positive and span more
+than a decade (e.g. ``quantizer.delta = 0.01 ... 3``). Files:
+``plot_<metric>_vs_<axis>[_<scenario>].png`` and ``.pdf`` in the output folder.
 """
 
 from __future__ import annotations
@@ -24,10 +27,50 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-__all__ = ["MAX_LINES", "bound_column", "plot_metric", "plot_sweep"]
+__all__ = ["MAX_LINES", "METRIC_LABELS", "bound_column", "plot_metric", "plot_sweep"]
 
 #: Lines (values of the second axis) drawn on one figure at most.
 MAX_LINES = 8
+
+#: Axis labels of the metrics of :data:`edgeagree.metrics.METRICS`.
+METRIC_LABELS: dict[str, str] = {
+    "ss_z_tail_mean": "steady-state |z| (mean over the tail)",
+    "ss_z_tail_max": "steady-state |z| (max over the tail)",
+    "ss_z_final": "steady-state |z| (last sample)",
+    "ss_zT_tail_mean": "steady-state |z_T| (mean over the tail)",
+    "ss_zT_tail_max": "steady-state |z_T| (max over the tail)",
+    "ss_zT_final": "steady-state |z_T| (last sample)",
+    "final_z": "|z| at the last sample",
+    "final_zT": "|z_T| at the last sample",
+    "max_z": "largest |z| over the run",
+    "decay_rate_zT": "decay rate of |z_T| (1/s)",
+}
+
+#: Legend labels of the two radii of Theorem 1 (1).
+PRINTED_LABEL = "Eq. (uccond) as printed (not a bound, errata E3)"
+CORRECTED_LABEL = "Theorem 1 bound, corrected"
+
+
+def metric_label(metric: str) -> str:
+    """A readable axis label for ``metric`` (its name if unknown).
+
+    >>> metric_label("ss_z_tail_mean")
+    'steady-state |z| (mean over the tail)'
+    """
+    return METRIC_LABELS.get(metric, metric)
+
+
+def wants_log_x(values: Any) -> bool:
+    """Whether an axis with these values reads better on a log scale: all positive, spanning
+    more than a decade.
+
+    >>> wants_log_x([0.01, 0.1, 1, 3]), wants_log_x([1.6, 2.4]), wants_log_x([0, 1, 100])
+    (True, False, False)
+    """
+    x = np.asarray(values, dtype=float)
+    x = x[np.isfinite(x)]
+    return bool(x.size and (x > 0).all() and x.max() > 10.0 * x.min())
+
 
 _BOUND_OF = {"z": "bound_z", "zT": "bound_zT"}
 
@@ -93,7 +136,9 @@ def plot_metric(
         ax.plot(x, rows[f"{metric}_median"], "o-", color=color, label=label, ms=3)
         _plot_bound(ax, rows, axis, metric, color, first=i == 0)
     ax.set_xlabel(label_field or axis)
-    ax.set_ylabel(metric)
+    ax.set_ylabel(metric_label(metric))
+    if wants_log_x(summary[axis]):
+        ax.set_xscale("log")
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize="small")
 
@@ -101,11 +146,18 @@ def plot_metric(
 def _plot_bound(
     ax: Any, rows: pd.DataFrame, axis: str, metric: str, color: str, first: bool
 ) -> None:
+    """Draw the printed radius (dashed) and the corrected bound (solid) of each line; each is
+    labelled once per axes, on the first line where it is finite."""
     col = bound_column(metric)
-    if col is None or col not in rows or not np.any(np.isfinite(rows[col].to_numpy(float))):
+    if col is None:
         return
-    label = "Theorem 1 bound (Eq. uccond)" if first else None
-    ax.plot(rows[axis], rows[col], "--", color=color, lw=1, label=label)
+    labelled = {line.get_label() for line in ax.get_lines()}
+    for name, style, label in ((col, "--", PRINTED_LABEL), (f"{col}_corrected", "-",
+                                                             CORRECTED_LABEL)):  # fmt: skip
+        if name not in rows or not np.any(np.isfinite(rows[name].to_numpy(float))):
+            continue
+        ax.plot(rows[axis], rows[name], style, color=color, lw=1, alpha=0.8,
+                label=None if label in labelled else label)  # fmt: skip
 
 
 def plot_sweep(
