@@ -11,7 +11,7 @@ One figure per scenario and per combination of the other axes' values (at most
 :data:`MAX_LINES` lines per figure: the other axes beyond the first are fixed at each of their
 values in turn). Each line is the median over seeds; the light band spans the 5-95 % quantiles
 and the darker one the 25-75 % quantiles. The y label is the metric in words
-(:data:`METRIC_LABELS`); the x axis is logarithmic when its values are positive and span more
+(``METRIC_LABELS``); the x axis is logarithmic when its values are positive and span more
 than a decade (e.g. ``quantizer.delta = 0.01 ... 3``). Files:
 ``plot_<metric>_vs_<axis>[_<scenario>].png`` and ``.pdf`` in the output folder.
 """
@@ -27,7 +27,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-__all__ = ["MAX_LINES", "METRIC_LABELS", "bound_column", "plot_metric", "plot_sweep"]
+__all__ = ["MAX_LINES", "bound_column", "plot_metric", "plot_sweep"]
 
 #: Lines (values of the second axis) drawn on one figure at most.
 MAX_LINES = 8
