@@ -596,30 +596,32 @@ def _csr_chunk(
     D = Ys.size // (indptr.size - 1)
     dp = D // 2
     q0, q1 = indptr[lo], indptr[hi]
-    for p in range(q0, q1):
-        _prefetch(Ys, tails[min(p + _PREFETCH, q1 - 1)] * D)
-        oj, oi, wp = tails[p] * D, heads[p] * D, w[p]
-        t = (p - q0) * dim
-        if qcode == 1:
-            for c in range(dim):
-                qx = _q_uniform(Ys[oj + c] - Ys[oi + c], de)
-                qv = _q_uniform(Ys[oj + dp + c] - Ys[oi + dp + c], de)
-                T[t + c] = wp * (al * qx + be * qv)
-        elif qcode == 2:
-            for c in range(dim):
-                qx = _q_midtread(Ys[oj + c] - Ys[oi + c], de)
-                qv = _q_midtread(Ys[oj + dp + c] - Ys[oi + dp + c], de)
-                T[t + c] = wp * (al * qx + be * qv)
-        elif qcode == 3:
-            for c in range(dim):
-                qx = _q_log(Ys[oj + c] - Ys[oi + c], de)
-                qv = _q_log(Ys[oj + dp + c] - Ys[oi + dp + c], de)
-                T[t + c] = wp * (al * qx + be * qv)
-        else:
-            for c in range(dim):
-                qx = Ys[oj + c] - Ys[oi + c]
-                qv = Ys[oj + dp + c] - Ys[oi + dp + c]
-                T[t + c] = wp * (al * qx + be * qv)
+    for n in range(lo, hi):  # node-major: the head is the loop's node (no heads array read)
+        oi = n * D
+        for p in range(indptr[n], indptr[n + 1]):
+            _prefetch(Ys, tails[min(p + _PREFETCH, q1 - 1)] * D)
+            oj, wp = tails[p] * D, w[p]
+            t = (p - q0) * dim
+            if qcode == 1:
+                for c in range(dim):
+                    qx = _q_uniform(Ys[oj + c] - Ys[oi + c], de)
+                    qv = _q_uniform(Ys[oj + dp + c] - Ys[oi + dp + c], de)
+                    T[t + c] = wp * (al * qx + be * qv)
+            elif qcode == 2:
+                for c in range(dim):
+                    qx = _q_midtread(Ys[oj + c] - Ys[oi + c], de)
+                    qv = _q_midtread(Ys[oj + dp + c] - Ys[oi + dp + c], de)
+                    T[t + c] = wp * (al * qx + be * qv)
+            elif qcode == 3:
+                for c in range(dim):
+                    qx = _q_log(Ys[oj + c] - Ys[oi + c], de)
+                    qv = _q_log(Ys[oj + dp + c] - Ys[oi + dp + c], de)
+                    T[t + c] = wp * (al * qx + be * qv)
+            else:
+                for c in range(dim):
+                    qx = Ys[oj + c] - Ys[oi + c]
+                    qv = Ys[oj + dp + c] - Ys[oi + dp + c]
+                    T[t + c] = wp * (al * qx + be * qv)
     bad = -1
     for n in range(lo, hi):
         o = n * D
@@ -663,6 +665,7 @@ def _csr_serial(
     Y = Y2.reshape(M)
     s = bw.size
     K = np.zeros(M)
+    ok = True
     for step in range(n_steps):
         cur = Y
         if s == 1:  # Euler updates Y in its only stage: neighbours must read a copy
@@ -713,34 +716,40 @@ def _csr_serial(
                         qv = cur[oj + dp + c] - cur[oi + dp + c]
                         K[oi + dp + c] += wp * (al * qx + be * qv)
             bi = bw[i]
-            if i == s - 1:
+            if i == s - 1:  # the update and the divergence check in one pass (pads stay 0)
+                ok = True
                 if i == 0:
                     for m in range(M):
-                        Y[m] = Y[m] + dt * (bi * K[m])
+                        y = Y[m] + dt * (bi * K[m])
+                        Y[m] = y
+                        ok = ok & (abs(y) <= thr)
                 else:
                     for m in range(M):
-                        Y[m] = Y[m] + dt * (ACC[m] + bi * K[m])
+                        y = Y[m] + dt * (ACC[m] + bi * K[m])
+                        Y[m] = y
+                        ok = ok & (abs(y) <= thr)
             else:
                 ha = dt * A[i + 1, i]
                 if i == 0:
                     for m in range(M):
                         ACC[m] = bi * K[m]
+                        nxt[m] = Y[m] + ha * K[m]
                 else:
                     for m in range(M):
                         ACC[m] = ACC[m] + bi * K[m]
-                for m in range(M):
-                    nxt[m] = Y[m] + ha * K[m]
+                        nxt[m] = Y[m] + ha * K[m]
             cur = nxt
-        bad = -1
-        for n in range(N):
-            for c in range(dim):
-                if not (abs(Y[n * D + c]) <= thr and abs(Y[n * D + dp + c]) <= thr):
-                    bad = n
-            if bad >= 0:
-                code = 0
+        if not ok:  # find the lowest offending agent (rare: only at the stop)
+            bad = -1
+            for n in range(N):
                 for c in range(dim):
-                    code = max(code, _stop_code(Y[bad * D + c], Y[bad * D + dp + c], thr))
-                return code, step + 1, bad, s_idx
+                    if not (abs(Y[n * D + c]) <= thr and abs(Y[n * D + dp + c]) <= thr):
+                        bad = n
+                if bad >= 0:
+                    code = 0
+                    for c in range(dim):
+                        code = max(code, _stop_code(Y[bad * D + c], Y[bad * D + dp + c], thr))
+                    return code, step + 1, bad, s_idx
         if (step + 1) % save_every == 0 or step + 1 == n_steps:
             for n in range(N):
                 for c in range(dim):
@@ -827,13 +836,16 @@ def pack_state(X, V):
 def csr_by_head(tails, heads, w, N):
     """In-edges sorted by head, stably (so a head's sum runs in edge order): CSR arrays.
 
-    Returns ``indptr`` ``(N + 1,)``, ``tails``, ``heads`` and ``w`` in head order.
+    Returns ``indptr`` ``(N + 1,)``, ``tails``, ``heads`` (``int32`` when ``N`` and ``L`` are
+    below ``2^31``, else ``int64``) and ``w`` in head order.
     """
     order = np.argsort(heads, kind="stable")
-    indptr = np.zeros(N + 1, dtype=np.int64)
+    small = max(N, len(tails)) < 2**31  # int32 indices: half the index traffic of a stage
+    itype = np.int32 if small else np.int64
+    indptr = np.zeros(N + 1, dtype=itype)
     np.cumsum(np.bincount(heads, minlength=N), out=indptr[1:])
-    sort = lambda a: np.ascontiguousarray(a[order])  # noqa: E731
-    return indptr, sort(tails), sort(heads), sort(w)
+    sort = lambda a, t=None: np.ascontiguousarray(a[order], dtype=t)  # noqa: E731
+    return indptr, sort(tails, itype), sort(heads, itype), sort(w)
 
 
 def integrate_csr(
