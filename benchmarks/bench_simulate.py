@@ -13,6 +13,10 @@ Baselines (all in this file):
 
 The baselines quantize with :func:`plain_numpy_quantizer` (numpy's own ``log``/``exp``).
 
+Every figure is the best of several repeats, the baselines' too (best of 3 for the single-run
+loop, of 5 for the batch loop: a single repeat let a busy moment of the shared machine move
+the ratios by up to 1.6x).
+
 Compile time is measured separately: ``compile`` is the first call in this process (from the
 on-disk cache when it is warm), ``cold`` a fresh process with an empty cache directory that
 compiles every kernel a paper-case single run and batch need.
@@ -139,7 +143,7 @@ def bench_single(steps, base_steps):
         )
     )
     qp = plain_numpy_quantizer(q)
-    base = _timeit(lambda: numpy_rk4(g, m, qp, x0, v0, dt, base_steps), repeat=1)
+    base = _timeit(lambda: numpy_rk4(g, m, qp, x0, v0, dt, base_steps), repeat=3)
     per_c, per_b = comp / steps, base / base_steps
     return {"compiled_s_per_step": per_c, "numpy_s_per_step": per_b, "ratio": per_b / per_c}
 
@@ -157,7 +161,7 @@ def bench_batch(kind, B, steps, base_steps):
         repeat=2,
     )
     qp = plain_numpy_quantizer(q)
-    base = _timeit(lambda: numpy_rk4(g, m, qp, X, V, dt, base_steps), repeat=1)
+    base = _timeit(lambda: numpy_rk4(g, m, qp, X, V, dt, base_steps), repeat=5)
     per_c, per_b = comp / (steps * B), base / (base_steps * B)
     ns_edge_rhs = per_c / (g.num_edges * 4) * 1e9
     return {
