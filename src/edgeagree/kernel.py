@@ -596,32 +596,30 @@ def _csr_chunk(
     D = Ys.size // (indptr.size - 1)
     dp = D // 2
     q0, q1 = indptr[lo], indptr[hi]
-    for n in range(lo, hi):  # node-major: the head is the loop's node (no heads array read)
-        oi = n * D
-        for p in range(indptr[n], indptr[n + 1]):
-            _prefetch(Ys, tails[min(p + _PREFETCH, q1 - 1)] * D)
-            oj, wp = tails[p] * D, w[p]
-            t = (p - q0) * dim
-            if qcode == 1:
-                for c in range(dim):
-                    qx = _q_uniform(Ys[oj + c] - Ys[oi + c], de)
-                    qv = _q_uniform(Ys[oj + dp + c] - Ys[oi + dp + c], de)
-                    T[t + c] = wp * (al * qx + be * qv)
-            elif qcode == 2:
-                for c in range(dim):
-                    qx = _q_midtread(Ys[oj + c] - Ys[oi + c], de)
-                    qv = _q_midtread(Ys[oj + dp + c] - Ys[oi + dp + c], de)
-                    T[t + c] = wp * (al * qx + be * qv)
-            elif qcode == 3:
-                for c in range(dim):
-                    qx = _q_log(Ys[oj + c] - Ys[oi + c], de)
-                    qv = _q_log(Ys[oj + dp + c] - Ys[oi + dp + c], de)
-                    T[t + c] = wp * (al * qx + be * qv)
-            else:
-                for c in range(dim):
-                    qx = Ys[oj + c] - Ys[oi + c]
-                    qv = Ys[oj + dp + c] - Ys[oi + dp + c]
-                    T[t + c] = wp * (al * qx + be * qv)
+    for p in range(q0, q1):  # flat (a node-major loop here measured 15-20 % slower)
+        _prefetch(Ys, tails[min(p + _PREFETCH, q1 - 1)] * D)
+        oj, oi, wp = tails[p] * D, heads[p] * D, w[p]
+        t = (p - q0) * dim
+        if qcode == 1:
+            for c in range(dim):
+                qx = _q_uniform(Ys[oj + c] - Ys[oi + c], de)
+                qv = _q_uniform(Ys[oj + dp + c] - Ys[oi + dp + c], de)
+                T[t + c] = wp * (al * qx + be * qv)
+        elif qcode == 2:
+            for c in range(dim):
+                qx = _q_midtread(Ys[oj + c] - Ys[oi + c], de)
+                qv = _q_midtread(Ys[oj + dp + c] - Ys[oi + dp + c], de)
+                T[t + c] = wp * (al * qx + be * qv)
+        elif qcode == 3:
+            for c in range(dim):
+                qx = _q_log(Ys[oj + c] - Ys[oi + c], de)
+                qv = _q_log(Ys[oj + dp + c] - Ys[oi + dp + c], de)
+                T[t + c] = wp * (al * qx + be * qv)
+        else:
+            for c in range(dim):
+                qx = Ys[oj + c] - Ys[oi + c]
+                qv = Ys[oj + dp + c] - Ys[oi + dp + c]
+                T[t + c] = wp * (al * qx + be * qv)
     bad = -1
     for n in range(lo, hi):
         o = n * D
