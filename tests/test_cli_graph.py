@@ -124,4 +124,5 @@ def test_simulate_refuses_to_overwrite_without_force(capsys, tmp_path: Path) -> 
     assert out.read_bytes() == b"keep me"
     code, out_text, _ = run(capsys, *args, "--force")
     assert code == 0
+    assert "final |z|" in out_text
     assert out.stat().st_size > 1000
