@@ -116,6 +116,8 @@ def test_explicit_initial_state(tmp_path: Path) -> None:
         ('kind = "uniform"', 'kind = "cubic"', r"quantizer"),
         ('model = "chua"', 'model = "duffing"', r"agents"),
         ("[graph]", "[graphs]", r"graphs: unknown key"),
+        ("dt = 0.01", "dt = true", r"simulation\.dt: expected a number, got true"),
+        ("low = -3.0", "low = false", r"initial\.low: expected a number, got false"),
         ("0.09]", "0.09]\nnodes = [1, 2, 3, 4]", r"graph\.edges\[3\]: unknown head node 5"),
         ("[5, 1]]", "[5, 1.5]]", r"graph\.edges\[4\]"),
     ],

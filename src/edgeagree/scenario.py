@@ -55,6 +55,7 @@ import numpy as np
 from numpy.typing import NDArray
 from pydantic import (
     BaseModel,
+    BeforeValidator,
     ConfigDict,
     Field,
     PrivateAttr,
@@ -86,8 +87,18 @@ __all__ = [
 BUILTIN_SCENARIOS = ("paper-uniform", "paper-logarithmic")
 
 Label = StrictInt | str
-PosFloat = Annotated[float, Field(gt=0)]
-NonNegFloat = Annotated[float, Field(ge=0)]
+
+
+def _no_bool(value: Any) -> Any:
+    """TOML's ``true`` would otherwise pass as the number 1.0."""
+    if isinstance(value, bool):
+        raise ValueError(f"expected a number, got {str(value).lower()}")
+    return value
+
+
+Num = Annotated[float, BeforeValidator(_no_bool)]
+PosFloat = Annotated[float, BeforeValidator(_no_bool), Field(gt=0)]
+NonNegFloat = Annotated[float, BeforeValidator(_no_bool), Field(ge=0)]
 
 
 class _Section(BaseModel):
@@ -145,7 +156,7 @@ class AgentsConfig(_Section):
 
     dim: Annotated[StrictInt, Field(ge=1)] = 3
     model: str = "chua"
-    params: dict[str, float] = Field(default_factory=dict)
+    params: dict[str, Num] = Field(default_factory=dict)
     lipschitz: tuple[NonNegFloat, NonNegFloat] | None = None
 
 
@@ -181,11 +192,11 @@ class QuantizerConfig(_Section):
 class InitialConfig(_Section):
     """``[initial]``: uniform random initial states in ``[low, high)`` or explicit ones."""
 
-    low: float = -3.0
-    high: float = 3.0
+    low: Num = -3.0
+    high: Num = 3.0
     seed: Annotated[StrictInt, Field(ge=0)] = 0
-    x: list[list[float]] | None = None
-    v: list[list[float]] | None = None
+    x: list[list[Num]] | None = None
+    v: list[list[Num]] | None = None
 
     @model_validator(mode="after")
     def _check(self) -> InitialConfig:
