@@ -456,12 +456,15 @@ def _fmt_interval(iv: list[float | None] | None) -> str:
 def _print_design(out: dict[str, dict[str, Any]]) -> None:
     con = _console()
     t = Table(title="Gain design for Theorem 1 (alpha = sigma^2, beta = sigma^3)")
-    for col in ("formulas", "objective", "feasible", "sigma", "value", "admissible sigma"):
+    # the value optimised: pi, the decay rate or the radius; none for smallest_sigma (whose
+    # internal value, the margin at the infimum, is 0 by construction)
+    for col in ("formulas", "objective", "feasible", "sigma", "optimum", "admissible sigma"):
         t.add_column(col)
     for variant, designs in out.items():
         for obj, d in designs.items():
             t.add_row(
-                variant, obj, _fmt(d["feasible"]), _fmt(d["sigma"]), _fmt(d["value"]),
+                variant, obj, _fmt(d["feasible"]), _fmt(d["sigma"]),
+                "-" if obj == "smallest_sigma" else _fmt(d["value"]),
                 _fmt_interval(d["admissible_interval"]),
             )  # fmt: skip
     con.print(t)
