@@ -125,3 +125,73 @@ def test_table_shows_both_radii_untruncated(capsys, short: str, tmp_path: Path) 
     row = next(ln for ln in text.splitlines() if "paper-uniform" in ln and " 2 " in ln)
     assert f"{summary['bound_z'].iloc[1]:.4g}" in row
     assert f"{summary['bound_z_corrected'].iloc[1]:.4g}" in row
+
+
+def test_set_overrides_every_scenario_of_the_sweep(tmp_path) -> None:
+    from importlib import resources
+
+    import pandas as pd
+
+    from edgeagree.cli import main
+    from edgeagree.scenario import load_scenario
+
+    text = resources.files("edgeagree.scenarios").joinpath("paper-uniform.toml").read_text()
+    assert "t_end = 300.0" in text
+    path = tmp_path / "short.toml"
+    path.write_text(text.replace("t_end = 300.0", "t_end = 5.0"))
+    assert load_scenario(path).simulation.t_end == 5.0
+    common = [
+        "--grid",
+        "quantizer.delta=0.5",
+        "--seeds",
+        "2",
+        "--scheduler",
+        "synchronous",
+        "--no-plots",
+        "--no-progress",
+    ]
+    assert (
+        main(
+            [
+                "sweep",
+                "paper-uniform",
+                "--set",
+                "simulation.t_end=5",
+                *common,
+                "--out",
+                str(tmp_path / "a"),
+            ]
+        )
+        == 0
+    )
+    assert main(["sweep", str(path), *common, "--out", str(tmp_path / "b")]) == 0
+    a = pd.read_csv(tmp_path / "a" / "runs.csv")
+    b = pd.read_csv(tmp_path / "b" / "runs.csv")
+    assert len(a) == len(b) == 2
+    assert list(a["ss_z_final"]) == list(b["ss_z_final"])  # the override took effect
+
+
+def test_set_errors_are_one_line(tmp_path, capsys) -> None:
+    from edgeagree.cli import main
+
+    for setting, match in (
+        ("nothing", "--set: expected FIELD=VALUE"),
+        ("simulation.tend=2", "no field 'tend' in simulation"),
+        ("simulation.t_end=0.001", "expected t_end >= dt"),
+    ):
+        code = main(
+            [
+                "sweep",
+                "paper-uniform",
+                "--grid",
+                "quantizer.delta=0.5",
+                "--set",
+                setting,
+                "--out",
+                str(tmp_path / "x"),
+            ]
+        )
+        err = capsys.readouterr().err
+        assert code == 2
+        assert match in err
+        assert err.count("\n") == 1

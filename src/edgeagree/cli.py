@@ -303,6 +303,26 @@ def reproduce_cmd(
     con.print(table)
 
 
+def parse_settings(settings: Sequence[str]) -> dict[str, Any]:
+    """``["simulation.t_end=50", "quantizer.kind='none'"]`` -> overrides, values read as TOML
+    (a bare word that is not TOML is taken as a string)."""
+    import tomllib
+
+    from .errors import ConfigError
+
+    out: dict[str, Any] = {}
+    for item in settings:
+        field, sep, text = item.partition("=")
+        if not sep or not field.strip() or not text.strip():
+            raise ConfigError(f"expected FIELD=VALUE, got {item!r}", field="--set")
+        try:
+            value = tomllib.loads(f"v = {text.strip()}")["v"]
+        except tomllib.TOMLDecodeError:
+            value = text.strip()
+        out[field.strip()] = value
+    return out
+
+
 # ============================================================================ entry point
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line; bad input gives one line on stderr and exit status 2."""
@@ -682,6 +702,9 @@ def _sweep_row(row: Any, dims: list[str], metric: str, bounds: list[tuple[str, s
 @click.option("--grid", "grid", multiple=True, metavar="FIELD=VALUES",
               help="A grid axis: 'quantizer.delta=0.01,0.1,1' or 'protocol.sigma=1.6:2.4:5' "
               "(a:b:n = linspace). Repeat for more axes.")  # fmt: skip
+@click.option("--set", "settings", multiple=True, metavar="FIELD=VALUE",
+              help="Override a scenario field for the whole sweep, e.g. 'simulation.t_end=50' "
+              "(a TOML value). Repeat for more fields.")  # fmt: skip
 @click.option("--seeds", type=int, default=1, show_default=True,
               help="Random initial states per grid point.")  # fmt: skip
 @click.option("--out", "out", required=True, help="Output folder.")
@@ -708,7 +731,8 @@ def _sweep_row(row: Any, dims: list[str], metric: str, bounds: list[tuple[str, s
 @click.option("--no-progress", "no_progress", is_flag=True, help="No progress bar.")
 @click.option("--json", "as_json", is_flag=True, help="Print the summary as JSON.")
 def sweep_cmd(
-    scenarios: tuple[str, ...], grid: tuple[str, ...], seeds: int, out: str,
+    scenarios: tuple[str, ...], grid: tuple[str, ...], settings: tuple[str, ...], seeds: int,
+    out: str,
     scheduler: str | None, workers: int | None, threads: bool, resume: bool,
     chunk_size: int | None, max_runs: int, yes: bool, metric: str, plot_axis: str | None,
     streams: str, save_trajectories: int, no_plots: bool, no_progress: bool, as_json: bool,
@@ -724,9 +748,13 @@ def sweep_cmd(
 
     if scheduler is not None and workers is not None:
         raise ConfigError("give --scheduler or --workers, not both", field="workers")
+    targets: list[Any] = list(scenarios)
+    if settings:
+        over = parse_settings(settings)
+        targets = [_load(name).with_overrides(over) for name in scenarios]
     try:
         res = run_sweep(
-            list(scenarios), list(grid), seeds, out, scheduler=scheduler, workers=workers,
+            targets, list(grid), seeds, out, scheduler=scheduler, workers=workers,
             processes=not threads, resume=resume, chunk_size=chunk_size, max_runs=max_runs,
             yes=yes, metric=metric, plot_axis=plot_axis, plots=not no_plots,
             streams=streams,  # type: ignore[arg-type]
