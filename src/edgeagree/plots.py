@@ -18,6 +18,7 @@ from __future__ import annotations
 
 from collections.abc import Hashable, Mapping, Sequence
 from pathlib import Path
+from typing import Any
 
 import matplotlib
 
@@ -182,6 +183,20 @@ def plot_states(
     return fig
 
 
+def _single_axes() -> tuple[Figure, Any]:
+    """A one-panel figure, 1.4 columns wide."""
+    fig = Figure(figsize=(COLUMN_WIDTH * 1.4, 3.0), layout="constrained")
+    return fig, fig.add_subplot()
+
+
+def _finish(ax: Any, xlabel: str, ylabel: str) -> None:
+    """Axis labels, a light grid on both scales, and the legend."""
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.grid(alpha=0.3, which="both")
+    ax.legend(fontsize=7)
+
+
 def plot_decay(
     t: ArrayLike,
     z_T_norm: ArrayLike,
@@ -199,15 +214,11 @@ def plot_decay(
         Bounds to overlay, e.g. ``{"published Eq. (esm)": ..., "corrected": ...}``.
     """
     t = np.asarray(t)
-    fig = Figure(figsize=(COLUMN_WIDTH * 1.4, 3.0), layout="constrained")
-    ax = fig.add_subplot()
+    fig, ax = _single_axes()
     ax.semilogy(t, np.asarray(z_T_norm), color="black", lw=1.3, label="simulated |z_T(t)|")
     for k, (label, curve) in enumerate(estimates.items()):
         ax.semilogy(t, np.asarray(curve), lw=1.1, ls=("--", "-.", ":")[k % 3], label=label)
-    ax.set_xlabel("t [s]")
-    ax.set_ylabel("|z_T(t)|")
-    ax.grid(alpha=0.3, which="both")
-    ax.legend(fontsize=7)
+    _finish(ax, "t [s]", "|z_T(t)|")
     if title:
         ax.set_title(title, fontsize=9)
     return fig
@@ -233,8 +244,7 @@ def plot_error_vs_delta(
         E.g. the paper's Table 1 row and the theorem's radius bounds.
     """
     d = np.asarray(delta, dtype=float)
-    fig = Figure(figsize=(COLUMN_WIDTH * 1.4, 3.0), layout="constrained")
-    ax = fig.add_subplot()
+    fig, ax = _single_axes()
     ax.fill_between(
         d, np.asarray(low), np.asarray(high), alpha=0.25, color="C0", label="Monte-Carlo 5-95%"
     )
@@ -242,10 +252,7 @@ def plot_error_vs_delta(
     markers = "sD^v<>"
     for k, (label, values) in enumerate(references.items()):
         ax.loglog(d, np.asarray(values), marker=markers[k % 6], ls="--", lw=1, label=label)
-    ax.set_xlabel("quantization step delta_u")
-    ax.set_ylabel(ylabel)
-    ax.grid(alpha=0.3, which="both")
-    ax.legend(fontsize=7)
+    _finish(ax, "quantization step delta_u", ylabel)
     return fig
 
 
@@ -264,14 +271,10 @@ def plot_rates(
         Certified decay rates (printed and corrected).
     """
     d = np.asarray(delta_l, dtype=float)
-    fig = Figure(figsize=(COLUMN_WIDTH * 1.4, 3.0), layout="constrained")
-    ax = fig.add_subplot()
+    fig, ax = _single_axes()
     ax.plot(d, np.asarray(measured), "o-", color="black", label="measured (fit)")
     for k, (label, values) in enumerate(certified.items()):
         ax.plot(d, np.asarray(values), marker="sD^"[k % 3], ls="--", label=label)
     ax.set_yscale("log")
-    ax.set_xlabel("delta_l")
-    ax.set_ylabel("exponential rate of |z_T| [1/s]")
-    ax.grid(alpha=0.3, which="both")
-    ax.legend(fontsize=7)
+    _finish(ax, "delta_l", "exponential rate of |z_T| [1/s]")
     return fig
