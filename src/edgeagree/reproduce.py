@@ -332,7 +332,7 @@ def _computed_xi() -> tuple[tuple[float, float], str]:
     return (float(info.xi1), float(info.xi2)), ("computed exactly" if info.exact else "estimated")
 
 
-def _theory(cfg: ReproduceConfig) -> dict[str, Any]:
+def _theory() -> dict[str, Any]:
     xi_c, src_c = _computed_xi()
     out: dict[str, Any] = {
         "xi_published": list(PAPER_XI),
@@ -567,7 +567,7 @@ def _series(ds: Any) -> dict[str, Any]:
     return {k: np.asarray(ds[k]) for k in ("time", "x", "v", "x_e", "v_e", "z_T_norm")}
 
 
-def _fig4(theory: dict[str, Any], ds_log: Any) -> dict[str, Any]:
+def _fig4(ds_log: Any) -> dict[str, Any]:
     t = np.asarray(ds_log["time"])
     zt = np.asarray(ds_log["z_T_norm"])
     sc = load_scenario("paper-logarithmic")
@@ -594,9 +594,7 @@ def _fig4(theory: dict[str, Any], ds_log: Any) -> dict[str, Any]:
 
 
 # ============================================================================ step 6: trends
-def _rate_sweep(
-    cfg: ReproduceConfig, theory: dict[str, Any], tick: Callable[[float], None]
-) -> dict[str, Any]:
+def _rate_sweep(cfg: ReproduceConfig, tick: Callable[[float], None]) -> dict[str, Any]:
     sc0 = load_scenario("paper-logarithmic")
     N = sc0.digraph().num_nodes
     x0, v0 = _initial_states(cfg, cfg.rate_runs, (N, 3), stream=2)
@@ -705,16 +703,16 @@ def compute_summary(
     summary: dict[str, Any] = {"config": _config_dict(cfg)}
     summary["setup"] = _setup(cfg)
     steps.tick("setup")(1.0)
-    summary["theory"] = _theory(cfg)
+    summary["theory"] = _theory()
     steps.tick("certificate")(1.0)
     summary["table1"] = _table1(cfg, summary["theory"], steps.tick("table 1"))
     ds_u = _single_run("paper-uniform", cfg)
     ds_l = _single_run("paper-logarithmic", cfg)
     summary["fig2"] = _run_summary(ds_u)
     summary["fig3"] = _run_summary(ds_l)
-    summary["fig4"] = _fig4(summary["theory"], ds_l)
+    summary["fig4"] = _fig4(ds_l)
     steps.tick("figures")(1.0)
-    summary["rates"] = _rate_sweep(cfg, summary["theory"], steps.tick("rate sweep"))
+    summary["rates"] = _rate_sweep(cfg, steps.tick("rate sweep"))
     summary["trends"] = _trends(summary["table1"], summary["rates"])
     return _clean(summary), {"fig2": _series(ds_u), "fig3": _series(ds_l)}
 

@@ -40,7 +40,7 @@ def build_document(s: dict[str, Any]) -> Document:
     _table1(doc, s["table1"], cfg)
     _figures23(doc, s)
     _fig4(doc, s["fig4"])
-    _trends(doc, s["trends"], s["rates"], s["table1"])
+    _trends(doc, s["trends"], s["rates"])
     return doc
 
 
@@ -368,7 +368,7 @@ def _verdict(trend: dict[str, Any]) -> str:
     )
 
 
-def _trends(doc: Document, tr: dict[str, Any], rates: dict[str, Any], t1: dict[str, Any]) -> None:
+def _trends(doc: Document, tr: dict[str, Any], rates: dict[str, Any]) -> None:
     rows = [
         [
             fmt(r["delta_l"]),
