@@ -45,6 +45,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 import tomllib
 from collections.abc import Mapping
 from importlib import resources
@@ -508,8 +509,6 @@ def _explain(loc: str, err: Any) -> str:
 
 def _shape(loc: str) -> str:
     """``graph.edges[3][0]`` -> ``graph.edges[][]``: the location without its indices."""
-    import re
-
     return re.sub(r"\[\d+\]", "[]", loc)
 
 
