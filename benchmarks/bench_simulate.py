@@ -222,9 +222,10 @@ def bench_large(N, L, steps):
     Y = kernel.pack_state(X, V)
     B1, B2, ACC = (kernel.aligned_zeros(Y.size) for _ in range(3))
     chunks, nt = kernel.csr_chunks(indptr), numba.get_num_threads()
+    tag = kernel.dim_tag(d)
 
     def step():
-        kernel.csr_step(Y, d, B1, B2, ACC, indptr, tails, heads, w, AL, BE, q.delta, q.code,
+        kernel.csr_step(Y, tag, B1, B2, ACC, indptr, tails, heads, w, AL, BE, q.delta, q.code,
                         m.code, m.param_vector, tab.a, tab.b, 0.01, 1e12, chunks, nt)  # fmt: skip
 
     step()  # warm-up (compiles if needed)

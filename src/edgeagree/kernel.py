@@ -159,6 +159,107 @@ _prefetch: Any = intrinsic(_prefetch_typing)
 _PREFETCH = 32
 
 
+_V8 = ir.VectorType(ir.DoubleType(), 8)
+_I32 = ir.IntType(32)
+
+
+def _addr_typing(typingctx, arr):
+    """The address of ``arr``'s first element (to test the alignment the stores below need)."""
+
+    def codegen(context, builder, sig, args):
+        ary = context.make_array(sig.args[0])(context, builder, args[0])
+        return builder.ptrtoint(ary.data, ir.IntType(64))
+
+    return types.int64(arr), codegen
+
+
+def _sfence_typing(typingctx):
+    """``sfence``: order this thread's non-temporal stores before what follows (the barrier
+    at the end of a stage, after which other threads read the rows)."""
+
+    def codegen(context, builder, sig, args):
+        fn = cgutils.get_or_insert_function(
+            builder.module, ir.FunctionType(ir.VoidType(), []), "llvm.x86.sse.sfence"
+        )
+        builder.call(fn, [])
+        return context.get_dummy_value()
+
+    return types.void(), codegen
+
+
+def _v8(context, builder, aryty, ary, idx):
+    """Pointer to the 8 doubles ``ary[idx : idx + 8]`` as one ``<8 x double>``."""
+    a = context.make_array(aryty)(context, builder, ary)
+    return builder.bitcast(builder.gep(a.data, [idx]), _V8.as_pointer())
+
+
+def _splat(builder, x):
+    v = builder.insert_element(ir.Constant(_V8, ir.Undefined), x, ir.Constant(_I32, 0))
+    mask = ir.Constant(ir.VectorType(_I32, 8), [0] * 8)
+    return builder.shuffle_vector(v, ir.Constant(_V8, ir.Undefined), mask)
+
+
+def _store_nt(builder, val, ptr):
+    """A whole-line (64-byte aligned) store that bypasses the cache: no read for ownership,
+    no eviction of the rows the next chunks still need."""
+    st = builder.store(val, ptr, align=64)
+    st.set_metadata("nontemporal", builder.module.add_metadata([ir.Constant(_I32, 1)]))
+
+
+def _rows_stage_typing(typingctx, acc, yn, y, k, m, km, bi, ha, first):
+    """Eight entries of a non-final stage: ``ACC[m:m+8] = [ACC +] bi K[km:km+8]`` (no ``ACC +``
+    at the first stage) and ``Yn[m:m+8] = Y + ha K``; the same IEEE operations as the scalar
+    loop, lane by lane (no contraction), stored non-temporally (``m`` a multiple of 8 on
+    line-aligned arrays)."""
+
+    def codegen(context, builder, sig, args):
+        acc_, yn_, y_, k_, m_, km_, bi_, ha_, first_ = args
+        kv = builder.load(_v8(context, builder, sig.args[3], k_, km_), align=8)
+        pa = _v8(context, builder, sig.args[0], acc_, m_)
+        bk = builder.fmul(_splat(builder, bi_), kv)
+        with builder.if_else(first_) as (then, otherwise):
+            with then:
+                _store_nt(builder, bk, pa)
+            with otherwise:
+                _store_nt(builder, builder.fadd(builder.load(pa, align=64), bk), pa)
+        yv = builder.load(_v8(context, builder, sig.args[2], y_, m_), align=64)
+        nv = builder.fadd(yv, builder.fmul(_splat(builder, ha_), kv))
+        _store_nt(builder, nv, _v8(context, builder, sig.args[1], yn_, m_))
+        return context.get_dummy_value()
+
+    return types.void(acc, yn, y, k, m, km, bi, ha, first), codegen
+
+
+def _rows_last_typing(typingctx, acc, y, k, m, km, bi, h, thr, first):
+    """Eight entries of the final stage: ``Y[m:m+8] = Y + h ([ACC +] bi K[km:km+8])``, stored
+    non-temporally; returns whether all eight new entries satisfy ``|y| <= thr`` (false for
+    NaN)."""
+
+    def codegen(context, builder, sig, args):
+        acc_, y_, k_, m_, km_, bi_, h_, thr_, first_ = args
+        kv = builder.load(_v8(context, builder, sig.args[2], k_, km_), align=8)
+        bk = builder.fmul(_splat(builder, bi_), kv)
+        av = builder.load(_v8(context, builder, sig.args[0], acc_, m_), align=64)
+        sv = builder.select(first_, bk, builder.fadd(av, bk))
+        py = _v8(context, builder, sig.args[1], y_, m_)
+        nv = builder.fadd(builder.load(py, align=64), builder.fmul(_splat(builder, h_), sv))
+        _store_nt(builder, nv, py)
+        fabs = cgutils.get_or_insert_function(
+            builder.module, ir.FunctionType(_V8, [_V8]), "llvm.fabs.v8f64"
+        )
+        within = builder.fcmp_ordered("<=", builder.call(fabs, [nv]), _splat(builder, thr_))
+        bits = builder.bitcast(within, ir.IntType(8))
+        return builder.icmp_unsigned("==", bits, ir.Constant(ir.IntType(8), 255))
+
+    return types.boolean(acc, y, k, m, km, bi, h, thr, first), codegen
+
+
+_addr: Any = intrinsic(_addr_typing)
+_sfence: Any = intrinsic(_sfence_typing)
+_rows_stage: Any = intrinsic(_rows_stage_typing)
+_rows_last: Any = intrinsic(_rows_last_typing)
+
+
 @njit(cache=True, error_model="numpy", inline="always")
 def _q_log(a, d):
     """``sign(a) exp(q_u(ln |a|))``: the operations of ``quantizers._q_logarithmic``, in order."""
@@ -578,77 +679,127 @@ def _f_node(mcode, mp, Y, o, r, dim, dp):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _csr_chunk(
-    lo, hi, dim, Ys, Y, Yn, ACC, indptr, tails, heads, w, al, be, de, qcode, mcode, mp, ha, bi,
-    first, last, h, thr, T,
-):  # fmt: skip
-    """One fused stage for the nodes ``lo <= n < hi``: slopes ``k`` at the stage state ``Ys``.
+def _dims(dim_tag):
+    """``(dim, dp, D)`` fixed at compile time by the length of ``dim_tag``: the component loops
+    unroll (a runtime ``dim`` made the gather 2.5 times slower)."""
+    dim = len(dim_tag)
+    dp = dim if dim <= 2 else (dim + 3) // 4 * 4  # padded_dim, as a constant expression
+    return dim, dp, 2 * dp
 
-    All state arrays are flat ``(N 2 dp,)`` views of ``(N, 2 dp)``. Two passes: (1) a flat loop
-    over the chunk's in-edges (CSR order) gathers each tail's row (prefetched ``_PREFETCH``
-    edges ahead, so many cache misses are in flight at once), quantizes the differences and
-    stores the edge's term ``w (alpha q_x + beta q_v)`` in ``T`` (chunk-sized, in cache);
-    (2) a loop over the nodes adds ``f`` and its terms in edge order, writes the next stage
-    state ``Yn = Y + ha k`` and the stage sum ``ACC (+)= bi k``; at the last stage
-    ``Y = Y + h (ACC + bi k)`` in place. Returns the lowest node whose new state is not finite
-    or exceeds ``thr`` (last stage), else ``-1``.
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _edge_terms(qf, G, ne, dim, w, q0, al, be, de):
+    """Rows ``0..dim-1`` of ``G`` become the edge terms ``w (alpha qf(dx) + beta qf(dv))``
+    (``G`` holds ``dx`` in rows ``0..dim-1``, ``dv`` in ``dim..2 dim-1``): flat, vectorised."""
+    ww = w[q0 : q0 + ne]
+    for c in range(dim):
+        gx = G[c * ne : (c + 1) * ne]
+        gv = G[(dim + c) * ne : (dim + c + 1) * ne]
+        for t in range(ne):
+            gx[t] = ww[t] * (al * qf(gx[t], de) + be * qf(gv[t], de))
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _q_none(a, d):
+    return a
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _csr_chunk(
+    lo, hi, dim_tag, Ys, Y, Yn, ACC, indptr, tails, heads, w, al, be, de, qcode, mcode, mp, ha,
+    bi, first, last, h, thr, G, K,
+):  # fmt: skip
+    """One stage for the nodes ``lo <= n < hi``: slopes ``k`` at the stage state ``Ys``.
+
+    All state arrays are flat ``(N D,)`` views of ``(N, D)`` rows ``[x, 0.., v, 0..]``. Passes
+    over the chunk (its edge and node data stay in cache between them):
+
+    A. a loop over its in-edges (CSR order) gathers each tail's row (prefetched ``_PREFETCH``
+       edges ahead, so many cache misses are in flight) and stores the differences
+       ``x_j - x_i``, ``v_j - v_i`` component-major in ``G``;
+    B. one flat, vectorised loop per quantizer turns them into the edge terms
+       ``w (alpha Q(dx) + beta Q(dv))``;
+    C. the slopes ``K = [v, f]`` of the chunk's nodes, then the terms added to their heads in
+       edge order (a scatter: no per-node loop of variable length to mispredict), so
+       ``k_v = f + term_1 + term_2 + ...`` in increasing edge index as in every other kernel;
+    D. the stage update over the chunk's rows, flat: ``Yn = Y + ha k`` and ``ACC (+)= bi k``,
+       at the last stage ``Y = Y + h (ACC + bi k)`` in place; eight entries at a time with
+       non-temporal stores where the arrays are line-aligned (the rows are written once and
+       read back only at the next stage, from memory anyway).
+
+    Returns the lowest node whose new state is not finite or exceeds ``thr`` (last stage),
+    else ``-1``.
     """
-    D = Ys.size // (indptr.size - 1)
-    dp = D // 2
+    dim, dp, D = _dims(dim_tag)
     q0, q1 = indptr[lo], indptr[hi]
-    for p in range(q0, q1):  # flat (a node-major loop here measured 15-20 % slower)
+    ne = q1 - q0
+    for p in range(q0, q1):  # A (a node-major loop here measured 15-20 % slower)
         _prefetch(Ys, tails[min(p + _PREFETCH, q1 - 1)] * D)
-        oj, oi, wp = tails[p] * D, heads[p] * D, w[p]
-        t = (p - q0) * dim
-        if qcode == 1:
-            for c in range(dim):
-                qx = _q_uniform(Ys[oj + c] - Ys[oi + c], de)
-                qv = _q_uniform(Ys[oj + dp + c] - Ys[oi + dp + c], de)
-                T[t + c] = wp * (al * qx + be * qv)
-        elif qcode == 2:
-            for c in range(dim):
-                qx = _q_midtread(Ys[oj + c] - Ys[oi + c], de)
-                qv = _q_midtread(Ys[oj + dp + c] - Ys[oi + dp + c], de)
-                T[t + c] = wp * (al * qx + be * qv)
-        elif qcode == 3:
-            for c in range(dim):
-                qx = _q_log(Ys[oj + c] - Ys[oi + c], de)
-                qv = _q_log(Ys[oj + dp + c] - Ys[oi + dp + c], de)
-                T[t + c] = wp * (al * qx + be * qv)
+        oj, oi, t = tails[p] * D, heads[p] * D, p - q0
+        for c in range(dim):
+            G[c * ne + t] = Ys[oj + c] - Ys[oi + c]
+            G[(dim + c) * ne + t] = Ys[oj + dp + c] - Ys[oi + dp + c]
+    if qcode == 1:  # B
+        _edge_terms(_q_uniform, G, ne, dim, w, q0, al, be, de)
+    elif qcode == 2:
+        _edge_terms(_q_midtread, G, ne, dim, w, q0, al, be, de)
+    elif qcode == 3:
+        _edge_terms(_q_log, G, ne, dim, w, q0, al, be, de)
+    else:
+        _edge_terms(_q_none, G, ne, dim, w, q0, al, be, de)
+    b0, b1 = lo * D, hi * D
+    for n in range(lo, hi):  # C: K = [v, f] (K's pads are never written: they stay 0)
+        o = n * D
+        ko = o - b0
+        for c in range(dp):
+            K[ko + c] = Ys[o + dp + c]
+        if mcode == 1:  # Chua: the three components at once (_f_node's expressions)
+            v1, v2, v3 = Ys[o + dp], Ys[o + dp + 1], Ys[o + dp + 2]
+            l = mp[4] * v1 + 0.5 * (mp[3] - mp[4]) * (abs(v1 + 1.0) - abs(v1 - 1.0))
+            K[ko + dp] = mp[0] * (-v1 + v2 - l)
+            K[ko + dp + 1] = mp[1] * (v1 - v2 + v3)
+            K[ko + dp + 2] = -mp[2] * v2
         else:
             for c in range(dim):
-                qx = Ys[oj + c] - Ys[oi + c]
-                qv = Ys[oj + dp + c] - Ys[oi + dp + c]
-                T[t + c] = wp * (al * qx + be * qv)
-    bad = -1
-    for n in range(lo, hi):
-        o = n * D
-        p0, p1 = indptr[n] - q0, indptr[n + 1] - q0
+                K[ko + dp + c] = _f_node(mcode, mp, Ys, o, c, dim, dp)
+    for t in range(ne):
+        kh = heads[q0 + t] * D - b0 + dp
         for c in range(dim):
-            kv = _f_node(mcode, mp, Ys, o, c, dim, dp)
-            for p in range(p0, p1):  # (not a strided range: its trip count costs a division)
-                kv += T[p * dim + c]
-            kx = Ys[o + dp + c]
-            if first:
-                sx, sv = bi * kx, bi * kv
-            else:
-                sx, sv = ACC[o + c] + bi * kx, ACC[o + dp + c] + bi * kv
+            K[kh + c] += G[c * ne + t]
+    # D: scalar up to the first line boundary, lines of 8, scalar after the last one
+    lines = ((_addr(Y) | _addr(Yn) | _addr(ACC)) & 63) == 0
+    m0 = min(b1, (b0 + 7) // 8 * 8) if lines else b1
+    m1 = max(m0, b1 // 8 * 8) if lines else b1
+    ok = True
+    for part in range(3):
+        s0, s1 = (b0, m0) if part == 0 else ((m0, m1) if part == 1 else (m1, b1))
+        if part == 1:
             if last:
-                nx = Y[o + c] + h * sx
-                nv = Y[o + dp + c] + h * sv
-                Y[o + c], Y[o + dp + c] = nx, nv
-                if bad < 0 and not (abs(nx) <= thr and abs(nv) <= thr):
-                    bad = n
+                for m in range(s0, s1, 8):
+                    ok = ok & _rows_last(ACC, Y, K, m, m - b0, bi, h, thr, first)
             else:
-                ACC[o + c], ACC[o + dp + c] = sx, sv
-                Yn[o + c] = Y[o + c] + ha * kx
-                Yn[o + dp + c] = Y[o + dp + c] + ha * kv
-    return bad
+                for m in range(s0, s1, 8):
+                    _rows_stage(ACC, Yn, Y, K, m, m - b0, bi, ha, first)
+        elif last:
+            for m in range(s0, s1):
+                y = Y[m] + h * (bi * K[m - b0] if first else ACC[m] + bi * K[m - b0])
+                Y[m] = y
+                ok = ok & (abs(y) <= thr)
+        else:
+            for m in range(s0, s1):
+                ACC[m] = bi * K[m - b0] if first else ACC[m] + bi * K[m - b0]
+                Yn[m] = Y[m] + ha * K[m - b0]
+    _sfence()
+    if not ok:
+        for m in range(b0, b1):
+            if not (abs(Y[m]) <= thr):
+                return m // D
+    return -1
 
 
 @njit(cache=True, error_model="numpy")
 def _csr_serial(
-    Y2, dim, B1, B2, ACC, indptr, tails, heads, w, al, be, de, qcode, mcode, mp, A, bw, dt,
+    Y2, dim_tag, B1, B2, ACC, indptr, tails, heads, w, al, be, de, qcode, mcode, mp, A, bw, dt,
     n_steps, save_every, thr, out_x, out_v, s_idx,
 ):  # fmt: skip
     """The whole horizon of one small-graph run in one serial compiled loop.
@@ -657,8 +808,8 @@ def _csr_serial(
     nodes in one flat array ``K`` (``K = [v_s, f + coupling]`` per node), the edges in CSR order
     (so each head's sum runs in edge order) and every update one flat loop over ``N 2 dp``.
     """
-    N, dp = Y2.shape[0], Y2.shape[1] // 2
-    D = 2 * dp
+    dim, dp, D = _dims(dim_tag)
+    N = Y2.shape[0]
     M = N * D
     Y = Y2.reshape(M)
     s = bw.size
@@ -758,23 +909,28 @@ def _csr_serial(
 
 
 @njit(cache=True, error_model="numpy", parallel=True)
-def csr_step(Y2, dim, B1, B2, ACC, indptr, tails, heads, w, al, be, de, qcode, mcode, mp, A, bw,
-             dt, thr, chunks, nt):  # fmt: skip
+def csr_step(Y2, dim_tag, B1, B2, ACC, indptr, tails, heads, w, al, be, de, qcode, mcode, mp, A,
+             bw, dt, thr, chunks, nt):  # fmt: skip
     """One step of a large-graph run, every stage split over threads by node ranges.
 
     ``Y2`` ``(N, 2 dp)`` (see :func:`pack_state`) is updated in place; ``B1``, ``B2``, ``ACC``
-    are flat zero-initialised scratch of its size; ``chunks`` ``(C + 1,)`` node-range bounds
-    (about equal edge counts, small enough that a chunk's edge terms stay in cache). Returns
-    the lowest diverged node or ``-1``.
+    are flat zero-initialised scratch of its size (line-aligned, see :func:`aligned_zeros`, for
+    the non-temporal stores; other arrays take the scalar path); ``dim_tag`` is a tuple of
+    ``dim`` floats (:func:`dim_tag`), whose length fixes ``dim`` at compile time; ``chunks``
+    ``(C + 1,)`` node-range bounds (about equal edge counts, small enough that a chunk's edge
+    data stay in cache). Returns the lowest diverged node or ``-1``.
     """
+    dim, _, D = _dims(dim_tag)
     Y = Y2.reshape(Y2.size)
     s = bw.size
     nch = chunks.size - 1
     bad = np.full(nch, -1, dtype=np.int64)
-    most = 0
+    most, most_nodes = 0, 0
     for ch in range(nch):
         most = max(most, indptr[chunks[ch + 1]] - indptr[chunks[ch]])
-    TT = np.empty((nt, most * dim))
+        most_nodes = max(most_nodes, chunks[ch + 1] - chunks[ch])
+    GG = np.empty((nt, 2 * dim * most))  # per-thread scratch: edge differences and terms
+    KK = np.zeros((nt, D * most_nodes + 8))  # per-thread slopes of a chunk's rows
     cur = Y
     if s == 1:  # Euler updates Y in its only stage: neighbours must read a copy
         B2[:] = Y
@@ -783,11 +939,11 @@ def csr_step(Y2, dim, B1, B2, ACC, indptr, tails, heads, w, al, be, de, qcode, m
         nxt = B1 if i % 2 == 0 else B2
         ha = dt * A[i + 1, i] if i + 1 < s else 0.0
         for th in prange(nt):  # thread-task th owns chunks th, th + nt, ... and scratch th
-            T = TT[th]
+            G, K = GG[th], KK[th]
             for ch in range(th, nch, nt):
                 bad[ch] = _csr_chunk(
-                    chunks[ch], chunks[ch + 1], dim, cur, Y, nxt, ACC, indptr, tails, heads, w,
-                    al, be, de, qcode, mcode, mp, ha, bw[i], i == 0, i == s - 1, dt, thr, T,
+                    chunks[ch], chunks[ch + 1], dim_tag, cur, Y, nxt, ACC, indptr, tails, heads,
+                    w, al, be, de, qcode, mcode, mp, ha, bw[i], i == 0, i == s - 1, dt, thr, G, K,
                 )  # fmt: skip
         cur = nxt
     for ch in range(nch):
@@ -804,6 +960,11 @@ def csr_chunks(indptr, edges_per_chunk=8192):
     b = np.searchsorted(indptr, targets, side="left").astype(np.int64)
     b[0], b[-1] = 0, N
     return np.unique(b)
+
+
+def dim_tag(dim):
+    """The tuple whose length tells the CSR kernels ``dim`` at compile time."""
+    return (0.0,) * dim
 
 
 def padded_dim(dim):
@@ -885,18 +1046,19 @@ def integrate_csr(
     Y = pack_state(X, V)
     dp = Y.shape[1] // 2
     B1, B2, ACC = aligned_zeros(Y.size), aligned_zeros(Y.size), aligned_zeros(Y.size)
+    tag = dim_tag(dim)
     if save_initial:
         out_x[0], out_v[0] = X, V
     res = (0, -1, -1, s_idx)
     if not parallel:
         res = _csr_serial(
-            Y, dim, B1, B2, ACC, indptr, tails, heads, w, al, be, de, qcode, mcode, mp, A, bw, dt,
+            Y, tag, B1, B2, ACC, indptr, tails, heads, w, al, be, de, qcode, mcode, mp, A, bw, dt,
             n_steps, save_every, thr, out_x, out_v, s_idx,
         )  # fmt: skip
     else:
         chunks, nt = csr_chunks(indptr), numba.get_num_threads()
         for step in range(n_steps):
-            bad = csr_step(Y, dim, B1, B2, ACC, indptr, tails, heads, w, al, be, de, qcode, mcode,
+            bad = csr_step(Y, tag, B1, B2, ACC, indptr, tails, heads, w, al, be, de, qcode, mcode,
                            mp, A, bw, dt, thr, chunks, nt)  # fmt: skip
             if bad >= 0:
                 code = agent_stop_code(Y[bad, :dim], Y[bad, dp : dp + dim], thr)
