@@ -186,3 +186,71 @@ def test_every_layout_stops_at_the_same_step_agent_and_reason(monkeypatch, param
         assert str(r["stop_reason"].values).startswith(reason)
         assert float(r["stop_time"]) == float(serial["stop_time"]) > 0
         assert str(r["stop_agent"].values) == str(serial["stop_agent"].values)
+
+
+def _misaligned_zeros(n):
+    """Zeros whose data start 8 bytes past a 64-byte boundary (the scalar path of csr_step)."""
+    raw = np.zeros(n + 16)
+    off = (-raw.ctypes.data % 64) // 8 + 1
+    return raw[off : off + n]
+
+
+@pytest.mark.parametrize("dim", [1, 2, 3, 4, 5])
+@pytest.mark.parametrize("kind", sorted(QUANTIZERS))
+def test_threaded_csr_step_equals_the_serial_loop_for_every_width_alignment_and_split(dim, kind):
+    # the threaded step runs lines of 8 with non-temporal stores where the arrays are
+    # line-aligned and scalar loops elsewhere (rows of D = 2, 4, 8, 8, 16 entries; chunk
+    # bounds that cut lines): every variant must give the serial loop's bits
+    from edgeagree import kernel
+
+    rng = np.random.default_rng(dim)
+    N = 61
+    tails = np.concatenate([np.arange(N), rng.integers(0, N, 90)])
+    heads = np.concatenate([(np.arange(N) + 1) % N, rng.integers(0, N, 90)])
+    keep = tails != heads
+    tails, heads = tails[keep], heads[keep]
+    w = rng.uniform(0.1, 1.0, tails.size)
+    params = {f"Ax_{r}_{c}": rng.uniform(-0.5, 0.5) for r in range(1, dim + 1)
+              for c in range(1, dim + 1)} | {f"Av_{dim}_1": -0.2}  # fmt: skip
+    model = resolve_model("chua", {}, 3) if dim == 3 else resolve_model("linear", params, dim)
+    q = make_quantizer(kind, 0.05)
+    indptr, t_s, h_s, w_s = kernel.csr_by_head(tails, heads, w, N)
+    tab = METHODS["rk4"]
+    X, V = rng.uniform(-1, 1, (N, dim)), rng.uniform(-1, 1, (N, dim))
+    args = (1.7, 2.2, q.delta, q.code, model.code, model.param_vector, tab.a, tab.b, 0.01)
+    n = 12
+    ox, ov = np.empty((n + 1, N, dim)), np.empty((n + 1, N, dim))
+    xs, vs = X.copy(), V.copy()
+    kernel.integrate_csr(xs, vs, indptr, t_s, h_s, w_s, *args, n, 1, 1e9, ox, ov)
+    dp = kernel.padded_dim(dim)
+    for zeros in (kernel.aligned_zeros, _misaligned_zeros):
+        for chunks in ([0, N], [0, 3, 7, 20, 33, 34, N], list(range(N + 1))):
+            Y = zeros(N * 2 * dp).reshape(N, 2 * dp)
+            Y[:, :dim], Y[:, dp : dp + dim] = X, V
+            B1, B2, ACC = (zeros(Y.size) for _ in range(3))
+            for step in range(n):
+                bad = kernel.csr_step(Y, kernel.dim_tag(dim), B1, B2, ACC, indptr, t_s, h_s,
+                                      w_s, *args, 1e9, np.array(chunks), 2)  # fmt: skip
+                assert bad == -1
+                assert np.array_equal(Y[:, :dim], ox[step + 1]), (zeros.__name__, chunks, step)
+                assert np.array_equal(Y[:, dp : dp + dim], ov[step + 1])
+            assert not Y[:, dim:dp].any() and not Y[:, dp + dim :].any()  # the pads stay 0
+
+
+def test_threaded_csr_step_reports_the_lowest_diverged_node_inside_a_line():
+    # node 5's v blows up: with rows of 8 entries it lies inside the vector part of the update
+    from edgeagree import kernel
+
+    N = 12
+    tails, heads = np.arange(N), (np.arange(N) + 1) % N
+    model, q = resolve_model("chua", {}, 3), make_quantizer("uniform", 0.1)
+    indptr, t_s, h_s, w_s = kernel.csr_by_head(tails, heads, np.ones(N), N)
+    X, V = np.zeros((N, 3)), np.zeros((N, 3))
+    V[5, 1], V[9, 0] = 1e6, 1e6
+    Y = kernel.pack_state(X, V)
+    B1, B2, ACC = (kernel.aligned_zeros(Y.size) for _ in range(3))
+    tab = METHODS["rk4"]
+    bad = kernel.csr_step(Y, kernel.dim_tag(3), B1, B2, ACC, indptr, t_s, h_s, w_s, 1.0, 1.0,
+                          q.delta, q.code, model.code, model.param_vector, tab.a, tab.b, 0.01,
+                          1e5, np.array([0, 6, N]), 2)  # fmt: skip
+    assert bad == 5

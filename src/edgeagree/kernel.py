@@ -20,12 +20,15 @@ Two layouts, chosen by :mod:`edgeagree.simulate`:
   runs over blocks of runs; each block is integrated over the whole horizon by one thread with
   its own scratch arrays (no synchronisation per step).
 * :func:`integrate_csr` - one run, state interleaved per node ``Y = [x_i, v_i]`` of shape
-  ``(N, 2 dim)`` (one gather brings both of a tail's states), in-edges sorted by head (CSR).
-  Each stage is one pass over the nodes that gathers the tails' states, quantizes, sums and
-  writes the next stage state and the weighted stage sum (fused gather / quantize / scatter;
-  tableaux whose ``a`` has only a sub-diagonal, as Euler, Heun and RK4). Small graphs run the
-  whole horizon in one compiled serial loop; large ones (``parallel=True``) split every stage
-  over the threads by node ranges (no atomics: each node owns its sum).
+  ``(N, 2 dp)`` (padded so that a row of a 3-D agent is one cache line, and one gather brings
+  both of a tail's states), in-edges sorted by head (CSR); ``dim`` is fixed at compile time
+  (:func:`dim_tag`), so the component loops unroll. Tableaux whose ``a`` has only a
+  sub-diagonal (Euler, Heun, RK4). Small graphs run the whole horizon in one compiled serial
+  loop; large ones (``parallel=True``) split every stage over the threads by node ranges
+  (chunks of about 8192 in-edges, no atomics: each chunk owns its nodes' sums), and a stage
+  of a chunk is a few passes that stay in cache: gather the differences, quantize and weight
+  them in one vectorised loop, scatter the terms onto the heads, and update the rows with
+  whole-line non-temporal stores (:func:`_csr_chunk`).
 
 The quantizers evaluate exactly the operations of :mod:`edgeagree.quantizers` (the
 logarithmic one through fdlibm's ``ln``/``exp`` written out there, not libm), so they agree
