@@ -355,6 +355,39 @@ def _model_block(mcode, mp, X, V, KV):
 
 
 @njit(cache=True, error_model="numpy")
+def _couple_uniform(X, V, KV, tails, heads, w, al, be, de):
+    """:func:`couple_block` for the uniform quantizer (its own function: compiled inside the
+    one for every quantizer it ran about 10 % slower)."""
+    dim, nb = X.shape[1], X.shape[2]
+    for k in range(tails.size):
+        j, i, wk = tails[k], heads[k], w[k]
+        for c in range(dim):
+            xj, xi, vj, vi, kv = X[j, c], X[i, c], V[j, c], V[i, c], KV[i, c]
+            for b in range(nb):
+                qx = _q_uniform(xj[b] - xi[b], de[b])
+                qv = _q_uniform(vj[b] - vi[b], de[b])
+                kv[b] += wk * (al[b] * qx + be[b] * qv)
+
+
+@njit(cache=True, error_model="numpy")
+def _couple_log(X, V, KV, tails, heads, w, al, be, de, qx, qv):
+    """:func:`couple_block` for the logarithmic quantizer, ``qx``, ``qv`` ``(nb,)`` scratch:
+    one loop per quantized difference (two ``ln``/``exp`` in one loop body spilled registers;
+    this is 20 % faster), then the sum."""
+    dim, nb = X.shape[1], X.shape[2]
+    for k in range(tails.size):
+        j, i, wk = tails[k], heads[k], w[k]
+        for c in range(dim):
+            xj, xi, vj, vi, kv = X[j, c], X[i, c], V[j, c], V[i, c], KV[i, c]
+            for b in range(nb):
+                qx[b] = _q_log(xj[b] - xi[b], de[b])
+            for b in range(nb):
+                qv[b] = _q_log(vj[b] - vi[b], de[b])
+            for b in range(nb):
+                kv[b] += wk * (al[b] * qx[b] + be[b] * qv[b])
+
+
+@njit(cache=True, error_model="numpy")
 def couple_block(X, V, KV, tails, heads, w, al, be, de, qcode):
     """Add the protocol term of every head to ``KV``; arrays ``(N, dim, nb)``, gains ``(nb,)``.
 
@@ -362,28 +395,35 @@ def couple_block(X, V, KV, tails, heads, w, al, be, de, qcode):
     outside it), so the compiler vectorises it.
     """
     dim, nb = X.shape[1], X.shape[2]
+    if qcode == 1:
+        _couple_uniform(X, V, KV, tails, heads, w, al, be, de)
+        return
+    if qcode == 3:
+        _couple_log(X, V, KV, tails, heads, w, al, be, de, np.empty(nb), np.empty(nb))
+        return
     for k in range(tails.size):
         j, i, wk = tails[k], heads[k], w[k]
         for c in range(dim):
             xj, xi, vj, vi, kv = X[j, c], X[i, c], V[j, c], V[i, c], KV[i, c]
-            if qcode == 1:
-                for b in range(nb):
-                    qx = _q_uniform(xj[b] - xi[b], de[b])
-                    qv = _q_uniform(vj[b] - vi[b], de[b])
-                    kv[b] += wk * (al[b] * qx + be[b] * qv)
-            elif qcode == 2:
+            if qcode == 2:
                 for b in range(nb):
                     qx = _q_midtread(xj[b] - xi[b], de[b])
                     qv = _q_midtread(vj[b] - vi[b], de[b])
                     kv[b] += wk * (al[b] * qx + be[b] * qv)
-            elif qcode == 3:
-                for b in range(nb):
-                    qx = _q_log(xj[b] - xi[b], de[b])
-                    qv = _q_log(vj[b] - vi[b], de[b])
-                    kv[b] += wk * (al[b] * qx + be[b] * qv)
             else:
                 for b in range(nb):
                     kv[b] += wk * (al[b] * (xj[b] - xi[b]) + be[b] * (vj[b] - vi[b]))
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _couple_any(X, V, KV, tails, heads, w, al, be, de, qcode, qx, qv):
+    """:func:`couple_block` with the scratch of the logarithmic one supplied (the hot loop)."""
+    if qcode == 1:
+        _couple_uniform(X, V, KV, tails, heads, w, al, be, de)
+    elif qcode == 3:
+        _couple_log(X, V, KV, tails, heads, w, al, be, de, qx, qv)
+    else:
+        couple_block(X, V, KV, tails, heads, w, al, be, de, qcode)
 
 
 @njit(cache=True, error_model="numpy")
@@ -427,6 +467,7 @@ def _block(
     XS = np.empty((N, dim, nb))
     U = np.zeros((N, dim, nb))
     AX, AV = np.empty(M), np.empty(M)
+    QX, QV = np.empty(nb), np.empty(nb)  # scratch of _couple_log
     ok = np.ones(nb, dtype=np.bool_)
     alive = np.ones(nb, dtype=np.bool_)
     x, v, xs = X.reshape(M), V.reshape(M), XS.reshape(M)
@@ -444,7 +485,7 @@ def _block(
     for step in range(n_steps):
         if sample_steps > 0 and step % sample_steps == 0:
             U[:] = 0.0
-            couple_block(X, V, U, tails, heads, w, al, be, de, qcode)
+            _couple_any(X, V, U, tails, heads, w, al, be, de, qcode, QX, QV)
         for i in range(s):
             if i == 0:
                 Xi, Vi = X, V
@@ -476,7 +517,7 @@ def _block(
                 for m in range(M):
                     kvi[m] = kvi[m] + uf[m]
             else:
-                couple_block(Xi, Vi, KV[i], tails, heads, w, al, be, de, qcode)
+                _couple_any(Xi, Vi, KV[i], tails, heads, w, al, be, de, qcode, QX, QV)
         # X += h (b_0 k_0 + b_1 k_1 + ...), the sum left to right; the check fused in
         for i in range(s):
             bi = bw[i]
