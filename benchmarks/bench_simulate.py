@@ -211,6 +211,19 @@ def _big_graph(N, L, seed=0):
     return Digraph(tuple(range(N)), tails, heads, w)
 
 
+@numba.njit(parallel=True, error_model="numpy")
+def _copy_2x_nt(dst, dst2, src, src2, nt):
+    """``dst = 1.0 src`` and ``dst2 = src2 + 0.0 src`` in lines of 8 with the kernel's own
+    non-temporal row stores, split over ``nt`` threads: the fastest streaming this machine
+    does (two reads, two writes per entry), for context beside the ``np.copyto`` floor."""
+    n8 = src.size // 8
+    per = -(-n8 // nt)
+    for th in numba.prange(nt):
+        for r in range(th * per, min(n8, (th + 1) * per)):
+            kernel._rows_stage(dst, dst2, src2, src, r * 8, r * 8, 1.0, 0.0, True)
+        kernel._sfence()
+
+
 def bench_large(N, L, steps):
     g = _big_graph(N, L)
     m, q = resolve_model("chua", {}, 3), make_quantizer("uniform", 0.1)
@@ -238,11 +251,27 @@ def bench_large(N, L, steps):
                              parallel=True)  # fmt: skip
 
     t_call = _timeit(call, repeat=2)
+    qlog = make_quantizer("logarithmic", 0.01)
+
+    def step_log():
+        kernel.csr_step(Y, tag, B1, B2, ACC, indptr, tails, heads, w, AL, BE, qlog.delta,
+                        qlog.code, m.code, m.param_vector, tab.a, tab.b, 0.01, 1e12, chunks,
+                        nt)  # fmt: skip
+
+    step_log()
+    t_log = _timeit(step_log, repeat=steps)
     big = np.empty(64 * 2**20)  # 512 MB
     dst = np.empty_like(big)
     big[:] = 1.0
     t_copy = _timeit(lambda: np.copyto(dst, big), repeat=3)
     bandwidth = 2 * big.nbytes / t_copy  # read + write
+    half = big.size // 2
+    a1, a2 = kernel.aligned_zeros(half), kernel.aligned_zeros(half)
+    b1, b2 = kernel.aligned_zeros(half), kernel.aligned_zeros(half)
+    a1[:], a2[:] = 1.0, 2.0
+    _copy_2x_nt(b1, b2, a1, a2, nt)
+    t_nt = _timeit(lambda: _copy_2x_nt(b1, b2, a1, a2, nt), repeat=3)
+    bw_nt = 4 * a1.nbytes / t_nt
     Sz = 8 * d * N  # one of x, v: bytes, without the kernel's padding
     Lr = tails.size
     # The floor counts what any fused RK4 step must stream, not what this kernel happens to
@@ -269,6 +298,9 @@ def bench_large(N, L, steps):
         "floor_gather_s": (stream + gathers) / bandwidth,
         "ratio_to_stream_floor": t_step * bandwidth / stream,
         "ratio_to_gather_floor": t_step * bandwidth / (stream + gathers),
+        "s_per_step_logarithmic": t_log,
+        "copy_nt_threads_GBps": bw_nt / 1e9,
+        "ratio_to_gather_floor_nt_threads": t_step * bw_nt / (stream + gathers),
     }
 
 
@@ -353,6 +385,14 @@ def _print(res: dict) -> None:
             f"{lg['ratio_to_stream_floor']:.2f}x; with gathers {lg['floor_gather_s'] * 1e3:.1f} "
             f"ms (+{lg['gather_GB']:.2f} GB, {lg['far_edges']:,} far edges): "
             f"{lg['ratio_to_gather_floor']:.2f}x",
+        ))  # fmt: skip
+        rows.append((
+            "  same step, context",
+            f"logarithmic quantizer {lg['s_per_step_logarithmic'] * 1e3:.1f} ms; "
+            f"{numba.get_num_threads()}-thread non-temporal copy "
+            f"{lg['copy_nt_threads_GBps']:.1f} GB/s: floor with gathers "
+            f"{(lg['stream_GB'] + lg['gather_GB']) / lg['copy_nt_threads_GBps'] * 1e3:.1f} ms, "
+            f"{lg['ratio_to_gather_floor_nt_threads']:.2f}x",
         ))  # fmt: skip
     width = max(len(k) for k, _ in rows)
     for k, v in rows:
