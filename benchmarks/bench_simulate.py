@@ -224,6 +224,37 @@ def _copy_2x_nt(dst, dst2, src, src2, nt):
         kernel._sfence()
 
 
+def _peak_extra_bytes(fn):
+    """Peak resident memory ``fn()`` adds to the process (Linux: the high-water mark reset
+    through ``/proc/self/clear_refs``), or ``None`` where that is not available."""
+    try:
+        with open("/proc/self/clear_refs", "w") as f:
+            f.write("5")
+    except OSError:
+        return None
+
+    def status(key):
+        with open("/proc/self/status") as f:
+            return next(int(ln.split()[1]) * 1024 for ln in f if ln.startswith(key))
+
+    before = status("VmRSS")
+    fn()
+    return status("VmHWM") - before
+
+
+def _one_csr_step(g, m, q, tab):
+    """One parallel ``integrate_csr`` step on ``g`` (packing included): a callable."""
+    N = g.num_nodes
+    indptr, tails, heads, w = kernel.csr_by_head(g.tails, g.heads, g.weights, N)
+    rng = np.random.default_rng(1)
+    X, V = rng.uniform(-3, 3, (N, 3)), rng.uniform(-3, 3, (N, 3))
+    ox, oy = np.zeros((2, N, 3)), np.zeros((2, N, 3))
+    return lambda: kernel.integrate_csr(
+        X.copy(), V.copy(), indptr, tails, heads, w, AL, BE, q.delta, q.code, m.code,
+        m.param_vector, tab.a, tab.b, 0.01, 1, 1, 1e12, ox, oy, parallel=True,
+    )  # fmt: skip
+
+
 def bench_large(N, L, steps):
     g = _big_graph(N, L)
     m, q = resolve_model("chua", {}, 3), make_quantizer("uniform", 0.1)
@@ -243,14 +274,11 @@ def bench_large(N, L, steps):
 
     step()  # warm-up (compiles if needed)
     t_step = _timeit(step, repeat=steps)
-    ox, oy = np.empty((2, N, d)), np.empty((2, N, d))
-
-    def call():
-        kernel.integrate_csr(X.copy(), V.copy(), indptr, tails, heads, w, AL, BE, q.delta, q.code,
-                             m.code, m.param_vector, tab.a, tab.b, 0.01, 1, 1, 1e12, ox, oy,
-                             parallel=True)  # fmt: skip
-
+    call = _one_csr_step(g, m, q, tab)
     t_call = _timeit(call, repeat=2)
+    # memory: what one step adds (state copies, scratch), per node, at two sizes
+    small = _big_graph(N // 4, L // 4)
+    mem = {n.num_nodes: _peak_extra_bytes(_one_csr_step(n, m, q, tab)) for n in (small, g)}
     qlog = make_quantizer("logarithmic", 0.01)
 
     def step_log():
@@ -299,6 +327,7 @@ def bench_large(N, L, steps):
         "ratio_to_stream_floor": t_step * bandwidth / stream,
         "ratio_to_gather_floor": t_step * bandwidth / (stream + gathers),
         "s_per_step_logarithmic": t_log,
+        "peak_extra_bytes_per_node": {n: (b / n if b else None) for n, b in mem.items()},
         "copy_nt_threads_GBps": bw_nt / 1e9,
         "ratio_to_gather_floor_nt_threads": t_step * bw_nt / (stream + gathers),
     }
@@ -394,6 +423,14 @@ def _print(res: dict) -> None:
             f"{(lg['stream_GB'] + lg['gather_GB']) / lg['copy_nt_threads_GBps'] * 1e3:.1f} ms, "
             f"{lg['ratio_to_gather_floor_nt_threads']:.2f}x",
         ))  # fmt: skip
+        mem = lg["peak_extra_bytes_per_node"]
+        if all(mem.values()):
+            rows.append((
+                "  memory one call adds (peak)",
+                "; ".join(f"N={n:,}: {b:.0f} B per node" for n, b in mem.items())
+                + " (state copies, packed rows, three scratch arrays; not counted: the CSR"
+                " graph and the input state, 84 B per node here)",
+            ))  # fmt: skip
     width = max(len(k) for k, _ in rows)
     for k, v in rows:
         print(f"{k:<{width}} : {v}")
