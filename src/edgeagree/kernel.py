@@ -749,41 +749,44 @@ def _q_none(a, d):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _csr_chunk(
-    lo, hi, dim_tag, Ys, Y, Yn, ACC, indptr, tails, heads, w, al, be, de, qcode, mcode, mp, ha,
-    bi, first, last, h, thr, G, K,
-):  # fmt: skip
-    """One stage for the nodes ``lo <= n < hi``: slopes ``k`` at the stage state ``Ys``.
+def _slope_row(mcode, mp, Ys, o, K, ko, dim, dp):
+    """``K[ko : ko + 2 dp] = [v, f(x, v)]`` for the node row at ``Ys[o]`` (the v pads copied as
+    0; the f pads left alone, 0)."""
+    for c in range(dp):
+        K[ko + c] = Ys[o + dp + c]
+    if mcode == 1:  # Chua: the three components at once (_f_node's expressions)
+        v1, v2, v3 = Ys[o + dp], Ys[o + dp + 1], Ys[o + dp + 2]
+        l = mp[4] * v1 + 0.5 * (mp[3] - mp[4]) * (abs(v1 + 1.0) - abs(v1 - 1.0))
+        K[ko + dp] = mp[0] * (-v1 + v2 - l)
+        K[ko + dp + 1] = mp[1] * (v1 - v2 + v3)
+        K[ko + dp + 2] = -mp[2] * v2
+    else:
+        for c in range(dim):
+            K[ko + dp + c] = _f_node(mcode, mp, Ys, o, c, dim, dp)
 
-    All state arrays are flat ``(N D,)`` views of ``(N, D)`` rows ``[x, 0.., v, 0..]``. Passes
-    over the chunk (its edge and node data stay in cache between them):
 
-    A. a loop over its in-edges (CSR order) gathers each tail's row (prefetched ``_PREFETCH``
-       edges ahead, so many cache misses are in flight) and stores the differences
-       ``x_j - x_i``, ``v_j - v_i`` component-major in ``G``;
-    B. one flat, vectorised loop per quantizer turns them into the edge terms
-       ``w (alpha Q(dx) + beta Q(dv))``;
-    C. the slopes ``K = [v, f]`` of the chunk's nodes, then the terms added to their heads in
-       edge order (a scatter: no per-node loop of variable length to mispredict), so
-       ``k_v = f + term_1 + term_2 + ...`` in increasing edge index as in every other kernel;
-    D. the stage update over the chunk's rows, flat: ``Yn = Y + ha k`` and ``ACC (+)= bi k``,
-       at the last stage ``Y = Y + h (ACC + bi k)`` in place; eight entries at a time with
-       non-temporal stores where the arrays are line-aligned (the rows are written once and
-       read back only at the next stage, from memory anyway).
+@njit(cache=True, error_model="numpy", inline="always")
+def _couple_csr(qcode, Ys, K, tails, heads, w, q0, q1, kb, al, be, de, G, dim, dp, D):
+    """Add the protocol terms of the in-edges ``q0 <= p < q1`` (CSR order) onto their heads'
+    slopes ``K[heads[p] D - kb + dp + c]`` (``K`` already holds ``f``), in three passes:
 
-    Returns the lowest node whose new state is not finite or exceeds ``thr`` (last stage),
-    else ``-1``.
+    1. a loop over the edges gathers each tail's row (prefetched ``_PREFETCH`` edges ahead, so
+       many cache misses are in flight) and stores the differences ``x_j - x_i``,
+       ``v_j - v_i`` component-major in ``G``;
+    2. one flat, vectorised loop per quantizer turns them into the edge terms
+       ``w (alpha Q(dx) + beta Q(dv))`` (inside the gather loop the quantizers ran scalar);
+    3. the terms are added onto their heads in edge order (a scatter: no per-node loop of
+       variable length to mispredict), so ``k_v = f + term_1 + term_2 + ...`` in increasing
+       edge index, as in every other kernel.
     """
-    dim, dp, D = _dims(dim_tag)
-    q0, q1 = indptr[lo], indptr[hi]
     ne = q1 - q0
-    for p in range(q0, q1):  # A (a node-major loop here measured 15-20 % slower)
+    for p in range(q0, q1):  # (a node-major loop here measured 15-20 % slower)
         _prefetch(Ys, tails[min(p + _PREFETCH, q1 - 1)] * D)
         oj, oi, t = tails[p] * D, heads[p] * D, p - q0
         for c in range(dim):
             G[c * ne + t] = Ys[oj + c] - Ys[oi + c]
             G[(dim + c) * ne + t] = Ys[oj + dp + c] - Ys[oi + dp + c]
-    if qcode == 1:  # B
+    if qcode == 1:
         _edge_terms(_q_uniform, G, ne, dim, w, q0, al, be, de)
     elif qcode == 2:
         _edge_terms(_q_midtread, G, ne, dim, w, q0, al, be, de)
@@ -791,26 +794,37 @@ def _csr_chunk(
         _edge_terms(_q_log, G, ne, dim, w, q0, al, be, de)
     else:
         _edge_terms(_q_none, G, ne, dim, w, q0, al, be, de)
-    b0, b1 = lo * D, hi * D
-    for n in range(lo, hi):  # C: K = [v, f] (K's pads are never written: they stay 0)
-        o = n * D
-        ko = o - b0
-        for c in range(dp):
-            K[ko + c] = Ys[o + dp + c]
-        if mcode == 1:  # Chua: the three components at once (_f_node's expressions)
-            v1, v2, v3 = Ys[o + dp], Ys[o + dp + 1], Ys[o + dp + 2]
-            l = mp[4] * v1 + 0.5 * (mp[3] - mp[4]) * (abs(v1 + 1.0) - abs(v1 - 1.0))
-            K[ko + dp] = mp[0] * (-v1 + v2 - l)
-            K[ko + dp + 1] = mp[1] * (v1 - v2 + v3)
-            K[ko + dp + 2] = -mp[2] * v2
-        else:
-            for c in range(dim):
-                K[ko + dp + c] = _f_node(mcode, mp, Ys, o, c, dim, dp)
     for t in range(ne):
-        kh = heads[q0 + t] * D - b0 + dp
+        kh = heads[q0 + t] * D - kb + dp
         for c in range(dim):
             K[kh + c] += G[c * ne + t]
-    # D: scalar up to the first line boundary, lines of 8, scalar after the last one
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _csr_chunk(
+    lo, hi, dim_tag, Ys, Y, Yn, ACC, indptr, tails, heads, w, al, be, de, qcode, mcode, mp, ha,
+    bi, first, last, h, thr, G, K,
+):  # fmt: skip
+    """One stage for the nodes ``lo <= n < hi``: slopes ``k`` at the stage state ``Ys``.
+
+    All state arrays are flat ``(N D,)`` views of ``(N, D)`` rows ``[x, 0.., v, 0..]``. Passes
+    over the chunk (its edge and node data stay in cache between them): the slopes
+    ``K = [v, f]`` of its nodes; the protocol terms of its in-edges added onto them
+    (:func:`_couple_csr`); the stage update over its rows, flat: ``Yn = Y + ha k`` and
+    ``ACC (+)= bi k``, at the last stage ``Y = Y + h (ACC + bi k)`` in place; eight entries at a
+    time with non-temporal stores where the arrays are line-aligned (the rows are written once
+    and read back only at the next stage, from memory anyway).
+
+    Returns the lowest node whose new state is not finite or exceeds ``thr`` (last stage),
+    else ``-1``.
+    """
+    dim, dp, D = _dims(dim_tag)
+    b0, b1 = lo * D, hi * D
+    for n in range(lo, hi):  # K = [v, f] (K's pads are never written: they stay 0)
+        _slope_row(mcode, mp, Ys, n * D, K, n * D - b0, dim, dp)
+    q0, q1 = indptr[lo], indptr[hi]
+    _couple_csr(qcode, Ys, K, tails, heads, w, q0, q1, b0, al, be, de, G, dim, dp, D)
+    # the update: scalar up to the first line boundary, lines of 8, scalar after the last one
     lines = ((_addr(Y) | _addr(Yn) | _addr(ACC)) & 63) == 0
     m0 = min(b1, (b0 + 7) // 8 * 8) if lines else b1
     m1 = max(m0, b1 // 8 * 8) if lines else b1
@@ -858,6 +872,8 @@ def _csr_serial(
     Y = Y2.reshape(M)
     s = bw.size
     K = np.zeros(M)
+    L = tails.size
+    G = np.empty(2 * dim * L)  # edge differences and terms (_couple_csr)
     ok = True
     for step in range(n_steps):
         cur = Y
@@ -867,18 +883,7 @@ def _csr_serial(
         for i in range(s):
             nxt = B1 if i % 2 == 0 else B2
             for n in range(N):
-                o = n * D
-                for c in range(dp):
-                    K[o + c] = cur[o + dp + c]
-                if mcode == 1:  # Chua: the three components at once (_f_node's expressions)
-                    v1, v2, v3 = cur[o + dp], cur[o + dp + 1], cur[o + dp + 2]
-                    l = mp[4] * v1 + 0.5 * (mp[3] - mp[4]) * (abs(v1 + 1.0) - abs(v1 - 1.0))
-                    K[o + dp] = mp[0] * (-v1 + v2 - l)
-                    K[o + dp + 1] = mp[1] * (v1 - v2 + v3)
-                    K[o + dp + 2] = -mp[2] * v2
-                else:
-                    for c in range(dim):
-                        K[o + dp + c] = _f_node(mcode, mp, cur, o, c, dim, dp)
+                _slope_row(mcode, mp, cur, n * D, K, n * D, dim, dp)
             # one loop per quantizer (a branch inside the hot loop costs about 20 %)
             if qcode == 1:
                 for p in range(tails.size):
@@ -894,13 +899,8 @@ def _csr_serial(
                         qx = _q_midtread(cur[oj + c] - cur[oi + c], de)
                         qv = _q_midtread(cur[oj + dp + c] - cur[oi + dp + c], de)
                         K[oi + dp + c] += wp * (al * qx + be * qv)
-            elif qcode == 3:
-                for p in range(tails.size):
-                    oj, oi, wp = tails[p] * D, heads[p] * D, w[p]
-                    for c in range(dim):
-                        qx = _q_log(cur[oj + c] - cur[oi + c], de)
-                        qv = _q_log(cur[oj + dp + c] - cur[oi + dp + c], de)
-                        K[oi + dp + c] += wp * (al * qx + be * qv)
+            elif qcode == 3:  # the vectorised passes (scalar ln/exp were 4x slower)
+                _couple_csr(qcode, cur, K, tails, heads, w, 0, L, 0, al, be, de, G, dim, dp, D)
             else:
                 for p in range(tails.size):
                     oj, oi, wp = tails[p] * D, heads[p] * D, w[p]

@@ -88,8 +88,11 @@ __all__ = [
 
 Array = NDArray[np.float64]
 
-#: Single runs on graphs with at least this many agents split each stage over the threads.
-CSR_MIN_NODES = 20_000
+#: Single runs on graphs with at least this many agents split each stage over the threads
+#: (measured on 2 cores, random digraphs with 2 edges per agent: the threaded step breaks even
+#: with the serial loop at 4,000-6,000 agents for the uniform quantizer and is 2x faster at
+#: 12,000; for the logarithmic one it is 1.4x faster already at 2,000).
+CSR_MIN_NODES = 5_000
 
 
 # ============================================================================ result
