@@ -766,18 +766,15 @@ def _slope_row(mcode, mp, Ys, o, K, ko, dim, dp):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _couple_csr(qcode, Ys, K, tails, heads, w, q0, q1, kb, al, be, de, G, dim, dp, D):
-    """Add the protocol terms of the in-edges ``q0 <= p < q1`` (CSR order) onto their heads'
-    slopes ``K[heads[p] D - kb + dp + c]`` (``K`` already holds ``f``), in three passes:
+def _csr_terms(qcode, Ys, tails, heads, w, q0, q1, al, be, de, G, dim, dp, D):
+    """Rows ``0..dim-1`` of ``G`` become the protocol terms of the in-edges ``q0 <= p < q1``
+    (CSR order), ``G[c (q1 - q0) + p - q0] = w (alpha Q(x_j - x_i) + beta Q(v_j - v_i))`` of
+    component ``c``, in two passes:
 
     1. a loop over the edges gathers each tail's row (prefetched ``_PREFETCH`` edges ahead, so
-       many cache misses are in flight) and stores the differences ``x_j - x_i``,
-       ``v_j - v_i`` component-major in ``G``;
-    2. one flat, vectorised loop per quantizer turns them into the edge terms
-       ``w (alpha Q(dx) + beta Q(dv))`` (inside the gather loop the quantizers ran scalar);
-    3. the terms are added onto their heads in edge order (a scatter: no per-node loop of
-       variable length to mispredict), so ``k_v = f + term_1 + term_2 + ...`` in increasing
-       edge index, as in every other kernel.
+       many cache misses are in flight) and stores the differences component-major;
+    2. one flat, vectorised loop per quantizer turns them into the terms (inside the gather
+       loop the quantizers ran scalar).
     """
     ne = q1 - q0
     for p in range(q0, q1):  # (a node-major loop here measured 15-20 % slower)
@@ -794,6 +791,15 @@ def _couple_csr(qcode, Ys, K, tails, heads, w, q0, q1, kb, al, be, de, G, dim, d
         _edge_terms(_q_log, G, ne, dim, w, q0, al, be, de)
     else:
         _edge_terms(_q_none, G, ne, dim, w, q0, al, be, de)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _csr_scatter(K, heads, q0, q1, kb, G, dim, dp, D):
+    """Add the terms of :func:`_csr_terms` onto their heads' slopes
+    ``K[heads[p] D - kb + dp + c]`` (which hold ``f``) in edge order: a scatter, no per-node
+    loop of variable length to mispredict, and ``k_v = f + term_1 + term_2 + ...`` in
+    increasing edge index, as in every other kernel."""
+    ne = q1 - q0
     for t in range(ne):
         kh = heads[q0 + t] * D - kb + dp
         for c in range(dim):
@@ -808,22 +814,23 @@ def _csr_chunk(
     """One stage for the nodes ``lo <= n < hi``: slopes ``k`` at the stage state ``Ys``.
 
     All state arrays are flat ``(N D,)`` views of ``(N, D)`` rows ``[x, 0.., v, 0..]``. Passes
-    over the chunk (its edge and node data stay in cache between them): the slopes
-    ``K = [v, f]`` of its nodes; the protocol terms of its in-edges added onto them
-    (:func:`_couple_csr`); the stage update over its rows, flat: ``Yn = Y + ha k`` and
-    ``ACC (+)= bi k``, at the last stage ``Y = Y + h (ACC + bi k)`` in place; eight entries at a
-    time with non-temporal stores where the arrays are line-aligned (the rows are written once
-    and read back only at the next stage, from memory anyway).
+    over the chunk (its edge and node data stay in cache between them): the protocol terms of
+    its in-edges (:func:`_csr_terms`); the slopes ``K = [v, f]`` of its nodes and the terms
+    added onto them (:func:`_csr_scatter`); the stage update over its rows, flat:
+    ``Yn = Y + ha k`` and ``ACC (+)= bi k``, at the last stage ``Y = Y + h (ACC + bi k)`` in
+    place; eight entries at a time with non-temporal stores where the arrays are line-aligned
+    (the rows are written once and read back only at the next stage, from memory anyway).
 
     Returns the lowest node whose new state is not finite or exceeds ``thr`` (last stage),
     else ``-1``.
     """
     dim, dp, D = _dims(dim_tag)
     b0, b1 = lo * D, hi * D
+    q0, q1 = indptr[lo], indptr[hi]
+    _csr_terms(qcode, Ys, tails, heads, w, q0, q1, al, be, de, G, dim, dp, D)
     for n in range(lo, hi):  # K = [v, f] (K's pads are never written: they stay 0)
         _slope_row(mcode, mp, Ys, n * D, K, n * D - b0, dim, dp)
-    q0, q1 = indptr[lo], indptr[hi]
-    _couple_csr(qcode, Ys, K, tails, heads, w, q0, q1, b0, al, be, de, G, dim, dp, D)
+    _csr_scatter(K, heads, q0, q1, b0, G, dim, dp, D)
     # the update: scalar up to the first line boundary, lines of 8, scalar after the last one
     lines = ((_addr(Y) | _addr(Yn) | _addr(ACC)) & 63) == 0
     m0 = min(b1, (b0 + 7) // 8 * 8) if lines else b1
@@ -873,7 +880,7 @@ def _csr_serial(
     s = bw.size
     K = np.zeros(M)
     L = tails.size
-    G = np.empty(2 * dim * L)  # edge differences and terms (_couple_csr)
+    G = np.empty(2 * dim * L)  # edge differences and terms (_csr_terms)
     ok = True
     for step in range(n_steps):
         cur = Y
@@ -900,7 +907,8 @@ def _csr_serial(
                         qv = _q_midtread(cur[oj + dp + c] - cur[oi + dp + c], de)
                         K[oi + dp + c] += wp * (al * qx + be * qv)
             elif qcode == 3:  # the vectorised passes (scalar ln/exp were 4x slower)
-                _couple_csr(qcode, cur, K, tails, heads, w, 0, L, 0, al, be, de, G, dim, dp, D)
+                _csr_terms(qcode, cur, tails, heads, w, 0, L, al, be, de, G, dim, dp, D)
+                _csr_scatter(K, heads, 0, L, 0, G, dim, dp, D)
             else:
                 for p in range(tails.size):
                     oj, oi, wp = tails[p] * D, heads[p] * D, w[p]
