@@ -254,3 +254,26 @@ def test_threaded_csr_step_reports_the_lowest_diverged_node_inside_a_line():
                           q.delta, q.code, model.code, model.param_vector, tab.a, tab.b, 0.01,
                           1e5, np.array([0, 6, N]), 2)  # fmt: skip
     assert bad == 5
+
+
+@pytest.mark.parametrize("x86", [True, False])
+def test_the_store_fence_compiles_for_x86_and_for_other_targets(monkeypatch, x86):
+    # sfence is an x86 instruction: elsewhere (ARM) the kernels emit a seq_cst fence, which on
+    # this x86 host compiles to mfence; both must compile and leave the stores in place
+    from numba import njit
+
+    from edgeagree import kernel
+
+    if not kernel._X86:
+        pytest.skip("the instruction names below are x86's")
+    monkeypatch.setattr(kernel, "_X86", x86)
+
+    @njit
+    def store_then_fence(a):
+        a[0] = 1.0
+        kernel._sfence()
+        return a[0]
+
+    assert store_then_fence(np.zeros(1)) == 1.0
+    asm = next(iter(store_then_fence.inspect_asm().values()))
+    assert ("sfence" if x86 else "mfence") in asm

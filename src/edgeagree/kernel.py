@@ -55,7 +55,8 @@ from typing import Any
 
 import numba
 import numpy as np
-from llvmlite import ir  # type: ignore[import-untyped]
+from llvmlite import binding as llvm  # type: ignore[import-untyped]
+from llvmlite import ir
 from numba import njit, prange, types
 from numba.core import cgutils
 from numba.extending import intrinsic
@@ -176,15 +177,23 @@ def _addr_typing(typingctx, arr):
     return types.int64(arr), codegen
 
 
+#: Whether the kernels compile for x86 (``sfence`` exists there; elsewhere a full fence).
+_X86 = llvm.get_process_triple().split("-")[0] in ("x86_64", "i386", "i686")
+
+
 def _sfence_typing(typingctx):
-    """``sfence``: order this thread's non-temporal stores before what follows (the barrier
-    at the end of a stage, after which other threads read the rows)."""
+    """Order this thread's non-temporal stores before what follows (the barrier at the end of
+    a stage, after which other threads read the rows): ``sfence`` on x86, a sequentially
+    consistent fence elsewhere (``dmb ish`` on ARM, which orders ``stnp`` too)."""
 
     def codegen(context, builder, sig, args):
-        fn = cgutils.get_or_insert_function(
-            builder.module, ir.FunctionType(ir.VoidType(), []), "llvm.x86.sse.sfence"
-        )
-        builder.call(fn, [])
+        if _X86:
+            fn = cgutils.get_or_insert_function(
+                builder.module, ir.FunctionType(ir.VoidType(), []), "llvm.x86.sse.sfence"
+            )
+            builder.call(fn, [])
+        else:
+            builder.fence("seq_cst")
         return context.get_dummy_value()
 
     return types.void(), codegen
