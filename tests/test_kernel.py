@@ -259,7 +259,8 @@ def test_threaded_csr_step_reports_the_lowest_diverged_node_inside_a_line():
 @pytest.mark.parametrize("x86", [True, False])
 def test_the_store_fence_compiles_for_x86_and_for_other_targets(monkeypatch, x86):
     # sfence is an x86 instruction: elsewhere (ARM) the kernels emit a seq_cst fence, which on
-    # this x86 host compiles to mfence; both must compile and leave the stores in place
+    # this x86 host LLVM lowers to a locked no-op (or mfence); both must compile and leave the
+    # stores in place
     from numba import njit
 
     from edgeagree import kernel
@@ -276,4 +277,7 @@ def test_the_store_fence_compiles_for_x86_and_for_other_targets(monkeypatch, x86
 
     assert store_then_fence(np.zeros(1)) == 1.0
     asm = next(iter(store_then_fence.inspect_asm().values()))
-    assert ("sfence" if x86 else "mfence") in asm
+    if x86:
+        assert "sfence" in asm
+    else:
+        assert "sfence" not in asm and ("mfence" in asm or "lock" in asm)
