@@ -3,6 +3,7 @@ model and layout (batch-innermost, CSR-by-head, user-model numpy path, zero-orde
 
 from __future__ import annotations
 
+import re
 import textwrap
 
 import numpy as np
@@ -280,4 +281,5 @@ def test_the_store_fence_compiles_for_x86_and_for_other_targets(monkeypatch, x86
     if x86:
         assert "sfence" in asm
     else:
-        assert "sfence" not in asm and ("mfence" in asm or "lock" in asm)
+        assert "sfence" not in asm
+        assert "mfence" in asm or re.search(r"lock\s+orl\s+\$0,", asm)  # (not the refcounts)
