@@ -238,8 +238,14 @@ def test_threaded_csr_step_equals_the_serial_loop_for_every_width_alignment_and_
             assert not Y[:, dim:dp].any() and not Y[:, dp + dim :].any()  # the pads stay 0
 
 
-def test_threaded_csr_step_reports_the_lowest_diverged_node_inside_a_line():
-    # node 5's v blows up: with rows of 8 entries it lies inside the vector part of the update
+@pytest.mark.parametrize(
+    ("value", "thr"),
+    [(1e6, 1e5), (np.inf, 1.7976931348623157e308), (np.nan, 1.7976931348623157e308)],
+)
+def test_threaded_csr_step_reports_the_lowest_diverged_node_inside_a_line(value, thr):
+    # nodes 3 and 7 (one in each chunk) exceed the threshold or are inf or NaN; with rows of 8
+    # entries they lie inside the vector part of the update, whose check must see all three
+    # (inf and NaN spread along the cycle 3 -> 4 -> ... within the step, never below node 3)
     from edgeagree import kernel
 
     N = 12
@@ -247,14 +253,14 @@ def test_threaded_csr_step_reports_the_lowest_diverged_node_inside_a_line():
     model, q = resolve_model("chua", {}, 3), make_quantizer("uniform", 0.1)
     indptr, t_s, h_s, w_s = kernel.csr_by_head(tails, heads, np.ones(N), N)
     X, V = np.zeros((N, 3)), np.zeros((N, 3))
-    V[5, 1], V[9, 0] = 1e6, 1e6
+    V[3, 1], V[7, 0] = value, value
     Y = kernel.pack_state(X, V)
     B1, B2, ACC = (kernel.aligned_zeros(Y.size) for _ in range(3))
     tab = METHODS["rk4"]
     bad = kernel.csr_step(Y, kernel.dim_tag(3), B1, B2, ACC, indptr, t_s, h_s, w_s, 1.0, 1.0,
                           q.delta, q.code, model.code, model.param_vector, tab.a, tab.b, 0.01,
-                          1e5, np.array([0, 6, N]), 2)  # fmt: skip
-    assert bad == 5
+                          thr, np.array([0, 6, N]), 2)  # fmt: skip
+    assert bad == 3
 
 
 @pytest.mark.parametrize("x86", [True, False])
