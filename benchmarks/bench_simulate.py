@@ -220,7 +220,7 @@ def _copy_2x_nt(dst, dst2, src, src2, nt):
     per = -(-n8 // nt)
     for th in numba.prange(nt):
         for r in range(th * per, min(n8, (th + 1) * per)):
-            kernel._rows_stage(dst, dst2, src2, src, r * 8, r * 8, 1.0, 0.0, True)
+            kernel._rows_first(dst, dst2, src2, src, r * 8, r * 8, 1.0, 0.0)
         kernel._sfence()
 
 

@@ -289,3 +289,44 @@ def test_the_store_fence_compiles_for_x86_and_for_other_targets(monkeypatch, x86
     else:
         assert "sfence" not in asm
         assert "mfence" in asm or re.search(r"lock\s+orl\s+\$0,", asm)  # (not the refcounts)
+
+
+def test_csr_chunks_bound_edges_and_nodes_and_give_every_thread_work():
+    from edgeagree import kernel
+
+    rng = np.random.default_rng(3)
+    N = 50_000
+    # nodes 0..29,999 have no in-edges (a run no edge count would cut), 49,999 is a hub
+    heads = np.concatenate([rng.integers(30_000, 49_999, 40_000), np.full(20_000, 49_999)])
+    tails = rng.integers(0, N, heads.size)
+    indptr, *_ = kernel.csr_by_head(tails, heads, np.ones(heads.size), N)
+    b = kernel.csr_chunks(indptr, edges_per_chunk=4096, nodes_per_chunk=1000, min_chunks=2)
+    assert b[0] == 0 and b[-1] == N and np.all(np.diff(b) > 0)
+    assert np.diff(b).max() <= 1000  # no chunk of more nodes
+    edges = np.diff(indptr[b])
+    assert edges[:-1].max() <= 2 * 4096 and edges[-1] >= 20_000  # the hub is not split
+    small = kernel.csr_by_head(np.arange(99), np.arange(1, 100), np.ones(99), 100)[0]
+    assert kernel.csr_chunks(small).size == 2  # 99 edges: one chunk
+    assert kernel.csr_chunks(small, min_chunks=2).size == 3  # unless both threads should work
+
+
+def test_csr_step_takes_python_ints_for_dt_and_threshold():
+    # the vector intrinsics cast their scalar arguments to double (an int dt once failed to
+    # compile there) and give the same bits as float arguments
+    from edgeagree import kernel
+
+    N = 40
+    model, q = resolve_model("chua", {}, 3), make_quantizer("uniform", 0.1)
+    indptr, t, h, w = kernel.csr_by_head(np.arange(N), (np.arange(N) + 1) % N, np.ones(N), N)
+    tab = METHODS["rk4"]
+    X = np.random.default_rng(0).uniform(-1, 1, (N, 3))
+    out = []
+    for dt, thr in ((1, 10**5), (1.0, 1e5)):
+        Y = kernel.pack_state(X, X)
+        B1, B2, ACC = (kernel.aligned_zeros(Y.size) for _ in range(3))
+        bad = kernel.csr_step(Y, kernel.dim_tag(3), B1, B2, ACC, indptr, t, h, w, 1, 1, q.delta,
+                              q.code, model.code, model.param_vector, tab.a, tab.b, dt, thr,
+                              np.array([0, N]), 2)  # fmt: skip
+        assert bad == -1
+        out.append(Y)
+    assert np.array_equal(out[0], out[1])

@@ -178,7 +178,8 @@ def _addr_typing(typingctx, arr):
 
 
 #: Whether the kernels compile for x86 (``sfence`` exists there; elsewhere a full fence).
-_X86 = llvm.get_process_triple().split("-")[0] in ("x86_64", "i386", "i686")
+_ARCH = llvm.get_process_triple().split("-")[0]
+_X86 = _ARCH.startswith("x86") or _ARCH in ("amd64", "i386", "i486", "i586", "i686")
 
 
 def _sfence_typing(typingctx):
@@ -218,28 +219,39 @@ def _store_nt(builder, val, ptr):
     st.set_metadata("nontemporal", builder.module.add_metadata([ir.Constant(_I32, 1)]))
 
 
-def _rows_stage_typing(typingctx, acc, yn, y, k, m, km, bi, ha, first):
+def _f64(context, builder, sig, args, i):
+    """Argument ``i`` of an intrinsic as a double (a Python int ``dt`` or ``thr`` is typed
+    int64)."""
+    return context.cast(builder, args[i], sig.args[i], types.float64)
+
+
+def _rows_stage_typing(first):
     """Eight entries of a non-final stage: ``ACC[m:m+8] = [ACC +] bi K[km:km+8]`` (no ``ACC +``
-    at the first stage) and ``Yn[m:m+8] = Y + ha K``; the same IEEE operations as the scalar
-    loop, lane by lane (no contraction), stored non-temporally (``m`` a multiple of 8 on
-    line-aligned arrays)."""
+    when ``first``, the first stage) and ``Yn[m:m+8] = Y + ha K``; the same IEEE operations as
+    the scalar loop, lane by lane (no contraction), stored non-temporally (``m`` a multiple of
+    8 on line-aligned arrays; after the first stage ``ACC`` is read first, so its line is in
+    cache and a plain store costs nothing more). ``first`` is fixed per intrinsic: with a
+    runtime branch LLVM merged the two ``ACC`` stores into one, without ``!nontemporal``."""
 
-    def codegen(context, builder, sig, args):
-        acc_, yn_, y_, k_, m_, km_, bi_, ha_, first_ = args
-        kv = builder.load(_v8(context, builder, sig.args[3], k_, km_), align=8)
-        pa = _v8(context, builder, sig.args[0], acc_, m_)
-        bk = builder.fmul(_splat(builder, bi_), kv)
-        with builder.if_else(first_) as (then, otherwise):
-            with then:
+    def typing(typingctx, acc, yn, y, k, m, km, bi, ha):
+        def codegen(context, builder, sig, args):
+            acc_, yn_, y_, k_, m_, km_ = args[:6]
+            bi_, ha_ = _f64(context, builder, sig, args, 6), _f64(context, builder, sig, args, 7)
+            kv = builder.load(_v8(context, builder, sig.args[3], k_, km_), align=8)
+            pa = _v8(context, builder, sig.args[0], acc_, m_)
+            bk = builder.fmul(_splat(builder, bi_), kv)
+            if first:  # ACC's line is not in cache: no read for ownership
                 _store_nt(builder, bk, pa)
-            with otherwise:
-                _store_nt(builder, builder.fadd(builder.load(pa, align=64), bk), pa)
-        yv = builder.load(_v8(context, builder, sig.args[2], y_, m_), align=64)
-        nv = builder.fadd(yv, builder.fmul(_splat(builder, ha_), kv))
-        _store_nt(builder, nv, _v8(context, builder, sig.args[1], yn_, m_))
-        return context.get_dummy_value()
+            else:  # ACC's line was just read: a plain store costs no extra traffic
+                builder.store(builder.fadd(builder.load(pa, align=64), bk), pa, align=64)
+            yv = builder.load(_v8(context, builder, sig.args[2], y_, m_), align=64)
+            nv = builder.fadd(yv, builder.fmul(_splat(builder, ha_), kv))
+            _store_nt(builder, nv, _v8(context, builder, sig.args[1], yn_, m_))
+            return context.get_dummy_value()
 
-    return types.void(acc, yn, y, k, m, km, bi, ha, first), codegen
+        return types.void(acc, yn, y, k, m, km, bi, ha), codegen
+
+    return typing
 
 
 def _rows_last_typing(typingctx, acc, y, k, m, km, bi, h, thr, first):
@@ -248,7 +260,9 @@ def _rows_last_typing(typingctx, acc, y, k, m, km, bi, h, thr, first):
     NaN)."""
 
     def codegen(context, builder, sig, args):
-        acc_, y_, k_, m_, km_, bi_, h_, thr_, first_ = args
+        acc_, y_, k_, m_, km_ = args[:5]
+        bi_, h_, thr_ = (_f64(context, builder, sig, args, i) for i in (5, 6, 7))
+        first_ = args[8]
         kv = builder.load(_v8(context, builder, sig.args[2], k_, km_), align=8)
         bk = builder.fmul(_splat(builder, bi_), kv)
         av = builder.load(_v8(context, builder, sig.args[0], acc_, m_), align=64)
@@ -268,7 +282,8 @@ def _rows_last_typing(typingctx, acc, y, k, m, km, bi, h, thr, first):
 
 _addr: Any = intrinsic(_addr_typing)
 _sfence: Any = intrinsic(_sfence_typing)
-_rows_stage: Any = intrinsic(_rows_stage_typing)
+_rows_first: Any = intrinsic(_rows_stage_typing(first=True))
+_rows_stage: Any = intrinsic(_rows_stage_typing(first=False))
 _rows_last: Any = intrinsic(_rows_last_typing)
 
 
@@ -851,9 +866,12 @@ def _csr_chunk(
             if last:
                 for m in range(s0, s1, 8):
                     ok = ok & _rows_last(ACC, Y, K, m, m - b0, bi, h, thr, first)
+            elif first:
+                for m in range(s0, s1, 8):
+                    _rows_first(ACC, Yn, Y, K, m, m - b0, bi, ha)
             else:
                 for m in range(s0, s1, 8):
-                    _rows_stage(ACC, Yn, Y, K, m, m - b0, bi, ha, first)
+                    _rows_stage(ACC, Yn, Y, K, m, m - b0, bi, ha)
         elif last:
             for m in range(s0, s1):
                 y = Y[m] + h * (bi * K[m - b0] if first else ACC[m] + bi * K[m - b0])
@@ -1013,14 +1031,18 @@ def csr_step(Y2, dim_tag, B1, B2, ACC, indptr, tails, heads, w, al, be, de, qcod
     return -1
 
 
-def csr_chunks(indptr, edges_per_chunk=8192):
-    """Node-range bounds ``(C + 1,)`` with about ``edges_per_chunk`` in-edges each."""
+def csr_chunks(indptr, edges_per_chunk=8192, nodes_per_chunk=8192, min_chunks=1):
+    """Node-range bounds ``(C + 1,)``: chunks of about ``edges_per_chunk`` in-edges, at least
+    ``min_chunks`` of them (one per thread, where the edges allow) and none of more than
+    ``nodes_per_chunk`` nodes (a run of nodes without in-edges would otherwise make one chunk,
+    and the per-thread slopes buffer, as large as the graph). A node's in-edges are never
+    split: a hub's chunk holds them all."""
     N, L = indptr.size - 1, int(indptr[-1])
-    nch = max(1, min(N, L // edges_per_chunk))
+    nch = max(1, min(N, max(L // edges_per_chunk, min_chunks)))
     targets = np.linspace(0, L, nch + 1)
     b = np.searchsorted(indptr, targets, side="left").astype(np.int64)
     b[0], b[-1] = 0, N
-    return np.unique(b)
+    return np.unique(np.concatenate([b, np.arange(0, N, nodes_per_chunk, dtype=np.int64)]))
 
 
 def dim_tag(dim):
@@ -1117,7 +1139,8 @@ def integrate_csr(
             n_steps, save_every, thr, out_x, out_v, s_idx,
         )  # fmt: skip
     else:
-        chunks, nt = csr_chunks(indptr), numba.get_num_threads()
+        nt = numba.get_num_threads()
+        chunks = csr_chunks(indptr, min_chunks=nt)
         for step in range(n_steps):
             bad = csr_step(Y, tag, B1, B2, ACC, indptr, tails, heads, w, al, be, de, qcode, mcode,
                            mp, A, bw, dt, thr, chunks, nt)  # fmt: skip
