@@ -89,10 +89,11 @@ __all__ = [
 Array = NDArray[np.float64]
 
 #: Single runs on graphs with at least this many agents split each stage over the threads
-#: (measured on 2 cores, random digraphs with 2 edges per agent: the threaded step breaks even
-#: with the serial loop at 4,000-6,000 agents for the uniform quantizer and is 2x faster at
-#: 12,000; for the logarithmic one it is 1.4x faster already at 2,000).
-CSR_MIN_NODES = 5_000
+#: (measured on 2 cores, random digraphs with 2 edges per agent, one chunk per thread at
+#: least: the threaded step breaks even with the serial loop at 300-600 agents for the uniform
+#: quantizer and is 1.6-1.8x faster from 2,000; for the logarithmic one it is faster from 100,
+#: 2.3-2.7x from 600).
+CSR_MIN_NODES = 500
 
 
 # ============================================================================ result
