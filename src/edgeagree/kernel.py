@@ -92,6 +92,7 @@ __all__ = [
     "csr_by_head",
     "csr_chunks",
     "csr_step",
+    "dim_tag",
     "integrate_batch",
     "integrate_csr",
     "pack_state",
@@ -412,19 +413,9 @@ def _couple_log(X, V, KV, tails, heads, w, al, be, de, qx, qv):
 
 
 @njit(cache=True, error_model="numpy")
-def couple_block(X, V, KV, tails, heads, w, al, be, de, qcode):
-    """Add the protocol term of every head to ``KV``; arrays ``(N, dim, nb)``, gains ``(nb,)``.
-
-    The loop over runs ``b`` is innermost, contiguous and branch-free (the quantizer branch is
-    outside it), so the compiler vectorises it.
-    """
+def _couple_other(X, V, KV, tails, heads, w, al, be, de, qcode):
+    """:func:`couple_block` for the mid-tread quantizer (``qcode`` 2) and exact measurements."""
     dim, nb = X.shape[1], X.shape[2]
-    if qcode == 1:
-        _couple_uniform(X, V, KV, tails, heads, w, al, be, de)
-        return
-    if qcode == 3:
-        _couple_log(X, V, KV, tails, heads, w, al, be, de, np.empty(nb), np.empty(nb))
-        return
     for k in range(tails.size):
         j, i, wk = tails[k], heads[k], w[k]
         for c in range(dim):
@@ -447,7 +438,18 @@ def _couple_any(X, V, KV, tails, heads, w, al, be, de, qcode, qx, qv):
     elif qcode == 3:
         _couple_log(X, V, KV, tails, heads, w, al, be, de, qx, qv)
     else:
-        couple_block(X, V, KV, tails, heads, w, al, be, de, qcode)
+        _couple_other(X, V, KV, tails, heads, w, al, be, de, qcode)
+
+
+@njit(cache=True, error_model="numpy")
+def couple_block(X, V, KV, tails, heads, w, al, be, de, qcode):
+    """Add the protocol term of every head to ``KV``; arrays ``(N, dim, nb)``, gains ``(nb,)``.
+
+    The loop over runs ``b`` is innermost, contiguous and branch-free (the quantizer branch is
+    outside it), so the compiler vectorises it.
+    """
+    nb = X.shape[2] if qcode == 3 else 0  # scratch only the logarithmic coupling uses
+    _couple_any(X, V, KV, tails, heads, w, al, be, de, qcode, np.empty(nb), np.empty(nb))
 
 
 @njit(cache=True, error_model="numpy")
@@ -747,11 +749,18 @@ def _f_node(mcode, mp, Y, o, r, dim, dp):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
+def padded_dim(dim):
+    """Slots per half-row of the interleaved state: ``dim`` padded so ``2 dp`` fills vectors
+    (compiled so that :func:`_dims` folds it into a constant; callable from Python too)."""
+    return dim if dim <= 2 else (dim + 3) // 4 * 4
+
+
+@njit(cache=True, error_model="numpy", inline="always")
 def _dims(dim_tag):
     """``(dim, dp, D)`` fixed at compile time by the length of ``dim_tag``: the component loops
     unroll (a runtime ``dim`` made the gather 2.5 times slower)."""
     dim = len(dim_tag)
-    dp = dim if dim <= 2 else (dim + 3) // 4 * 4  # padded_dim, as a constant expression
+    dp = padded_dim(dim)
     return dim, dp, 2 * dp
 
 
@@ -907,7 +916,7 @@ def _csr_serial(
     s = bw.size
     K = np.zeros(M)
     L = tails.size
-    G = np.empty(2 * dim * L)  # edge differences and terms (_csr_terms)
+    G = np.empty(2 * dim * L if qcode == 3 else 0)  # the logarithmic coupling's _csr_terms
     ok = True
     for step in range(n_steps):
         cur = Y
@@ -1048,11 +1057,6 @@ def csr_chunks(indptr, edges_per_chunk=8192, nodes_per_chunk=8192, min_chunks=1)
 def dim_tag(dim):
     """The tuple whose length tells the CSR kernels ``dim`` at compile time."""
     return (0.0,) * dim
-
-
-def padded_dim(dim):
-    """Slots per half-row of the interleaved state: ``dim`` padded so ``2 dp`` fills vectors."""
-    return dim if dim <= 2 else -(-dim // 4) * 4
 
 
 def aligned_zeros(n):
