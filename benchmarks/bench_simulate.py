@@ -268,10 +268,13 @@ def bench_large(N, L, steps):
     chunks, nt = kernel.csr_chunks(indptr), numba.get_num_threads()
     tag = kernel.dim_tag(d)
 
-    def step():
-        kernel.csr_step(Y, tag, B1, B2, ACC, indptr, tails, heads, w, AL, BE, q.delta, q.code,
-                        m.code, m.param_vector, tab.a, tab.b, 0.01, 1e12, chunks, nt)  # fmt: skip
+    def step_with(qz):
+        return lambda: kernel.csr_step(
+            Y, tag, B1, B2, ACC, indptr, tails, heads, w, AL, BE, qz.delta, qz.code, m.code,
+            m.param_vector, tab.a, tab.b, 0.01, 1e12, chunks, nt,
+        )  # fmt: skip
 
+    step = step_with(q)
     step()  # warm-up (compiles if needed)
     t_step = _timeit(step, repeat=steps)
     call = _one_csr_step(g, m, q, tab)
@@ -279,13 +282,7 @@ def bench_large(N, L, steps):
     # memory: what one step adds (state copies, scratch), per node, at two sizes
     small = _big_graph(N // 4, L // 4)
     mem = {n.num_nodes: _peak_extra_bytes(_one_csr_step(n, m, q, tab)) for n in (small, g)}
-    qlog = make_quantizer("logarithmic", 0.01)
-
-    def step_log():
-        kernel.csr_step(Y, tag, B1, B2, ACC, indptr, tails, heads, w, AL, BE, qlog.delta,
-                        qlog.code, m.code, m.param_vector, tab.a, tab.b, 0.01, 1e12, chunks,
-                        nt)  # fmt: skip
-
+    step_log = step_with(make_quantizer("logarithmic", 0.01))
     step_log()
     t_log = _timeit(step_log, repeat=steps)
     big = np.empty(64 * 2**20)  # 512 MB
