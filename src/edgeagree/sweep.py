@@ -116,6 +116,18 @@ class GridAxis:
         return self.field.replace(".", "_")
 
 
+#: What the sweep functions take as scenarios: one file, name or :class:`Scenario`, or several.
+ScenarioSpec = Sequence[str | Path | Scenario] | str | Path | Scenario
+#: What they take as a grid: ``"FIELD=VALUES"`` strings, ``(field, values)`` pairs,
+#: :class:`GridAxis` objects, a mapping of fields to values, or one string or axis.
+GridSpec = (
+    Sequence[str | tuple[str, Sequence[float]] | GridAxis]
+    | Mapping[str, Sequence[float]]
+    | str
+    | GridAxis
+)
+
+
 def parse_values(text: str, field: str = "grid") -> tuple[float, ...]:
     """Parse ``"0.01,0.1,1"`` or ``"a:b:n"`` (``linspace(a, b, n)``) into floats.
 
@@ -358,7 +370,7 @@ class SweepPlan:
         }
 
 
-def _load_all(scenarios: Sequence[str | Path | Scenario] | str | Path | Scenario) -> list[Scenario]:
+def _load_all(scenarios: ScenarioSpec) -> list[Scenario]:
     items = [scenarios] if isinstance(scenarios, (str, Path, Scenario)) else list(scenarios)
     if not items:
         raise ConfigError("no scenario given; name at least one", field="scenarios")
@@ -383,11 +395,8 @@ def _validate_counts(seeds: int, chunk_size: int) -> None:
 
 
 def plan_sweep(
-    scenarios: Sequence[str | Path | Scenario] | str | Path | Scenario,
-    grid: Sequence[str | tuple[str, Sequence[float]] | GridAxis]
-    | Mapping[str, Sequence[float]]
-    | str
-    | GridAxis,
+    scenarios: ScenarioSpec,
+    grid: GridSpec,
     seeds: int,
     *,
     chunk_size: int = DEFAULT_CHUNK_SIZE,
@@ -1219,11 +1228,8 @@ def _resolve_chunk_size(store: SweepStore, chunk_size: int | None, resume: bool)
 
 
 def run_sweep(
-    scenarios: Sequence[str | Path | Scenario] | str | Path | Scenario,
-    grid: Sequence[str | tuple[str, Sequence[float]] | GridAxis]
-    | Mapping[str, Sequence[float]]
-    | str
-    | GridAxis,
+    scenarios: ScenarioSpec,
+    grid: GridSpec,
     seeds: int,
     out: str | Path,
     *,
