@@ -10,6 +10,7 @@ one line and exits with status 2.
 from __future__ import annotations
 
 __all__ = [
+    "ArgumentTypeError",
     "ConfigError",
     "EdgeAgreeError",
     "GraphError",
@@ -47,6 +48,10 @@ class ConfigError(EdgeAgreeError, ValueError):
         if field:
             prefix += f"{field}: "
         super().__init__(prefix + message)
+
+
+class ArgumentTypeError(ConfigError, TypeError):
+    """A parameter got the wrong kind of object (a string where a graph is expected ...)."""
 
 
 class UnknownChoiceError(ConfigError, KeyError):

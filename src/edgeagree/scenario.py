@@ -47,8 +47,9 @@ import json
 import math
 import re
 import tomllib
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from importlib import resources
+from os import PathLike
 from pathlib import Path
 from typing import Annotated, Any
 
@@ -68,8 +69,11 @@ from pydantic import (
 )
 
 from .edgespace import EdgeSpace, decompose
-from .errors import ConfigError, EdgeAgreeError
+from .errors import ArgumentTypeError, ConfigError, EdgeAgreeError
 from .graph import Digraph
+from .integrators import METHODS
+from .models import AgentModel, resolve_model
+from .quantizers import Quantizer, make_quantizer
 
 __all__ = [
     "BUILTIN_SCENARIOS",
@@ -79,7 +83,11 @@ __all__ = [
     "ProtocolConfig",
     "QuantizerConfig",
     "Scenario",
+    "ScenarioLike",
     "SimulationConfig",
+    "as_scenario",
+    "field_value",
+    "initial_states",
     "load_scenario",
     "scenario_from_dict",
 ]
@@ -287,10 +295,6 @@ class Scenario(_Section):
                 )
 
     def _check_registries(self) -> None:
-        from .integrators import METHODS
-        from .models import resolve_model
-        from .quantizers import make_quantizer
-
         _wrap(
             "agents", lambda: resolve_model(self.agents.model, self.agents.params, self.agents.dim)
         )
@@ -316,30 +320,26 @@ class Scenario(_Section):
                 raise ConfigError(str(exc), field="graph", source=self._source) from None
         return self._edge_space
 
-    def initial_state(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    def initial_state(
+        self, seed: int | None = None
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """Initial positions and velocities, each of shape ``(N, dim)``.
 
-        Random states are drawn as ``rng.uniform(low, high, (N, dim))`` for ``x``, then for
-        ``v``, with ``rng = numpy.random.default_rng(initial.seed)``.
+        Parameters
+        ----------
+        seed : int, optional
+            The seed of the draw (default: ``initial.seed``); see :func:`initial_states` for
+            the one rule every command uses.
         """
-        if self.initial.x is not None and self.initial.v is not None:
-            return np.array(self.initial.x, dtype=float), np.array(self.initial.v, dtype=float)
-        shape = (self.digraph().num_nodes, self.agents.dim)
-        rng = np.random.default_rng(self.initial.seed)
-        x0 = rng.uniform(self.initial.low, self.initial.high, shape)
-        v0 = rng.uniform(self.initial.low, self.initial.high, shape)
-        return x0, v0
+        x, v = initial_states(self, [self.initial.seed if seed is None else seed])
+        return x[0], v[0]
 
-    def model(self) -> Any:
-        """The agent model (see :func:`edgeagree.models.resolve_model`)."""
-        from .models import resolve_model
-
+    def model(self) -> AgentModel:
+        """The agent model (see [resolve_model][edgeagree.models.resolve_model])."""
         return resolve_model(self.agents.model, self.agents.params, self.agents.dim)
 
-    def make_quantizer(self) -> Any:
-        """The quantizer (see :func:`edgeagree.quantizers.make_quantizer`)."""
-        from .quantizers import make_quantizer
-
+    def make_quantizer(self) -> Quantizer:
+        """The quantizer (see [make_quantizer][edgeagree.quantizers.make_quantizer])."""
         return make_quantizer(self.quantizer.kind, self.quantizer.delta)
 
     # ------------------------------------------------------------------ copies and export
@@ -407,18 +407,39 @@ def _wrap(field: str, build: Any) -> Any:
         raise ValueError(f"{field}{sep}{msg}") from None
 
 
-def _set_path(data: dict[str, Any], path: str, value: Any) -> None:
+def _walk(data: dict[str, Any], path: str, what: str = "field") -> tuple[dict[str, Any], str]:
+    """The mapping that holds the last key of dotted ``path``, and that key (the one walker
+    behind reading and overriding a field)."""
     parts = path.split(".")
     node: Any = data
     for i, key in enumerate(parts):
         if not isinstance(node, dict) or key not in node:
             where = ".".join(parts[:i]) or "the scenario"
             valid = sorted(node) if isinstance(node, dict) else []
-            raise ConfigError(f"no field {key!r} in {where}; valid fields are {valid}", field=path)
+            raise ConfigError(
+                f"no {what} {key!r} in {where}; valid fields are {valid}", field=path
+            )
         if i == len(parts) - 1:
-            node[key] = value
-        else:
-            node = node[key]
+            return node, key
+        node = node[key]
+    raise ConfigError("expected a dotted field name, got ''", field=path)  # pragma: no cover
+
+
+def _set_path(data: dict[str, Any], path: str, value: Any) -> None:
+    node, key = _walk(data, path)
+    node[key] = value
+
+
+def field_value(scenario: Scenario, path: str, what: str = "field") -> Any:
+    """The value of dotted field ``path`` of ``scenario`` (``"quantizer.delta"``).
+
+    Raises
+    ------
+    ConfigError
+        If ``path`` names no field; the message lists the valid ones.
+    """
+    node, key = _walk(scenario.model_dump(), path, what)
+    return node[key]
 
 
 # ---------------------------------------------------------------------- loading
@@ -570,3 +591,84 @@ def _parse(text: str, source: str, base_dir: str | Path | None) -> Scenario:
         raise ConfigError(f"malformed TOML: {exc}", source=source) from None
     data.setdefault("name", Path(source).stem if source not in BUILTIN_SCENARIOS else source)
     return scenario_from_dict(data, source=source, base_dir=base_dir)
+
+
+#: Anything that names a scenario: a [Scenario][edgeagree.scenario.Scenario], a path to a TOML
+#: file, or the name of a built-in scenario.
+ScenarioLike = Scenario | str | PathLike[str]
+
+
+def as_scenario(scenario: ScenarioLike, *, field: str = "scenario") -> Scenario:
+    """The one way in: a [Scenario][edgeagree.scenario.Scenario] as it is, a path or a
+    built-in name through [load_scenario][edgeagree.scenario.load_scenario].
+
+    Parameters
+    ----------
+    scenario : Scenario, str or path
+    field : str
+        The parameter name used in the error for any other type.
+
+    Raises
+    ------
+    ArgumentTypeError
+        (a `TypeError` and a [ConfigError][edgeagree.errors.ConfigError]) for anything else,
+        naming what was given.
+
+    Examples
+    --------
+    >>> as_scenario("paper-uniform").name
+    'paper-uniform'
+    """
+    if isinstance(scenario, Scenario):
+        return scenario
+    if isinstance(scenario, str | PathLike):
+        return load_scenario(scenario)
+    raise ArgumentTypeError(
+        f"expected a Scenario, a path to a TOML file or a built-in name "
+        f"{list(BUILTIN_SCENARIOS)}, got {type(scenario).__name__} {_short_repr(scenario)}",
+        field=field,
+    )
+
+
+def initial_states(
+    scenario: Scenario, seeds: Sequence[int]
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """The one seeding rule: the initial states of runs with the given seeds.
+
+    Run ``b`` draws ``x0`` then ``v0``, each ``rng.uniform(initial.low, initial.high,
+    (N, dim))``, with ``rng = numpy.random.default_rng(seeds[b])``; explicit ``initial.x`` and
+    ``initial.v`` are used as given by every run. The state depends on ``(scenario.initial,
+    seed)`` (and the graph's size) only, identically in ``simulate``, ``simulate_batch``,
+    ``sweep`` and ``reproduce``, so ``edgeagree simulate SCENARIO --seed S`` reruns any run
+    whose seed is ``S``.
+
+    Parameters
+    ----------
+    scenario : Scenario
+    seeds : (B,) sequence of int >= 0
+
+    Returns
+    -------
+    x0, v0 : (B, N, dim) ndarray of float64
+
+    Examples
+    --------
+    >>> sc = load_scenario("paper-uniform")
+    >>> x, v = initial_states(sc, [0, 1])
+    >>> x.shape, bool((x[0] == sc.initial_state()[0]).all())
+    ((2, 5, 3), True)
+    """
+    ini = scenario.initial
+    B = len(seeds)
+    if ini.x is not None and ini.v is not None:
+        x = np.array(ini.x, dtype=np.float64)
+        v = np.array(ini.v, dtype=np.float64)
+        return np.repeat(x[None], B, axis=0), np.repeat(v[None], B, axis=0)
+    shape = (scenario.digraph().num_nodes, scenario.agents.dim)
+    xs = np.empty((B, *shape))
+    vs = np.empty((B, *shape))
+    for b, seed in enumerate(seeds):
+        rng = np.random.default_rng(int(seed))
+        xs[b] = rng.uniform(ini.low, ini.high, shape)
+        vs[b] = rng.uniform(ini.low, ini.high, shape)
+    return xs, vs
