@@ -48,7 +48,9 @@ __all__ = [
     "DEFAULT_WINDOW",
     "METRICS",
     "STEADY_STATE_DEFINITIONS",
+    "QUANTILES",
     "decay_rate",
+    "describe",
     "is_diverged",
     "metrics_from_result",
     "run_metrics",
@@ -381,3 +383,41 @@ def _as_mapping(result: Any) -> Mapping[str, Any]:
     ds = getattr(result, "ds", result)
     keys = ("t", "time", "z_norm", "z_T_norm", "status")
     return {k: np.asarray(ds[k]) for k in keys if k in ds}
+
+
+#: The quantiles every summary of runs reports, by column suffix.
+QUANTILES = {"q05": 0.05, "q25": 0.25, "median": 0.5, "q75": 0.75, "q95": 0.95}
+
+
+def describe(values: ArrayLike) -> dict[str, float | int | None]:
+    """Summary statistics of the finite values of a set of runs (one rule for every report).
+
+    Parameters
+    ----------
+    values : (R,) array_like of float
+        One value per run; NaN and inf (diverged runs, undefined metrics) are left out.
+
+    Returns
+    -------
+    dict
+        ``mean``, ``std`` (the sample standard deviation, ``ddof = 1``; ``0`` for one value),
+        the quantiles of [QUANTILES][edgeagree.metrics.QUANTILES], and ``n`` (the number of
+        finite values). Statistics of no values are ``None``.
+
+    Examples
+    --------
+    >>> d = describe([1.0, 2.0, 3.0, float("nan")])
+    >>> d["mean"], d["std"], d["median"], d["n"]
+    (2.0, 1.0, 2.0, 3)
+    """
+    arr = np.asarray(values, dtype=np.float64).ravel()
+    ok = arr[np.isfinite(arr)]
+    if ok.size == 0:
+        return {"mean": None, "std": None, **dict.fromkeys(QUANTILES), "n": 0}
+    qs = np.quantile(ok, list(QUANTILES.values()))
+    return {
+        "mean": float(ok.mean()),
+        "std": float(ok.std(ddof=1)) if ok.size > 1 else 0.0,
+        **{k: float(q) for k, q in zip(QUANTILES, qs, strict=True)},
+        "n": int(ok.size),
+    }
