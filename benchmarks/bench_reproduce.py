@@ -21,7 +21,7 @@ import numpy as np
 
 from edgeagree.reproduce import ReproduceConfig, reproduce
 from edgeagree.scenario import load_scenario
-from edgeagree.simulate import simulate_batch
+from edgeagree.simulation import simulate_batch
 
 
 def timed_reproduce(cfg: ReproduceConfig, label: str) -> float:

@@ -37,8 +37,9 @@ import numba
 import numpy as np
 from scipy.integrate import solve_ivp
 
-import edgeagree.simulate as S
-from edgeagree import kernel
+import edgeagree.simulation as S
+from edgeagree import kernels as kernel
+from edgeagree.kernels import llvm
 from edgeagree.graph import Digraph
 from edgeagree.integrators import METHODS
 from edgeagree.models import resolve_model
@@ -114,7 +115,7 @@ def compile_time():
 _COLD = """
 import time, numpy as np
 t = time.perf_counter()
-import edgeagree.simulate as S
+import edgeagree.simulation as S
 from edgeagree.scenario import load_scenario
 sc = load_scenario("paper-uniform")
 g, m, q, (x0, v0) = sc.digraph(), sc.model(), sc.make_quantizer(), sc.initial_state()
@@ -220,8 +221,8 @@ def _copy_2x_nt(dst, dst2, src, src2, nt):
     per = -(-n8 // nt)
     for th in numba.prange(nt):
         for r in range(th * per, min(n8, (th + 1) * per)):
-            kernel._rows_first(dst, dst2, src2, src, r * 8, r * 8, 1.0, 0.0)
-        kernel._sfence()
+            llvm.rows_first(dst, dst2, src2, src, r * 8, r * 8, 1.0, 0.0)
+        llvm.sfence()
 
 
 def _peak_extra_bytes(fn):

@@ -37,7 +37,7 @@ import pandas as pd
 
 from edgeagree.metrics import metrics_from_result
 from edgeagree.scenario import load_scenario, scenario_from_dict
-from edgeagree.simulate import simulate_batch
+from edgeagree.simulation import simulate_batch
 from edgeagree.sweep import default_workers, draw_initial_states, plan_sweep, run_sweep
 
 GRID = ["quantizer.delta=0.01,0.1,1,2,3"]

@@ -22,7 +22,7 @@ from _common import out_dir, result
 
 from edgeagree.models import resolve_model
 from edgeagree.scenario import load_scenario
-from edgeagree.simulate import simulate
+from edgeagree.simulation import simulate
 from edgeagree.theory import analyze_scenario
 
 SCENARIO = """\

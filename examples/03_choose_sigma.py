@@ -17,7 +17,7 @@ from edgeagree.design import design_gain
 from edgeagree.metrics import decay_rate
 from edgeagree.models import chua_lipschitz
 from edgeagree.scenario import load_scenario
-from edgeagree.simulate import simulate
+from edgeagree.simulation import simulate
 from edgeagree.theory import analyze_scenario
 
 

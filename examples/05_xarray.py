@@ -24,7 +24,7 @@ from _common import out_dir, result
 
 from edgeagree.cli import main as edgeagree_cli
 from edgeagree.scenario import load_scenario
-from edgeagree.simulate import simulate_batch
+from edgeagree.simulation import simulate_batch
 
 
 def single_run(out):

@@ -6,7 +6,7 @@ import numpy as np
 from click.testing import CliRunner
 
 from edgeagree.cli import cli, main
-from edgeagree.simulate import load_result, simulate
+from edgeagree.simulation import load_result, simulate
 
 
 def test_simulate_writes_netcdf_and_prints_a_summary(tmp_path):

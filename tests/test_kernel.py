@@ -9,7 +9,7 @@ import textwrap
 import numpy as np
 import pytest
 
-import edgeagree.simulate as S
+import edgeagree.simulation as S
 from edgeagree.graph import Digraph
 from edgeagree.integrators import METHODS, rk_step
 from edgeagree.models import resolve_model
@@ -98,7 +98,7 @@ def test_compiled_quantizers_equal_the_numpy_maps_bitwise():
     # subnormals, inf and nan agree; random bit patterns cover the whole float range
     from numba import njit
 
-    from edgeagree import kernel
+    from edgeagree import kernels as kernel
 
     @njit
     def apply(code, d, a, out):
@@ -202,7 +202,7 @@ def test_threaded_csr_step_equals_the_serial_loop_for_every_width_alignment_and_
     # the threaded step runs lines of 8 with non-temporal stores where the arrays are
     # line-aligned and scalar loops elsewhere (rows of D = 2, 4, 8, 8, 16 entries; chunk
     # bounds that cut lines): every variant must give the serial loop's bits
-    from edgeagree import kernel
+    from edgeagree import kernels as kernel
 
     rng = np.random.default_rng(dim)
     N = 61
@@ -246,7 +246,7 @@ def test_threaded_csr_step_reports_the_lowest_diverged_node_inside_a_line(value,
     # nodes 3 and 7 (one in each chunk) exceed the threshold or are inf or NaN; with rows of 8
     # entries they lie inside the vector part of the update, whose check must see all three
     # (inf and NaN spread along the cycle 3 -> 4 -> ... within the step, never below node 3)
-    from edgeagree import kernel
+    from edgeagree import kernels as kernel
 
     N = 12
     tails, heads = np.arange(N), (np.arange(N) + 1) % N
@@ -270,16 +270,16 @@ def test_the_store_fence_compiles_for_x86_and_for_other_targets(monkeypatch, x86
     # stores in place
     from numba import njit
 
-    from edgeagree import kernel
+    from edgeagree.kernels import llvm
 
-    if not kernel._X86:
+    if not llvm._X86:
         pytest.skip("the instruction names below are x86's")
-    monkeypatch.setattr(kernel, "_X86", x86)
+    monkeypatch.setattr(llvm, "_X86", x86)
 
     @njit
     def store_then_fence(a):
         a[0] = 1.0
-        kernel._sfence()
+        llvm.sfence()
         return a[0]
 
     assert store_then_fence(np.zeros(1)) == 1.0
@@ -292,7 +292,7 @@ def test_the_store_fence_compiles_for_x86_and_for_other_targets(monkeypatch, x86
 
 
 def test_csr_chunks_bound_edges_and_nodes_and_give_every_thread_work():
-    from edgeagree import kernel
+    from edgeagree import kernels as kernel
 
     rng = np.random.default_rng(3)
     N = 50_000
@@ -313,7 +313,7 @@ def test_csr_chunks_bound_edges_and_nodes_and_give_every_thread_work():
 def test_csr_step_takes_python_ints_for_dt_and_threshold():
     # the vector intrinsics cast their scalar arguments to double (an int dt once failed to
     # compile there) and give the same bits as float arguments
-    from edgeagree import kernel
+    from edgeagree import kernels as kernel
 
     N = 40
     model, q = resolve_model("chua", {}, 3), make_quantizer("uniform", 0.1)

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from edgeagree.errors import ConfigError, UnknownChoiceError
-from edgeagree.kernel import quantize
+from edgeagree.kernels import quantize
 from edgeagree.quantizers import GRID_LIMIT, QUANTIZERS, make_quantizer
 
 FMAX = float(np.finfo(float).max)

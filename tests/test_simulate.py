@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 from scipy.linalg import expm
 
-import edgeagree.kernel as kernel
-import edgeagree.simulate as S
+import edgeagree.kernels as kernel
+import edgeagree.simulation as S
 from edgeagree.errors import ConfigError
 from edgeagree.graph import Digraph, laplacian
 from edgeagree.models import resolve_model
@@ -145,15 +145,25 @@ def no_integration(monkeypatch):
         ({"x0": np.zeros((4, 2))}, r"initial\.x.*\(5, 2\)"),
         ({"method": "rk45"}, "valid methods are euler, heun, rk4"),
         ({"sample_period": 0.015}, "multiple of dt"),
-        ({"delta": -1.0}, r"quantizer\.delta"),
+        ({"quantizer": "uniform"}, r"quantizer: expected a Quantizer or a sequence of 1"),
+        ({"quantizer": [make_quantizer("uniform", 1.0)] * 2}, r"sequence of 1 Quantizers"),
+        (
+            {
+                "x0": np.zeros((2, 5, 2)),
+                "v0": np.zeros((2, 5, 2)),
+                "quantizer": [make_quantizer("uniform", 1.0), make_quantizer("midtread", 1.0)],
+            },
+            r"share one quantizer kind, got \['midtread', 'uniform'\]",
+        ),
+        ({"sigma": 1e200}, r"protocol\.sigma.*beyond the float range"),
     ],
 )
 def test_bad_input_is_refused_before_integration(no_integration, kw, match):
     x0, v0 = _x0()
-    args = {"x0": x0, "v0": v0, "t_end": 1.0, "dt": 0.01, **kw}
+    args = {"x0": x0, "v0": v0, "t_end": 1.0, "dt": 0.01,
+            "quantizer": make_quantizer("uniform", 1.0), **kw}  # fmt: skip
     with pytest.raises(ConfigError, match=match):
-        S.simulate_system(G, resolve_model("double-integrator", {}, 2),
-                          make_quantizer("uniform", 1.0), **args)  # fmt: skip
+        S.simulate_system(G, resolve_model("double-integrator", {}, 2), **args)
 
 
 # ---------------------------------------------------------------- simulate_batch sizes (review)
@@ -207,8 +217,8 @@ def test_simulate_refuses_booleans_for_numbers(no_integration, kw):
 
 @pytest.mark.parametrize(
     "kw",
-    [{"dt": True}, {"t_end": True}, {"delta": True}, {"sigma": np.True_},
-     {"threshold": True}, {"delta": [True, False]}],
+    [{"dt": True}, {"t_end": True}, {"alpha": True}, {"sigma": np.True_},
+     {"threshold": True}, {"beta": [True, False]}],
 )  # fmt: skip
 def test_simulate_system_refuses_booleans_for_numbers(no_integration, kw):
     x0, v0 = _x0()
@@ -224,6 +234,8 @@ def test_simulate_batch_refuses_boolean_gains(no_integration):
         S.simulate_batch("paper-uniform", sigma=[True, 2.0])
     with pytest.raises(ConfigError, match=r"threshold: expected a number"):
         S.simulate_batch("paper-uniform", n_runs=2, threshold=True)
+    with pytest.raises(ConfigError, match=r"quantizer\.delta: expected a number"):
+        S.simulate_batch("paper-uniform", delta=[True, 2.0])
 
 
 # ------------------------------------------------------------ divergence reasons (review)

@@ -1,31 +1,25 @@
 """edgeagree: edge agreement of multi-agent systems with quantized measurements.
 
 The package implements Zeng, Wang and Zheng, "Edge Agreement of Multi-agent System with
-Quantized Measurements via the Directed Edge Laplacian". Its modules, in the one direction in
-which they depend on each other (a module imports only from those above it):
+Quantized Measurements via the Directed Edge Laplacian". Its layers, in the one direction in
+which they depend on each other (a layer imports only from those above it):
 
-1. :mod:`~edgeagree.errors` - the exception hierarchy rooted at :class:`EdgeAgreeError`.
-2. :mod:`~edgeagree.graph` - :class:`Digraph` and its matrices ``E``, ``E_odot``, ``W``,
-   ``L_G``, ``L_e`` (Eq. (1)); quasi-strong connectivity (Sec. 2).
-3. :mod:`~edgeagree.edgespace` - the spanning-tree decomposition ``T``, ``R``, ``S_e``,
-   ``L_hat_e``, ``L_hat_O`` and the checks of Lemmas 1-3 (Sec. 2, Sec. 3.2).
-4. :mod:`~edgeagree.quantizers`, :mod:`~edgeagree.models` - uniform and logarithmic quantizers
-   (Sec. 3.1, Sec. 4) and the agent dynamics ``f(x, v, t)`` (Eqs. (5)-(6), Chua's circuit).
-5. :mod:`~edgeagree.scenario` - validated TOML scenarios (graph, agents, protocol, quantizer,
-   initial state, simulation).
-6. :mod:`~edgeagree.integrators`, :mod:`~edgeagree.kernel`, :mod:`~edgeagree.simulate` -
-   Butcher tableaux, the compiled batched kernel, and simulations of Eq. (dyn1) as xarray data.
-7. :mod:`~edgeagree.theory`, :mod:`~edgeagree.design`, :mod:`~edgeagree.audit` - Theorem 1
-   as printed and as corrected, gain design, and the numerical audit of its proof.
-8. :mod:`~edgeagree.metrics`, :mod:`~edgeagree.sweep` - per-run metrics and resumable sweeps
-   on Dask.
-9. :mod:`~edgeagree.plots`, :mod:`~edgeagree.sweepplot`, :mod:`~edgeagree.report`,
-   :mod:`~edgeagree.reprotext`, :mod:`~edgeagree.reproduce` - figures, reports, and the
-   reproduction of the paper's Sec. 4.
-10. :mod:`~edgeagree.cli` - the ``edgeagree`` command.
+| layer | modules | the paper |
+|---|---|---|
+| foundations | [errors][edgeagree.errors], `_validate`, `_files`, [paper][edgeagree.paper] | the printed numbers |
+| graph algebra | [graph][edgeagree.graph], [edgespace][edgeagree.edgespace] | Secs. 2-3: $E$, $E_\\odot^w$, $L_G$, $L_e$, $T$, $R$, $S_e$, $\\hat L_e$, Lemmas 1-3 |
+| agents and quantizers | [quantizers][edgeagree.quantizers], [models][edgeagree.models], [integrators][edgeagree.integrators] | Sec. 3.1, Sec. 4, Assumption 1 |
+| scenarios | [scenario][edgeagree.scenario] | a validated TOML description, the seeding rule |
+| simulation | [kernels][edgeagree.kernels], [simulation][edgeagree.simulation] | Eq. (dyn1), fixed-step and event-driven |
+| analysis | [theory][edgeagree.theory], [metrics][edgeagree.metrics] | Theorem 1, printed and corrected; gain design; the audit |
+| studies | [sweep][edgeagree.sweep], [reproduction][edgeagree.reproduction] | sweeps on Dask; Sec. 4 |
+| figures | [plots][edgeagree.plots] | Figs. 1-4, sweep figures |
+| command line | [cli][edgeagree.cli] | `edgeagree` |
 
-The core (levels 1-3 and 5) is imported with the package; every other name below is imported
-on first use, so that ``import edgeagree`` and ``edgeagree --help`` stay fast.
+The graph algebra and the scenarios are imported with the package; every other name below is
+imported on first use, so that ``import edgeagree`` and ``edgeagree --help`` stay fast.
+[simulate][edgeagree.simulation.simulate] and [reproduce][edgeagree.reproduction.reproduce]
+are functions.
 """
 
 from __future__ import annotations
@@ -33,8 +27,9 @@ from __future__ import annotations
 import importlib
 from typing import TYPE_CHECKING, Any
 
-from .edgespace import EdgeSpace, LemmaCheck, check_lemmas, decompose
+from .edgespace import EdgeSpace, LemmaCheck, check_lemmas, decompose, edge_space_report
 from .errors import (
+    ArgumentTypeError,
     ConfigError,
     EdgeAgreeError,
     GraphError,
@@ -55,16 +50,23 @@ from .graph import (
     weight_matrix,
     weighted_in_incidence,
 )
-from .scenario import BUILTIN_SCENARIOS, Scenario, load_scenario, scenario_from_dict
+from .scenario import (
+    BUILTIN_SCENARIOS,
+    Scenario,
+    ScenarioLike,
+    as_scenario,
+    initial_states,
+    load_scenario,
+    scenario_from_dict,
+)
 
 if TYPE_CHECKING:  # the lazily imported names, for type checkers and IDEs
-    from .audit import AuditFinding, audit_proof
-    from .design import OBJECTIVES, GainDesign, design_gain, design_scenario
     from .integrators import METHODS, ButcherTableau, get_method
     from .metrics import (
         METRICS,
         STEADY_STATE_DEFINITIONS,
         decay_rate,
+        describe,
         is_diverged,
         metrics_from_result,
         run_metrics,
@@ -72,71 +74,74 @@ if TYPE_CHECKING:  # the lazily imported names, for type checkers and IDEs
     )
     from .models import MODELS, AgentModel, LipschitzInfo, chua_lipschitz, resolve_model
     from .quantizers import QUANTIZERS, Quantizer, make_quantizer
-    from .reproduce import ReproduceConfig
-    from .simulate import (
+    from .reproduction import ReproduceConfig, reproduce
+    from .simulation import (
         RefinementReport,
         SimulationResult,
         load_result,
+        simulate,
         simulate_batch,
         simulate_system,
         step_refinement_check,
     )
     from .sweep import SweepPlan, SweepResult, plan_sweep, run_sweep
-    from .sweepplot import plot_sweep
     from .theory import (
+        OBJECTIVES,
+        AuditFinding,
         Certificate,
+        GainDesign,
         TheoremAnalysis,
         analyze,
         analyze_scenario,
+        audit_proof,
+        design_gain,
+        design_scenario,
         solve_edge_lyapunov,
     )
 
 __version__ = "0.1.0"
 
-#: Lazily imported public names and the module each comes from.
-_LAZY = {
-    "METRICS": "metrics",
-    "STEADY_STATE_DEFINITIONS": "metrics",
-    "is_diverged": "metrics",
-    "metrics_from_result": "metrics",
-    "MODELS": "models",
-    "chua_lipschitz": "models",
-    "get_method": "integrators",
-    "RefinementReport": "simulate",
-    "SweepPlan": "sweep",
-    "plan_sweep": "sweep",
-    "plot_sweep": "sweepplot",
-    "OBJECTIVES": "design",
-    "solve_edge_lyapunov": "theory",
-    "AuditFinding": "audit",
-    "audit_proof": "audit",
-    "GainDesign": "design",
-    "design_gain": "design",
-    "design_scenario": "design",
-    "METHODS": "integrators",
-    "ButcherTableau": "integrators",
-    "decay_rate": "metrics",
-    "run_metrics": "metrics",
-    "steady_state_error": "metrics",
-    "AgentModel": "models",
-    "LipschitzInfo": "models",
-    "resolve_model": "models",
-    "QUANTIZERS": "quantizers",
-    "Quantizer": "quantizers",
-    "make_quantizer": "quantizers",
-    "ReproduceConfig": "reproduce",
-    "SimulationResult": "simulate",
-    "load_result": "simulate",
-    "simulate_batch": "simulate",
-    "simulate_system": "simulate",
-    "step_refinement_check": "simulate",
-    "SweepResult": "sweep",
-    "run_sweep": "sweep",
-    "Certificate": "theory",
-    "TheoremAnalysis": "theory",
-    "analyze": "theory",
-    "analyze_scenario": "theory",
+#: Lazily imported public names, by the module each comes from.
+_LAZY_MODULES = {
+    "integrators": ("METHODS", "ButcherTableau", "get_method"),
+    "metrics": (
+        "METRICS",
+        "STEADY_STATE_DEFINITIONS",
+        "decay_rate",
+        "describe",
+        "is_diverged",
+        "metrics_from_result",
+        "run_metrics",
+        "steady_state_error",
+    ),
+    "models": ("MODELS", "AgentModel", "LipschitzInfo", "chua_lipschitz", "resolve_model"),
+    "quantizers": ("QUANTIZERS", "Quantizer", "make_quantizer"),
+    "reproduction": ("ReproduceConfig", "reproduce"),
+    "simulation": (
+        "RefinementReport",
+        "SimulationResult",
+        "load_result",
+        "simulate",
+        "simulate_batch",
+        "simulate_system",
+        "step_refinement_check",
+    ),
+    "sweep": ("SweepPlan", "SweepResult", "plan_sweep", "run_sweep"),
+    "theory": (
+        "OBJECTIVES",
+        "AuditFinding",
+        "Certificate",
+        "GainDesign",
+        "TheoremAnalysis",
+        "analyze",
+        "analyze_scenario",
+        "audit_proof",
+        "design_gain",
+        "design_scenario",
+        "solve_edge_lyapunov",
+    ),
 }
+_LAZY = {name: module for module, names in _LAZY_MODULES.items() for name in names}
 
 
 def __getattr__(name: str) -> Any:
@@ -161,6 +166,7 @@ __all__ = [
     "QUANTIZERS",
     "STEADY_STATE_DEFINITIONS",
     "AgentModel",
+    "ArgumentTypeError",
     "AuditFinding",
     "ButcherTableau",
     "Certificate",
@@ -177,6 +183,7 @@ __all__ = [
     "RefinementReport",
     "ReproduceConfig",
     "Scenario",
+    "ScenarioLike",
     "SimulationError",
     "SimulationResult",
     "SweepPlan",
@@ -188,17 +195,21 @@ __all__ = [
     "adjacency",
     "analyze",
     "analyze_scenario",
+    "as_scenario",
     "audit_proof",
     "check_lemmas",
     "chua_lipschitz",
     "decay_rate",
     "decompose",
+    "describe",
     "design_gain",
     "design_scenario",
     "edge_laplacian",
+    "edge_space_report",
     "get_method",
     "in_incidence",
     "incidence",
+    "initial_states",
     "is_diverged",
     "is_quasi_strongly_connected",
     "laplacian",
@@ -207,12 +218,13 @@ __all__ = [
     "make_quantizer",
     "metrics_from_result",
     "plan_sweep",
-    "plot_sweep",
+    "reproduce",
     "resolve_model",
     "roots",
     "run_metrics",
     "run_sweep",
     "scenario_from_dict",
+    "simulate",
     "simulate_batch",
     "simulate_system",
     "solve_edge_lyapunov",

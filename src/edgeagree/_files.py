@@ -52,7 +52,7 @@ def temporary_sibling(path: Path) -> Path:
 
 
 @contextlib.contextmanager
-def atomic_write(path: str | Path) -> Iterator[Path]:
+def atomic_write(path: str | os.PathLike[str]) -> Iterator[Path]:
     """Yield a temporary path next to ``path``; on success rename it over ``path``.
 
     Examples
@@ -79,18 +79,18 @@ def atomic_write(path: str | Path) -> Iterator[Path]:
     fsync_dir(path.parent)
 
 
-def atomic_write_bytes(path: str | Path, data: bytes) -> None:
+def atomic_write_bytes(path: str | os.PathLike[str], data: bytes) -> None:
     """Write ``data`` to ``path`` atomically (see the module docstring)."""
     with atomic_write(path) as tmp, open(tmp, "wb") as fh:
         fh.write(data)
 
 
-def atomic_write_text(path: str | Path, text: str) -> None:
+def atomic_write_text(path: str | os.PathLike[str], text: str) -> None:
     """Write ``text`` (UTF-8) to ``path`` atomically."""
     atomic_write_bytes(path, text.encode("utf-8"))
 
 
-def write_with(path: str | Path, writer: Callable[[Path], Any]) -> None:
+def write_with(path: str | os.PathLike[str], writer: Callable[[Path], Any]) -> None:
     """Call ``writer(tmp)`` on a temporary path and rename the result over ``path``."""
     with atomic_write(path) as tmp:
         writer(tmp)

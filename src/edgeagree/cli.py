@@ -14,12 +14,11 @@ from collections.abc import Sequence
 from typing import Any
 
 import click
-import numpy as np
 from rich.console import Console
 from rich.table import Table
 
 from . import __version__
-from .edgespace import SPECTRAL_MAX, EdgeSpace, check_lemmas
+from .edgespace import EdgeSpace, edge_space_report
 from .errors import EdgeAgreeError
 from .scenario import BUILTIN_SCENARIOS, Scenario, load_scenario
 
@@ -57,51 +56,6 @@ def cli() -> None:
 
 
 # ============================================================================ graph
-def _complex_list(eigs: np.ndarray) -> list[list[float]]:
-    order = np.lexsort((eigs.imag, eigs.real))
-    return [[float(z.real), float(z.imag)] for z in eigs[order]]
-
-
-def graph_report(es: EdgeSpace) -> dict[str, Any]:
-    """The data behind ``edgeagree graph``: edges 1-based, matrices in tree/co-tree order."""
-    from .graph import laplacian
-
-    g = es.graph
-    report: dict[str, Any] = {
-        "edge_numbering": "1-based, as in the paper and in scenario files",
-        "num_nodes": g.num_nodes,
-        "num_edges": g.num_edges,
-        "nodes": [_jsonable_label(n) for n in g.nodes],
-        "edges": [[_jsonable_label(a), _jsonable_label(b)] for a, b in g.edges],
-        "weights": g.weights.tolist(),
-        "root": _jsonable_label(es.root),
-        "tree_edges": (es.tree_edges + 1).tolist(),
-        "cotree_edges": (es.cotree_edges + 1).tolist(),
-    }
-    if max(g.num_nodes, g.num_edges) > SPECTRAL_MAX:
-        report["note"] = (
-            f"matrices and lemma checks are omitted above {SPECTRAL_MAX} nodes or edges "
-            "(dense O(n^3)); use the Python API with sparse=True"
-        )
-        return report
-    report.update(
-        {
-            "T": es.T.tolist(),
-            "R": es.R.tolist(),
-            "essential_edge_laplacian": es.L_hat_e.tolist(),
-            "L_hat_O": es.L_hat_O.tolist(),
-            "laplacian_eigenvalues": _complex_list(np.linalg.eigvals(np.asarray(laplacian(g)))),
-            "essential_edge_laplacian_eigenvalues": _complex_list(np.linalg.eigvals(es.L_hat_e)),
-            "lemmas": {c.name: c.to_dict() for c in check_lemmas(es)},
-        }
-    )
-    return report
-
-
-def _jsonable_label(label: Any) -> Any:
-    return label if isinstance(label, (int, str)) else str(label)
-
-
 def _matrix_table(
     title: str, M: Sequence[Sequence[float]], rows: Sequence[str], cols: Sequence[str]
 ) -> Table:
@@ -185,7 +139,7 @@ def graph_cmd(scenario: str, as_json: bool) -> None:
     Laplacian's eigenvalues and the numerical checks of Lemmas 1-3.
     """
     es = _load(scenario).edge_space()
-    report = graph_report(es)
+    report = edge_space_report(es)
     if as_json:
         _dump_json(report)
     else:
@@ -564,7 +518,7 @@ def simulate_cmd(
 
     from rich.progress import Progress
 
-    from .simulate import simulate
+    from .simulation import simulate
 
     over = {
         "quantizer.delta": delta,

@@ -40,10 +40,10 @@ from .graph import (
     incidence,
     laplacian,
     reachable,
+    read_only,
     require_quasi_strongly_connected,
     weighted_in_incidence,
 )
-from .graph import _frozen as _ro
 
 __all__ = [
     "SPECTRAL_MAX",
@@ -51,6 +51,7 @@ __all__ = [
     "LemmaCheck",
     "check_lemmas",
     "decompose",
+    "edge_space_report",
 ]
 
 #: Largest N or L for which O(n^3) spectral computations run before refusing.
@@ -89,7 +90,7 @@ class EdgeSpace:
     @property
     def order(self) -> NDArray[np.int64]:
         """Permutation of the graph's edges to ``[tree, co-tree]``."""
-        return _ro(np.concatenate([self.tree_edges, self.cotree_edges]))
+        return read_only(np.concatenate([self.tree_edges, self.cotree_edges]))
 
     @property
     def n_tree(self) -> int:
@@ -108,29 +109,29 @@ class EdgeSpace:
     def E(self) -> Array:
         """Incidence ``[E_T E_C]`` (N x L), columns in the permuted order."""
         self._dense(self.graph.num_nodes, self.graph.num_edges, "E")
-        return _ro(np.asarray(incidence(self.graph))[:, self.order])
+        return read_only(np.asarray(incidence(self.graph))[:, self.order])
 
     @cached_property
     def E_T(self) -> Array:
         """Tree incidence ``E_T`` (N x (N-1))."""
-        return _ro(self.E[:, : self.n_tree])
+        return read_only(self.E[:, : self.n_tree])
 
     @cached_property
     def E_C(self) -> Array:
         """Co-tree incidence ``E_C`` (N x (L-N+1))."""
-        return _ro(self.E[:, self.n_tree :])
+        return read_only(self.E[:, self.n_tree :])
 
     @cached_property
     def E_odot_w(self) -> Array:
         """Weighted in-incidence ``E_odot^w`` (N x L), permuted."""
         self._dense(self.graph.num_nodes, self.graph.num_edges, "E_odot^w")
-        return _ro(np.asarray(weighted_in_incidence(self.graph))[:, self.order])
+        return read_only(np.asarray(weighted_in_incidence(self.graph))[:, self.order])
 
     @cached_property
     def L_e(self) -> Array:
         """Edge Laplacian ``L_e = E^T E_odot^w`` (L x L) in the permuted order."""
         self._dense(self.graph.num_edges, self.graph.num_edges, "L_e")
-        return _ro(self.E.T @ self.E_odot_w)
+        return read_only(self.E.T @ self.E_odot_w)
 
     @cached_property
     def path_matrix(self) -> Array:
@@ -147,7 +148,7 @@ class EdgeSpace:
             if k >= 0:
                 D[n] = D[self.graph.tails[k]]
                 D[n, row_of[k]] = 1.0
-        return _ro(D)
+        return read_only(D)
 
     @cached_property
     def T(self) -> Array:
@@ -155,13 +156,13 @@ class EdgeSpace:
         self._dense(self.n_tree, self.n_cotree, "T")
         D = self.path_matrix
         c = self.cotree_edges
-        return _ro((D[self.graph.heads[c]] - D[self.graph.tails[c]]).T)
+        return read_only((D[self.graph.heads[c]] - D[self.graph.tails[c]]).T)
 
     @cached_property
     def R(self) -> Array:
         """``R = [I  T]`` ((N-1) x L), Eq. (3); its rows span the cut space."""
         self._dense(self.n_tree, self.graph.num_edges, "R")
-        return _ro(np.hstack([np.eye(self.n_tree), self.T]))
+        return read_only(np.hstack([np.eye(self.n_tree), self.T]))
 
     @property
     def cut_basis(self) -> Array:
@@ -172,21 +173,21 @@ class EdgeSpace:
     def flow_basis(self) -> Array:
         """Rows spanning the flow space ``N(E)``: ``[-T^T  I]`` ((L-N+1) x L)."""
         self._dense(self.n_cotree, self.graph.num_edges, "flow basis")
-        return _ro(np.hstack([-self.T.T, np.eye(self.n_cotree)]))
+        return read_only(np.hstack([-self.T.T, np.eye(self.n_cotree)]))
 
     @cached_property
     def theta_e(self) -> Array:
         """Orthonormal basis of the flow space (L x (L-N+1)): ``E theta_e = 0``."""
         if self.n_cotree == 0:
-            return _ro(np.zeros((self.graph.num_edges, 0)))
+            return read_only(np.zeros((self.graph.num_edges, 0)))
         q, _ = np.linalg.qr(self.flow_basis.T)
-        return _ro(q)
+        return read_only(q)
 
     @cached_property
     def S_e(self) -> Array:
         """Similarity ``S_e = [R^T  theta_e]`` (L x L)."""
         self._dense(self.graph.num_edges, self.graph.num_edges, "S_e")
-        return _ro(np.hstack([self.R.T, self.theta_e]))
+        return read_only(np.hstack([self.R.T, self.theta_e]))
 
     @cached_property
     def S_e_inv(self) -> Array:
@@ -194,24 +195,24 @@ class EdgeSpace:
         self._dense(self.graph.num_edges, self.graph.num_edges, "S_e^{-1}")
         R = self.R
         top = sla.solve(R @ R.T, R, assume_a="pos")
-        return _ro(np.vstack([top, self.theta_e.T]))
+        return read_only(np.vstack([top, self.theta_e.T]))
 
     @cached_property
     def L_hat_O(self) -> Array:
         """``L_hat_O = E_T^T E_odot^w`` ((N-1) x L)."""
         self._dense(self.n_tree, self.graph.num_edges, "L_hat_O")
-        return _ro(self.E_T.T @ self.E_odot_w)
+        return read_only(self.E_T.T @ self.E_odot_w)
 
     @cached_property
     def L_hat_e(self) -> Array:
         """Essential edge Laplacian ``L_hat_e = E_T^T E_odot^w R^T`` ((N-1) x (N-1))."""
         self._dense(self.n_tree, self.n_tree, "L_hat_e")
-        return _ro(self.L_hat_O @ self.R.T)
+        return read_only(self.L_hat_O @ self.R.T)
 
     @cached_property
     def similarity_coupling(self) -> Array:
         """Upper-right block ``E_T^T E_odot^w theta_e`` of Eq. (simtrans)."""
-        return _ro(self.L_hat_O @ self.theta_e)
+        return read_only(self.L_hat_O @ self.theta_e)
 
     def edge_label(self, c: int) -> tuple[Hashable, Hashable]:
         """The ``(tail, head)`` labels of permuted edge ``c``."""
@@ -291,7 +292,7 @@ def decompose(
     in_tree = np.zeros(g.num_edges, dtype=bool)
     in_tree[tree] = True
     cotree = np.flatnonzero(~in_tree)
-    return EdgeSpace(g, g.nodes[root_pos], _ro(tree), _ro(cotree), _ro(parent))
+    return EdgeSpace(g, g.nodes[root_pos], read_only(tree), read_only(cotree), read_only(parent))
 
 
 def _choose_root(g: Digraph, roots: tuple[Hashable, ...], root: Hashable | None) -> Hashable:
@@ -499,3 +500,52 @@ def _simtrans(es: EdgeSpace, tol: float) -> LemmaCheck:
         err <= tol and inv_err <= tol,
         {"max_block_error": err, "max_inverse_error": inv_err, "tol": tol},
     )
+
+
+def _complex_list(eigs: np.ndarray) -> list[list[float]]:
+    order = np.lexsort((eigs.imag, eigs.real))
+    return [[float(z.real), float(z.imag)] for z in eigs[order]]
+
+
+def edge_space_report(es: EdgeSpace) -> dict[str, Any]:
+    """The edge-space algebra of ``es`` as plain data (what ``edgeagree graph`` prints).
+
+    Edges are numbered 1-based, as in the paper and in scenario files; matrices are in
+    tree/co-tree order; eigenvalues are ``[real, imag]`` pairs sorted by real part. Above
+    ``SPECTRAL_MAX`` nodes or edges the dense matrices and the lemma checks are left out
+    (with a note saying so).
+    """
+    g = es.graph
+    report: dict[str, Any] = {
+        "edge_numbering": "1-based, as in the paper and in scenario files",
+        "num_nodes": g.num_nodes,
+        "num_edges": g.num_edges,
+        "nodes": [_jsonable_label(n) for n in g.nodes],
+        "edges": [[_jsonable_label(a), _jsonable_label(b)] for a, b in g.edges],
+        "weights": g.weights.tolist(),
+        "root": _jsonable_label(es.root),
+        "tree_edges": (es.tree_edges + 1).tolist(),
+        "cotree_edges": (es.cotree_edges + 1).tolist(),
+    }
+    if max(g.num_nodes, g.num_edges) > SPECTRAL_MAX:
+        report["note"] = (
+            f"matrices and lemma checks are omitted above {SPECTRAL_MAX} nodes or edges "
+            "(dense O(n^3)); use the Python API with sparse=True"
+        )
+        return report
+    report.update(
+        {
+            "T": es.T.tolist(),
+            "R": es.R.tolist(),
+            "essential_edge_laplacian": es.L_hat_e.tolist(),
+            "L_hat_O": es.L_hat_O.tolist(),
+            "laplacian_eigenvalues": _complex_list(np.linalg.eigvals(np.asarray(laplacian(g)))),
+            "essential_edge_laplacian_eigenvalues": _complex_list(np.linalg.eigvals(es.L_hat_e)),
+            "lemmas": {c.name: c.to_dict() for c in check_lemmas(es)},
+        }
+    )
+    return report
+
+
+def _jsonable_label(label: Any) -> Any:
+    return label if isinstance(label, (int, str)) else str(label)

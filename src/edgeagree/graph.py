@@ -46,6 +46,7 @@ __all__ = [
     "is_quasi_strongly_connected",
     "laplacian",
     "reachable",
+    "read_only",
     "require_quasi_strongly_connected",
     "roots",
     "weight_matrix",
@@ -59,7 +60,8 @@ DENSE_MAX_BYTES = 2 * 1024**3
 Matrix: TypeAlias = "NDArray[np.float64] | sp.csr_array"
 
 
-def _frozen(a: NDArray[Any]) -> NDArray[Any]:
+def read_only(a: NDArray[Any]) -> NDArray[Any]:
+    """A contiguous copy-if-needed of ``a`` that cannot be written (frozen inputs)."""
     a = np.ascontiguousarray(a)
     a.setflags(write=False)
     return a
@@ -97,9 +99,9 @@ class Digraph:
 
     def __post_init__(self) -> None:
         _validate_arrays(self.nodes, self.tails, self.heads, self.weights)
-        object.__setattr__(self, "tails", _frozen(np.asarray(self.tails, dtype=np.int64)))
-        object.__setattr__(self, "heads", _frozen(np.asarray(self.heads, dtype=np.int64)))
-        object.__setattr__(self, "weights", _frozen(np.asarray(self.weights, dtype=np.float64)))
+        object.__setattr__(self, "tails", read_only(np.asarray(self.tails, dtype=np.int64)))
+        object.__setattr__(self, "heads", read_only(np.asarray(self.heads, dtype=np.int64)))
+        object.__setattr__(self, "weights", read_only(np.asarray(self.weights, dtype=np.float64)))
 
     # ----------------------------------------------------------------- constructors
     @classmethod

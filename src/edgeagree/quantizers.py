@@ -60,6 +60,28 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ._fdlibm import (
+    INV_LN2,
+    LG1,
+    LG2,
+    LG3,
+    LG4,
+    LG5,
+    LG6,
+    LG7,
+    LN2_HI,
+    LN2_LO,
+    LOG_CLIP,
+    MANT,
+    ONE_BITS,
+    P1,
+    P2,
+    P3,
+    P4,
+    P5,
+    SQRT2,
+    TINY,
+)
 from .errors import ConfigError, UnknownChoiceError
 
 __all__ = [
@@ -74,7 +96,6 @@ __all__ = [
 GRID_LIMIT = 2.0**52
 
 _FMAX = float(np.finfo(np.float64).max)
-_TINY = float(np.finfo(np.float64).tiny)
 
 #: Integer codes used by the compiled kernel.
 QUANTIZER_CODES: dict[str, int] = {"none": 0, "uniform": 1, "midtread": 2, "logarithmic": 3}
@@ -98,54 +119,34 @@ def _q_midtread(a: NDArray[np.float64], delta: float) -> NDArray[np.float64]:
     return np.where(np.abs(a) >= GRID_LIMIT * delta, a, q)
 
 
-# ln and exp of the logarithmic map as fixed sequences of IEEE operations (fdlibm's e_log.c and
-# e_exp.c: reduction to [sqrt(2)/2, sqrt(2)) resp. [-ln2/2, ln2/2] and the same polynomials, both
-# below 1 ulp), written out here and in edgeagree.kernel in the same order, so that this map and
-# the compiled kernel agree bit for bit, at cell boundaries too (no libm whose last bit may differ
-# between numpy's SIMD loops and the C library), and the kernel's loop over runs vectorises.
-_LN2_HI, _LN2_LO = 6.93147180369123816490e-01, 1.90821492927058770002e-10
-_INV_LN2 = 1.44269504088896338700e00
-_LG1, _LG2, _LG3 = 6.666666666666735130e-01, 3.999999999940941908e-01, 2.857142874366239149e-01
-_LG4, _LG5, _LG6 = 2.222219843214978396e-01, 1.818357216161805012e-01, 1.531383769920937332e-01
-_LG7 = 1.479819860511658591e-01
-_P1, _P2, _P3 = 1.66666666666666019037e-01, -2.77777777770155933842e-03, 6.61375632143793436117e-05
-_P4, _P5 = -1.65339022054652515390e-06, 4.13813679705723846039e-08
-_SQRT2 = 1.4142135623730951
-_MANT = (1 << 52) - 1
-_ONE_BITS = 1023 << 52
-# The log-domain cell centre is clipped to ``[-_LOG_CLIP, _LOG_CLIP]`` before ``exp``: beyond
-# ``ln(float max) ~ 709.8`` and ``ln(2**-1075) ~ -745.1`` the result saturates anyway.
-_LOG_CLIP = 800.0
-
-
 def _q_logarithmic(a: NDArray[np.float64], delta: float) -> NDArray[np.float64]:
     mag = np.abs(a)
     ok = (mag > 0.0) & (mag < np.inf)
     m = np.where(ok, mag, 1.0)
-    sub = m < _TINY
+    sub = m < TINY
     m = m * np.where(sub, 2.0**54, 1.0)  # exact; as "m * 2**54 if sub else m"
     bits = m.view(np.int64)
     e = (bits >> 52) - np.where(sub, 1023 + 54, 1023)
-    f = ((bits & _MANT) | _ONE_BITS).view(np.float64)  # |a| = f 2**e, 1 <= f < 2
-    big = f > _SQRT2
+    f = ((bits & MANT) | ONE_BITS).view(np.float64)  # |a| = f 2**e, 1 <= f < 2
+    big = f > SQRT2
     f = np.where(big, f * 0.5, f)
     k = np.where(big, e + 1, e).astype(np.float64)
     f = f - 1.0
     s = f / (2.0 + f)
     z = s * s
     w = z * z
-    t1 = w * (_LG2 + w * (_LG4 + w * _LG6))
-    t2 = z * (_LG1 + w * (_LG3 + w * (_LG5 + w * _LG7)))
+    t1 = w * (LG2 + w * (LG4 + w * LG6))
+    t2 = z * (LG1 + w * (LG3 + w * (LG5 + w * LG7)))
     hfsq = 0.5 * f * f
-    ln = k * _LN2_HI - ((hfsq - (s * (hfsq + (t2 + t1)) + k * _LN2_LO)) - f)
+    ln = k * LN2_HI - ((hfsq - (s * (hfsq + (t2 + t1)) + k * LN2_LO)) - f)
     y = delta * (np.floor(ln / delta) + 0.5)  # the cell centre q_u(ln |a|), Eq. (qus)
-    y = np.minimum(np.maximum(y, -_LOG_CLIP), _LOG_CLIP)
-    kk = np.floor(y * _INV_LN2 + 0.5)
-    hi = y - kk * _LN2_HI
-    lo = kk * _LN2_LO
+    y = np.minimum(np.maximum(y, -LOG_CLIP), LOG_CLIP)
+    kk = np.floor(y * INV_LN2 + 0.5)
+    hi = y - kk * LN2_HI
+    lo = kk * LN2_LO
     r = hi - lo
     t = r * r
-    c = r - t * (_P1 + t * (_P2 + t * (_P3 + t * (_P4 + t * _P5))))
+    c = r - t * (P1 + t * (P2 + t * (P3 + t * (P4 + t * P5))))
     ex = 1.0 - ((lo - (r * c) / (2.0 - c)) - hi)  # exp(r)
     ki = kk.astype(np.int64)
     ka = ki >> 1
@@ -250,9 +251,9 @@ def _check_delta(delta: Any) -> float:
         raise ConfigError(
             f"expected a positive number, got {delta!r}", field="quantizer.delta"
         ) from None
-    if not (math.isfinite(d) and d >= _TINY):
+    if not (math.isfinite(d) and d >= TINY):
         raise ConfigError(
-            f"expected a positive finite step (>= {_TINY:.3g}), got {d!r}; "
+            f"expected a positive finite step (>= {TINY:.3g}), got {d!r}; "
             "set quantizer.delta to the quantization interval, e.g. 0.1",
             field="quantizer.delta",
         )

@@ -262,7 +262,7 @@ def _stats(values: np.ndarray) -> dict[str, Any]:
 
 
 def _simulate_batch(sc: Scenario, x0: np.ndarray, v0: np.ndarray) -> Any:
-    from .simulate import simulate_batch
+    from .simulation import simulate_batch
 
     return simulate_batch(sc, x0=x0, v0=v0)
 
@@ -558,7 +558,7 @@ def _refine(
 
 # ============================================================================ steps 4-5: figures
 def _single_run(name: str, cfg: ReproduceConfig, **extra: Any) -> Any:
-    from .simulate import simulate
+    from .simulation import simulate
 
     return simulate(_scenario(name, cfg, cfg.figure_save_every, **extra)).ds
 

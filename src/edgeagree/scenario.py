@@ -416,9 +416,7 @@ def _walk(data: dict[str, Any], path: str, what: str = "field") -> tuple[dict[st
         if not isinstance(node, dict) or key not in node:
             where = ".".join(parts[:i]) or "the scenario"
             valid = sorted(node) if isinstance(node, dict) else []
-            raise ConfigError(
-                f"no {what} {key!r} in {where}; valid fields are {valid}", field=path
-            )
+            raise ConfigError(f"no {what} {key!r} in {where}; valid fields are {valid}", field=path)
         if i == len(parts) - 1:
             return node, key
         node = node[key]
@@ -550,7 +548,7 @@ def _short_repr(value: Any) -> str:
     return text if len(text) <= 60 else text[:57] + "..."
 
 
-def load_scenario(path_or_name: str | Path) -> Scenario:
+def load_scenario(path_or_name: str | PathLike[str]) -> Scenario:
     """Load a scenario from a TOML file, or a built-in one by name.
 
     Parameters

@@ -627,7 +627,7 @@ def _default_runner(
     delta: NDArray[np.float64],
     sigma: NDArray[np.float64],
 ) -> Any:
-    from .simulate import simulate_batch
+    from .simulation import simulate_batch
 
     return simulate_batch(sc, x0=x0, v0=v0, delta=delta, sigma=sigma)
 

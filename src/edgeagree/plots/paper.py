@@ -29,6 +29,8 @@ import numpy as np
 from matplotlib.figure import Figure
 from numpy.typing import ArrayLike
 
+from .._files import write_with
+
 __all__ = [
     "plot_decay",
     "plot_error_vs_delta",
@@ -50,8 +52,14 @@ def save_figure(fig: Figure, stem: str | Path, dpi: int = 200) -> list[Path]:
     """
     stem = Path(stem)
     png, pdf = stem.with_suffix(".png"), stem.with_suffix(".pdf")
-    fig.savefig(png, dpi=dpi, bbox_inches="tight", metadata={"Software": None})
-    fig.savefig(pdf, bbox_inches="tight", metadata={"CreationDate": None, "Producer": None})
+    write_with(
+        png,
+        lambda t: fig.savefig(
+            t, format="png", dpi=dpi, bbox_inches="tight", metadata={"Software": None}
+        ),
+    )
+    meta = {"CreationDate": None, "Producer": None}
+    write_with(pdf, lambda t: fig.savefig(t, format="pdf", bbox_inches="tight", metadata=meta))
     return [png, pdf]
 
 

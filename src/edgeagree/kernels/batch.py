@@ -1,0 +1,380 @@
+# mypy: disable-error-code="no-untyped-def"
+# (numba kernels are typed by numba at compile time; their array arguments are documented.)
+"""The batch layout: state ``(N, dim, B)``, the batch innermost and contiguous so that the
+edge loop vectorises across runs; ``prange`` over blocks of runs, each block integrated over
+the whole horizon by one thread with its own scratch arrays.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit, prange
+
+from .scalar import q_log, q_midtread, q_uniform, stop_code
+
+__all__ = [
+    "couple_block",
+    "integrate_batch",
+]
+
+
+# ----------------------------------------------------------------------------- batch layout
+@njit(cache=True, error_model="numpy")
+def _model_block(mcode, mp, X, V, KV):
+    """Write ``f(x, v)`` of every node and run into ``KV`` (N, dim, nb)."""
+    N, dim, nb = X.shape
+    if mcode == 1:
+        zeta, tau, chi, a, bb = mp[0], mp[1], mp[2], mp[3], mp[4]
+        hab = 0.5 * (a - bb)
+        for n in range(N):
+            v1s, v2s, v3s = V[n, 0], V[n, 1], V[n, 2]
+            k1, k2, k3 = KV[n, 0], KV[n, 1], KV[n, 2]
+            for b in range(nb):
+                v1, v2, v3 = v1s[b], v2s[b], v3s[b]
+                l = bb * v1 + hab * (abs(v1 + 1.0) - abs(v1 - 1.0))
+                k1[b] = zeta * (-v1 + v2 - l)
+                k2[b] = tau * (v1 - v2 + v3)
+                k3[b] = -chi * v2
+    elif mcode == 2:
+        for n in range(N):
+            for r in range(dim):
+                kr = KV[n, r]
+                for b in range(nb):
+                    kr[b] = 0.0
+                for c in range(dim):
+                    m, xc = mp[r * dim + c], X[n, c]
+                    for b in range(nb):
+                        kr[b] = kr[b] + m * xc[b]
+                for c in range(dim):
+                    m, vc = mp[dim * dim + r * dim + c], V[n, c]
+                    for b in range(nb):
+                        kr[b] = kr[b] + m * vc[b]
+    else:
+        KV[:] = 0.0
+
+
+@njit(cache=True, error_model="numpy")
+def _couple_uniform(X, V, KV, tails, heads, w, al, be, de):
+    """:func:`couple_block` for the uniform quantizer (its own function: compiled inside the
+    one for every quantizer it ran about 10 % slower)."""
+    dim, nb = X.shape[1], X.shape[2]
+    for k in range(tails.size):
+        j, i, wk = tails[k], heads[k], w[k]
+        for c in range(dim):
+            xj, xi, vj, vi, kv = X[j, c], X[i, c], V[j, c], V[i, c], KV[i, c]
+            for b in range(nb):
+                qx = q_uniform(xj[b] - xi[b], de[b])
+                qv = q_uniform(vj[b] - vi[b], de[b])
+                kv[b] += wk * (al[b] * qx + be[b] * qv)
+
+
+@njit(cache=True, error_model="numpy")
+def _couple_log(X, V, KV, tails, heads, w, al, be, de, qx, qv):
+    """:func:`couple_block` for the logarithmic quantizer, ``qx``, ``qv`` ``(nb,)`` scratch:
+    one loop per quantized difference (two ``ln``/``exp`` in one loop body spilled registers;
+    this is 20 % faster), then the sum."""
+    dim, nb = X.shape[1], X.shape[2]
+    for k in range(tails.size):
+        j, i, wk = tails[k], heads[k], w[k]
+        for c in range(dim):
+            xj, xi, vj, vi, kv = X[j, c], X[i, c], V[j, c], V[i, c], KV[i, c]
+            for b in range(nb):
+                qx[b] = q_log(xj[b] - xi[b], de[b])
+            for b in range(nb):
+                qv[b] = q_log(vj[b] - vi[b], de[b])
+            for b in range(nb):
+                kv[b] += wk * (al[b] * qx[b] + be[b] * qv[b])
+
+
+@njit(cache=True, error_model="numpy")
+def _couple_other(X, V, KV, tails, heads, w, al, be, de, qcode):
+    """:func:`couple_block` for the mid-tread quantizer (``qcode`` 2) and exact measurements."""
+    dim, nb = X.shape[1], X.shape[2]
+    for k in range(tails.size):
+        j, i, wk = tails[k], heads[k], w[k]
+        for c in range(dim):
+            xj, xi, vj, vi, kv = X[j, c], X[i, c], V[j, c], V[i, c], KV[i, c]
+            if qcode == 2:
+                for b in range(nb):
+                    qx = q_midtread(xj[b] - xi[b], de[b])
+                    qv = q_midtread(vj[b] - vi[b], de[b])
+                    kv[b] += wk * (al[b] * qx + be[b] * qv)
+            else:
+                for b in range(nb):
+                    kv[b] += wk * (al[b] * (xj[b] - xi[b]) + be[b] * (vj[b] - vi[b]))
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _couple_any(X, V, KV, tails, heads, w, al, be, de, qcode, qx, qv):
+    """:func:`couple_block` with the scratch of the logarithmic one supplied (the hot loop)."""
+    if qcode == 1:
+        _couple_uniform(X, V, KV, tails, heads, w, al, be, de)
+    elif qcode == 3:
+        _couple_log(X, V, KV, tails, heads, w, al, be, de, qx, qv)
+    else:
+        _couple_other(X, V, KV, tails, heads, w, al, be, de, qcode)
+
+
+@njit(cache=True, error_model="numpy")
+def couple_block(X, V, KV, tails, heads, w, al, be, de, qcode):
+    """Add the protocol term of every head to ``KV``; arrays ``(N, dim, nb)``, gains ``(nb,)``.
+
+    The loop over runs ``b`` is innermost, contiguous and branch-free (the quantizer branch is
+    outside it), so the compiler vectorises it.
+    """
+    nb = X.shape[2] if qcode == 3 else 0  # scratch only the logarithmic coupling uses
+    _couple_any(X, V, KV, tails, heads, w, al, be, de, qcode, np.empty(nb), np.empty(nb))
+
+
+@njit(cache=True, error_model="numpy")
+def _block(
+    X,
+    V,
+    tails,
+    heads,
+    w,
+    al,
+    be,
+    de,
+    qcode,
+    mcode,
+    mp,
+    A,
+    bw,
+    dt,
+    n_steps,
+    save_every,
+    sample_steps,
+    thr,
+    out_x,
+    out_v,
+    status,
+    stop_step,
+    stop_agent,
+    b0,
+    s0,
+):
+    """Integrate one block of runs over the whole horizon (the hot loop; long by necessity).
+
+    Stage ``i`` has state ``(XS_i, VS_i)`` (stage 0: ``(X, V)`` itself) and slopes
+    ``(VS_i, KV_i)``; every update is a flat loop over ``N dim nb`` contiguous entries.
+    """
+    N, dim, nb = X.shape
+    s = bw.size
+    M = N * dim * nb
+    VS = np.empty((s, N, dim, nb))
+    KV = np.empty((s, N, dim, nb))
+    XS = np.empty((N, dim, nb))
+    U = np.zeros((N, dim, nb))
+    AX, AV = np.empty(M), np.empty(M)
+    QX, QV = np.empty(nb), np.empty(nb)  # scratch of _couple_log
+    ok = np.ones(nb, dtype=np.bool_)
+    alive = np.ones(nb, dtype=np.bool_)
+    x, v, xs = X.reshape(M), V.reshape(M), XS.reshape(M)
+    vsf, kvf = VS.reshape((s, M)), KV.reshape((s, M))
+    n_alive = nb
+    for b in range(nb):
+        if status[b0 + b] != 0:
+            alive[b] = False
+            X[:, :, b] = 0.0
+            V[:, :, b] = 0.0
+            n_alive -= 1
+    if s0 == 0:
+        _save(X, V, alive, out_x, out_v, 0, b0)
+    s_idx = 1 - s0
+    for step in range(n_steps):
+        if sample_steps > 0 and step % sample_steps == 0:
+            U[:] = 0.0
+            _couple_any(X, V, U, tails, heads, w, al, be, de, qcode, QX, QV)
+        for i in range(s):
+            if i == 0:
+                Xi, Vi = X, V
+            else:
+                # stage state: X + sum_j (h a_ij) K_j over the nonzero a_ij, in j order
+                vi = vsf[i]
+                first = True
+                for jj in range(i):
+                    if A[i, jj] != 0.0:
+                        ha = dt * A[i, jj]
+                        kx = v if jj == 0 else vsf[jj]
+                        kv = kvf[jj]
+                        if first:
+                            for m in range(M):
+                                xs[m] = x[m] + ha * kx[m]
+                                vi[m] = v[m] + ha * kv[m]
+                            first = False
+                        else:
+                            for m in range(M):
+                                xs[m] = xs[m] + ha * kx[m]
+                                vi[m] = vi[m] + ha * kv[m]
+                if first:
+                    xs[:] = x
+                    vi[:] = v
+                Xi, Vi = XS, VS[i]
+            _model_block(mcode, mp, Xi, Vi, KV[i])
+            if sample_steps > 0:
+                kvi, uf = kvf[i], U.reshape(M)
+                for m in range(M):
+                    kvi[m] = kvi[m] + uf[m]
+            else:
+                _couple_any(Xi, Vi, KV[i], tails, heads, w, al, be, de, qcode, QX, QV)
+        # X += h (b_0 k_0 + b_1 k_1 + ...), the sum left to right; the check fused in
+        for i in range(s):
+            bi = bw[i]
+            kx = v if i == 0 else vsf[i]
+            kv = kvf[i]
+            if i == 0:
+                for m in range(M):
+                    AX[m] = bi * kx[m]
+                    AV[m] = bi * kv[m]
+            else:
+                for m in range(M):
+                    AX[m] = AX[m] + bi * kx[m]
+                    AV[m] = AV[m] + bi * kv[m]
+        for m in range(M):
+            x[m] = x[m] + dt * AX[m]
+            v[m] = v[m] + dt * AV[m]
+        for n in range(N):
+            for c in range(dim):
+                xr, vr = X[n, c], V[n, c]
+                for b in range(nb):
+                    ok[b] = ok[b] & (abs(xr[b]) <= thr) & (abs(vr[b]) <= thr)
+        if not np.all(ok):
+            n_alive -= _stop(X, V, thr, ok, alive, stop_step, stop_agent, status, b0, step + 1)
+        if (step + 1) % save_every == 0 or step + 1 == n_steps:
+            _save(X, V, alive, out_x, out_v, s_idx, b0)
+            s_idx += 1
+        if n_alive == 0:
+            break
+
+
+@njit(cache=True, error_model="numpy")
+def _stop(X, V, thr, ok, alive, stop_step, stop_agent, status, b0, step):
+    """Stop the runs flagged in ``ok``: record step and lowest offending agent, zero them."""
+    N, dim, nb = X.shape
+    stopped = 0
+    for b in range(nb):
+        if ok[b] or not alive[b]:
+            ok[b] = True
+            continue
+        code = 0
+        for n in range(N):
+            for c in range(dim):
+                code = max(code, stop_code(X[n, c, b], V[n, c, b], thr))
+            if code:
+                stop_agent[b0 + b] = n
+                break
+        alive[b] = False
+        status[b0 + b] = code
+        stop_step[b0 + b] = step
+        X[:, :, b] = 0.0
+        V[:, :, b] = 0.0
+        ok[b] = True
+        stopped += 1
+    return stopped
+
+
+@njit(cache=True, error_model="numpy")
+def _save(X, V, alive, out_x, out_v, s, b0):
+    N, dim, nb = X.shape
+    for n in range(N):
+        for c in range(dim):
+            for b in range(nb):
+                if alive[b]:
+                    out_x[s, n, c, b0 + b] = X[n, c, b]
+                    out_v[s, n, c, b0 + b] = V[n, c, b]
+
+
+@njit(cache=True, error_model="numpy", parallel=True)
+def integrate_batch(
+    X0,
+    V0,
+    tails,
+    heads,
+    w,
+    al,
+    be,
+    de,
+    qcode,
+    mcode,
+    mp,
+    A,
+    bw,
+    dt,
+    n_steps,
+    save_every,
+    sample_steps,
+    thr,
+    block,
+    out_x,
+    out_v,
+    status,
+    stop_step,
+    stop_agent,
+    skip_first,
+):
+    """Integrate ``B`` runs sharing one graph; batch innermost.
+
+    Parameters
+    ----------
+    X0, V0 : (N, dim, B) float64
+        Initial states; overwritten with the final states.
+    tails, heads : (L,) int64
+    w : (L,) float64
+    al, be, de : (B,) float64
+        Per-run ``alpha``, ``beta`` and quantizer step.
+    qcode, mcode : int
+        Quantizer and model codes; ``mp`` the model's parameter vector.
+    A, bw : (s, s), (s,) float64
+        Butcher tableau.
+    dt : float
+    n_steps, save_every, sample_steps : int
+        Steps, thinning, zero-order-hold period in steps (0: measure at every stage).
+    thr : float
+        Divergence threshold on ``|x|``, ``|v|``.
+    block : int
+        Runs per thread task.
+    out_x, out_v : (S, N, dim, B) float64, preset to NaN
+        Saved states (written in place).
+    status, stop_step, stop_agent : (B,) int64, preset to 0, -1, -1
+        Written in place for stopped runs; runs with ``status != 0`` on entry are skipped.
+    skip_first : int
+        1 to not save the initial state (a continuation chunk: saves start at index 0 with
+        the first saved step), else 0.
+    """
+    B = X0.shape[2]
+    nblocks = (B + block - 1) // block
+    for ib in prange(nblocks):
+        b0 = ib * block
+        b1 = min(B, b0 + block)
+        X = X0[:, :, b0:b1].copy()
+        V = V0[:, :, b0:b1].copy()
+        _block(
+            X,
+            V,
+            tails,
+            heads,
+            w,
+            al[b0:b1],
+            be[b0:b1],
+            de[b0:b1],
+            qcode,
+            mcode,
+            mp,
+            A,
+            bw,
+            dt,
+            n_steps,
+            save_every,
+            sample_steps,
+            thr,
+            out_x,
+            out_v,
+            status,
+            stop_step,
+            stop_agent,
+            b0,
+            skip_first,
+        )
+        X0[:, :, b0:b1] = X
+        V0[:, :, b0:b1] = V

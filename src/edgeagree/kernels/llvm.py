@@ -1,0 +1,203 @@
+# mypy: disable-error-code="no-untyped-def"
+# (numba kernels are typed by numba at compile time; their array arguments are documented.)
+"""Hand-written LLVM IR for the CSR kernels: bitcasts, prefetch, alignment, fences and
+the eight-wide non-temporal row stores of a stage (x86: ``sfence``; other targets: a
+sequentially consistent fence).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from llvmlite import binding as llvm  # type: ignore[import-untyped]
+from llvmlite import ir
+from numba import types
+from numba.core import cgutils
+from numba.extending import intrinsic
+
+__all__ = [
+    "PREFETCH",
+    "addr",
+    "f2i",
+    "i2f",
+    "prefetch",
+    "rows_first",
+    "rows_last",
+    "rows_stage",
+    "sfence",
+]
+
+
+def _f2i_typing(typingctx, x):
+    """The bits of a float64 as an int64 (an LLVM bitcast, which vectorises)."""
+    return types.int64(types.float64), lambda ctx, b, sig, args: b.bitcast(args[0], ir.IntType(64))
+
+
+def _i2f_typing(typingctx, x):
+    """The float64 with the bits of an int64."""
+    return types.float64(types.int64), lambda ctx, b, sig, args: b.bitcast(args[0], ir.DoubleType())
+
+
+f2i: Any = intrinsic(_f2i_typing)
+
+
+i2f: Any = intrinsic(_i2f_typing)
+
+
+def _prefetch_typing(typingctx, arr, idx):
+    """Hint the cache to fetch ``arr[idx]`` (``llvm.prefetch``, read, keep): a random gather
+    issued this way ``PREFETCH`` edges ahead overlaps its memory latency with the work."""
+
+    def codegen(context, builder, sig, args):
+        ary = context.make_array(sig.args[0])(context, builder, args[0])
+        i8p = ir.PointerType(ir.IntType(8))
+        fnty = ir.FunctionType(ir.VoidType(), [i8p, ir.IntType(32), ir.IntType(32), ir.IntType(32)])
+        fn = cgutils.get_or_insert_function(builder.module, fnty, "llvm.prefetch.p0")
+        ptr = builder.bitcast(builder.gep(ary.data, [args[1]]), i8p)
+        builder.call(fn, [ptr, *(ir.Constant(ir.IntType(32), v) for v in (0, 3, 1))])
+        return context.get_dummy_value()
+
+    return types.void(arr, idx), codegen
+
+
+prefetch: Any = intrinsic(_prefetch_typing)
+
+
+#: How many in-edges ahead the CSR kernels prefetch the tail's state row.
+PREFETCH = 32
+
+
+_V8 = ir.VectorType(ir.DoubleType(), 8)
+
+
+_I32 = ir.IntType(32)
+
+
+def _addr_typing(typingctx, arr):
+    """The address of ``arr``'s first element (to test the alignment the stores below need)."""
+
+    def codegen(context, builder, sig, args):
+        ary = context.make_array(sig.args[0])(context, builder, args[0])
+        return builder.ptrtoint(ary.data, ir.IntType(64))
+
+    return types.int64(arr), codegen
+
+
+#: Whether the kernels compile for x86 (``sfence`` exists there; elsewhere a full fence).
+_ARCH = llvm.get_process_triple().split("-")[0]
+
+
+_X86 = _ARCH.startswith("x86") or _ARCH in ("amd64", "i386", "i486", "i586", "i686")
+
+
+def _sfence_typing(typingctx):
+    """Order this thread's non-temporal stores before what follows (the barrier at the end of
+    a stage, after which other threads read the rows): ``sfence`` on x86, a sequentially
+    consistent fence elsewhere (``dmb ish`` on ARM, which orders ``stnp`` too)."""
+
+    def codegen(context, builder, sig, args):
+        if _X86:
+            fn = cgutils.get_or_insert_function(
+                builder.module, ir.FunctionType(ir.VoidType(), []), "llvm.x86.sse.sfence"
+            )
+            builder.call(fn, [])
+        else:
+            builder.fence("seq_cst")
+        return context.get_dummy_value()
+
+    return types.void(), codegen
+
+
+def _v8(context, builder, aryty, ary, idx):
+    """Pointer to the 8 doubles ``ary[idx : idx + 8]`` as one ``<8 x double>``."""
+    a = context.make_array(aryty)(context, builder, ary)
+    return builder.bitcast(builder.gep(a.data, [idx]), _V8.as_pointer())
+
+
+def _splat(builder, x):
+    v = builder.insert_element(ir.Constant(_V8, ir.Undefined), x, ir.Constant(_I32, 0))
+    mask = ir.Constant(ir.VectorType(_I32, 8), [0] * 8)
+    return builder.shuffle_vector(v, ir.Constant(_V8, ir.Undefined), mask)
+
+
+def _store_nt(builder, val, ptr):
+    """A whole-line (64-byte aligned) store that bypasses the cache: no read for ownership,
+    no eviction of the rows the next chunks still need."""
+    st = builder.store(val, ptr, align=64)
+    st.set_metadata("nontemporal", builder.module.add_metadata([ir.Constant(_I32, 1)]))
+
+
+def _f64(context, builder, sig, args, i):
+    """Argument ``i`` of an intrinsic as a double (a Python int ``dt`` or ``thr`` is typed
+    int64)."""
+    return context.cast(builder, args[i], sig.args[i], types.float64)
+
+
+def _rows_stage_typing(first):
+    """Eight entries of a non-final stage: ``ACC[m:m+8] = [ACC +] bi K[km:km+8]`` (no ``ACC +``
+    when ``first``, the first stage) and ``Yn[m:m+8] = Y + ha K``; the same IEEE operations as
+    the scalar loop, lane by lane (no contraction), stored non-temporally (``m`` a multiple of
+    8 on line-aligned arrays; after the first stage ``ACC`` is read first, so its line is in
+    cache and a plain store costs nothing more). ``first`` is fixed per intrinsic: with a
+    runtime branch LLVM merged the two ``ACC`` stores into one, without ``!nontemporal``."""
+
+    def typing(typingctx, acc, yn, y, k, m, km, bi, ha):
+        def codegen(context, builder, sig, args):
+            acc_, yn_, y_, k_, m_, km_ = args[:6]
+            bi_, ha_ = _f64(context, builder, sig, args, 6), _f64(context, builder, sig, args, 7)
+            kv = builder.load(_v8(context, builder, sig.args[3], k_, km_), align=8)
+            pa = _v8(context, builder, sig.args[0], acc_, m_)
+            bk = builder.fmul(_splat(builder, bi_), kv)
+            if first:  # ACC's line is not in cache: no read for ownership
+                _store_nt(builder, bk, pa)
+            else:  # ACC's line was just read: a plain store costs no extra traffic
+                builder.store(builder.fadd(builder.load(pa, align=64), bk), pa, align=64)
+            yv = builder.load(_v8(context, builder, sig.args[2], y_, m_), align=64)
+            nv = builder.fadd(yv, builder.fmul(_splat(builder, ha_), kv))
+            _store_nt(builder, nv, _v8(context, builder, sig.args[1], yn_, m_))
+            return context.get_dummy_value()
+
+        return types.void(acc, yn, y, k, m, km, bi, ha), codegen
+
+    return typing
+
+
+def _rows_last_typing(typingctx, acc, y, k, m, km, bi, h, thr, first):
+    """Eight entries of the final stage: ``Y[m:m+8] = Y + h ([ACC +] bi K[km:km+8])``, stored
+    non-temporally; returns whether all eight new entries satisfy ``|y| <= thr`` (false for
+    NaN)."""
+
+    def codegen(context, builder, sig, args):
+        acc_, y_, k_, m_, km_ = args[:5]
+        bi_, h_, thr_ = (_f64(context, builder, sig, args, i) for i in (5, 6, 7))
+        first_ = args[8]
+        kv = builder.load(_v8(context, builder, sig.args[2], k_, km_), align=8)
+        bk = builder.fmul(_splat(builder, bi_), kv)
+        av = builder.load(_v8(context, builder, sig.args[0], acc_, m_), align=64)
+        sv = builder.select(first_, bk, builder.fadd(av, bk))
+        py = _v8(context, builder, sig.args[1], y_, m_)
+        nv = builder.fadd(builder.load(py, align=64), builder.fmul(_splat(builder, h_), sv))
+        _store_nt(builder, nv, py)
+        fabs = cgutils.get_or_insert_function(
+            builder.module, ir.FunctionType(_V8, [_V8]), "llvm.fabs.v8f64"
+        )
+        within = builder.fcmp_ordered("<=", builder.call(fabs, [nv]), _splat(builder, thr_))
+        bits = builder.bitcast(within, ir.IntType(8))
+        return builder.icmp_unsigned("==", bits, ir.Constant(ir.IntType(8), 255))
+
+    return types.boolean(acc, y, k, m, km, bi, h, thr, first), codegen
+
+
+addr: Any = intrinsic(_addr_typing)
+
+
+sfence: Any = intrinsic(_sfence_typing)
+
+
+rows_first: Any = intrinsic(_rows_stage_typing(first=True))
+
+
+rows_stage: Any = intrinsic(_rows_stage_typing(first=False))
+
+
+rows_last: Any = intrinsic(_rows_last_typing)

@@ -1,0 +1,165 @@
+# mypy: disable-error-code="no-untyped-def"
+# (numba kernels are typed by numba at compile time; their array arguments are documented.)
+"""Scalar maps shared by every kernel: the quantizers (the operations of
+[edgeagree.quantizers][], in order, so they agree bit for bit) and the stop codes.
+
+Branch-free (the conditionals compile to selects), so that loops over runs vectorise.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from .._fdlibm import (
+    INV_LN2,
+    LG1,
+    LG2,
+    LG3,
+    LG4,
+    LG5,
+    LG6,
+    LG7,
+    LN2_HI,
+    LN2_LO,
+    LOG_CLIP,
+    MANT,
+    ONE_BITS,
+    P1,
+    P2,
+    P3,
+    P4,
+    P5,
+    SQRT2,
+    TINY,
+)
+from .llvm import f2i, i2f
+
+__all__ = [
+    "FMAX",
+    "GRID",
+    "STOP_REASONS",
+    "agent_stop_code",
+    "q_log",
+    "q_midtread",
+    "q_none",
+    "q_uniform",
+    "quantize",
+    "qz",
+    "stop_code",
+]
+
+
+#: What a kernel's ``status`` code means (0: the run finished).
+STOP_REASONS = {
+    1: "node state magnitude |x_i| > threshold",
+    2: "node state magnitude |v_i| > threshold",
+    3: "non-finite node state (overflow to inf, or NaN)",
+}
+
+
+GRID = 2.0**52
+
+
+FMAX = 1.7976931348623157e308
+
+
+# ----------------------------------------------------------------------------- quantizers
+# Branch-free (the conditionals below compile to selects), so that loops over runs vectorise.
+@njit(cache=True, error_model="numpy", inline="always")
+def q_uniform(a, d):
+    q = d * (np.floor(a / d) + 0.5)
+    q = q if q >= -FMAX else -FMAX
+    q = q if q <= FMAX else FMAX
+    return q if abs(a) < GRID * d else a
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def q_midtread(a, d):
+    q = d * math.copysign(np.floor(abs(a) / d + 0.5), a)
+    q = q if q >= -FMAX else -FMAX
+    q = q if q <= FMAX else FMAX
+    return q if abs(a) < GRID * d else a
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def q_log(a, d):
+    """``sign(a) exp(q_u(ln |a|))``: the operations of ``quantizers._q_logarithmic``, in order."""
+    mag = abs(a)
+    ok = mag > 0.0 and mag < math.inf
+    m = mag if ok else 1.0
+    sub = m < TINY
+    m = m * 2.0**54 if sub else m
+    bits = f2i(m)
+    e = (bits >> 52) - (1023 + 54 if sub else 1023)
+    f = i2f((bits & MANT) | ONE_BITS)
+    big = f > SQRT2
+    f = f * 0.5 if big else f
+    k = float(e + 1 if big else e)
+    f = f - 1.0
+    s = f / (2.0 + f)
+    z = s * s
+    w = z * z
+    t1 = w * (LG2 + w * (LG4 + w * LG6))
+    t2 = z * (LG1 + w * (LG3 + w * (LG5 + w * LG7)))
+    hfsq = 0.5 * f * f
+    ln = k * LN2_HI - ((hfsq - (s * (hfsq + (t2 + t1)) + k * LN2_LO)) - f)
+    y = d * (np.floor(ln / d) + 0.5)
+    y = y if y >= -LOG_CLIP else -LOG_CLIP
+    y = y if y <= LOG_CLIP else LOG_CLIP
+    kk = np.floor(y * INV_LN2 + 0.5)
+    hi = y - kk * LN2_HI
+    lo = kk * LN2_LO
+    r = hi - lo
+    t = r * r
+    c = r - t * (P1 + t * (P2 + t * (P3 + t * (P4 + t * P5))))
+    ex = 1.0 - ((lo - (r * c) / (2.0 - c)) - hi)
+    ki = int(kk)
+    ka = ki >> 1
+    q = (ex * i2f((ka + 1023) << 52)) * i2f((ki - ka + 1023) << 52)
+    q = math.copysign(q if q <= FMAX else FMAX, a)
+    return q if ok else a
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def q_none(a, d):
+    return a
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def qz(qcode, a, d):
+    if qcode == 1:
+        return q_uniform(a, d)
+    if qcode == 2:
+        return q_midtread(a, d)
+    if qcode == 3:
+        return q_log(a, d)
+    return a
+
+
+@njit(cache=True, error_model="numpy")
+def quantize(code: int, d: float, a: float) -> float:
+    """Scalar quantizer ``code`` (see ``QUANTIZER_CODES``) of step ``d`` at ``a``."""
+    return qz(code, a, d)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def stop_code(x, v, thr):
+    """Why an entry pair stops a run: 0 in bounds, 1 ``|x| > thr``, 2 ``|v| > thr``,
+    3 not finite (``STOP_REASONS``; the highest code of an agent's entries is reported)."""
+    if not (math.isfinite(x) and math.isfinite(v)):
+        return 3
+    if abs(x) > thr:
+        return 1
+    return 2 if abs(v) > thr else 0
+
+
+@njit(cache=True, error_model="numpy")
+def agent_stop_code(x, v, thr):
+    """:func:`stop_code` of one agent: the highest over its entries ``x``, ``v`` ``(dim,)``."""
+    code = 0
+    for c in range(x.size):
+        code = max(code, stop_code(x[c], v[c], thr))
+    return code

@@ -1,0 +1,296 @@
+"""The fixed-step engine: an explicit Runge-Kutta tableau on the compiled kernels.
+
+The quantized vector field jumps where a measured difference crosses a cell boundary. A fixed
+step integrates the field *as sampled by the stages*: between switches the method keeps its
+order, across a switch the local error is ``O(dt)``, and where the exact solution would slide
+along a switching surface the numerical one chatters with amplitude ``O(dt)``. The trajectory
+is therefore the one of a digital implementation that measures at the stage times, not the
+Filippov solution (the ``"events"`` engine computes that one);
+[step_refinement_check][edgeagree.simulation.step_refinement_check] reruns at ``dt/2`` and
+reports how much the quantities of interest moved.
+
+Three drivers, chosen per call: user models (numpy ``f``, compiled coupling), one run (the CSR
+kernels, threaded over nodes from ``CSR_MIN_NODES`` agents on), and batches (the batch
+kernel, threads over blocks of runs). Sampled-data mode (``sample_period = h``): each agent
+measures and quantizes at ``t = m h`` and holds ``u_i`` until the next sample.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .. import kernels
+from ..integrators import ButcherTableau
+from ..quantizers import QUANTIZER_CODES
+from .engine import ENGINES, Engine, Progress, RawRun
+from .problem import Gains, Problem
+
+__all__ = ["CSR_MIN_NODES", "FixedStepEngine"]
+
+Array = NDArray[np.float64]
+
+#: Single runs on graphs with at least this many agents split each stage over the threads
+#: (measured on 2 cores, random digraphs with 2 edges per agent, one chunk per thread at
+#: least: the threaded step breaks even with the serial loop at 300-600 agents for the uniform
+#: quantizer and is 1.6-1.8x faster from 2,000; for the logarithmic one it is faster from 100,
+#: 2.3-2.7x from 600).
+CSR_MIN_NODES = 500
+
+
+class FixedStepEngine(Engine):
+    """Explicit Runge-Kutta with a fixed step ``dt`` (``simulation.method`` a tableau name)."""
+
+    name = "fixed-step"
+
+    def run(
+        self, problem: Problem, X: Array, V: Array, gains: Gains, progress: Progress = None
+    ) -> RawRun:
+        al = np.ascontiguousarray(gains.alpha)
+        be = np.ascontiguousarray(gains.beta)
+        de = np.ascontiguousarray(gains.delta)
+        xs, vs, status, stop_step, stop_agent, _ = _integrate(problem, X, V, al, be, de, progress)
+        steps = problem.save_steps()
+        last = np.array(
+            [
+                len(steps) - 1 if s == 0 else int(np.searchsorted(steps, st, "right")) - 1
+                for s, st in zip(status, stop_step, strict=True)
+            ],
+            dtype=np.int64,
+        )
+        stop_time = np.where(status != 0, stop_step * problem.dt, np.nan)
+        return RawRun(xs, vs, status, stop_time, stop_agent, last)
+
+    def attrs(self, problem: Problem) -> dict[str, Any]:
+        return {"method": _tableau(problem).name, "dt": problem.dt}
+
+
+ENGINES["fixed-step"] = FixedStepEngine()
+
+
+def _tableau(p: Problem) -> ButcherTableau:
+    assert p.tableau is not None, "the fixed-step engine needs a tableau"
+    return p.tableau
+
+
+def _is_subdiagonal(tab: ButcherTableau) -> bool:
+    return bool(np.all(np.tril(tab.a, -2) == 0))
+
+
+def _integrate(
+    p: Problem,
+    X: Array,
+    V: Array,
+    al: Array,
+    be: Array,
+    de: Array,
+    progress: Callable[[float], None] | None,
+) -> tuple[Array, Array, NDArray[np.int64], NDArray[np.int64], NDArray[np.int64], int]:
+    """Run the kernels. ``X``, ``V`` are (B, N, dim). Returns saved (S, B, N, dim) and status."""
+    B, N, dim = X.shape
+    S = p.n_steps // p.save_every + 1 + (1 if p.n_steps % p.save_every else 0)
+    status = np.zeros(B, dtype=np.int64)
+    stop_step = np.full(B, -1, dtype=np.int64)
+    stop_agent = np.full(B, -1, dtype=np.int64)
+    g, qcode, tab = p.graph, QUANTIZER_CODES[p.kind], _tableau(p)
+    if not p.model.compiled:
+        return _integrate_numpy(p, X, V, al, be, de, S, status, stop_step, stop_agent)
+    if B == 1 and p.sample_steps == 0 and _is_subdiagonal(tab):
+        return _integrate_csr(p, X, V, al, be, de, S, status, stop_step, stop_agent, progress)
+    out_x = np.full((S, N, dim, B), np.nan)
+    out_v = np.full((S, N, dim, B), np.nan)
+    X0 = np.moveaxis(X, 0, -1).copy(order="C")  # the kernel overwrites it: never the caller's
+    V0 = np.moveaxis(V, 0, -1).copy(order="C")
+    block = max(1, min(64, -(-B // 2)))
+    chunk = p.n_steps if progress is None else _chunk_steps(p)
+    done, s0 = 0, 0
+    while done < p.n_steps:
+        n = min(chunk, p.n_steps - done)
+        n_saved = n // p.save_every + (1 if n % p.save_every else 0) + (1 if done == 0 else 0)
+        ox, ov = out_x[s0 : s0 + n_saved], out_v[s0 : s0 + n_saved]
+        before = status.copy()
+        kernels.integrate_batch(
+            X0,
+            V0,
+            g.tails,
+            g.heads,
+            g.weights,
+            al,
+            be,
+            de,
+            qcode,
+            p.model.code,
+            p.model.param_vector,
+            tab.a,
+            tab.b,
+            p.dt,
+            n,
+            p.save_every,
+            p.sample_steps,
+            p.threshold,
+            block,
+            ox,
+            ov,
+            status,
+            stop_step,
+            stop_agent,
+            1 if done else 0,
+        )
+        stop_step[(status != 0) & (before == 0)] += done  # the kernel counts from the chunk
+        done += n
+        s0 += n_saved
+        if progress is not None:
+            progress(done / p.n_steps)
+    return (
+        np.moveaxis(out_x, -1, 1),
+        np.moveaxis(out_v, -1, 1),
+        status,
+        stop_step,
+        stop_agent,
+        S,
+    )
+
+
+def _chunk_steps(p: Problem) -> int:
+    unit = math.lcm(p.save_every, max(p.sample_steps, 1))
+    target = max(1, p.n_steps // 50)
+    return max(unit, (target // unit) * unit)
+
+
+def _integrate_csr(
+    p: Problem,
+    X: Array,
+    V: Array,
+    al: Array,
+    be: Array,
+    de: Array,
+    S: int,
+    status: NDArray[np.int64],
+    stop_step: NDArray[np.int64],
+    stop_agent: NDArray[np.int64],
+    progress: Callable[[float], None] | None = None,
+) -> tuple[Array, Array, NDArray[np.int64], NDArray[np.int64], NDArray[np.int64], int]:
+    """One run: the CSR kernel (serial for small graphs, threads over nodes from
+    ``CSR_MIN_NODES`` agents on)."""
+    g, qcode, tab = p.graph, QUANTIZER_CODES[p.kind], _tableau(p)
+    indptr, tails, heads, w = kernels.csr_by_head(g.tails, g.heads, g.weights, g.num_nodes)
+    x, v = X[0].copy(), V[0].copy()
+    N, dim = x.shape
+    out_x, out_v = np.full((S, N, dim), np.nan), np.full((S, N, dim), np.nan)
+    chunk = p.n_steps if progress is None else _chunk_steps(p)
+    done, s_idx = 0, 1
+    while done < p.n_steps:
+        n = min(chunk, p.n_steps - done)
+        st, step, agent, s_idx = kernels.integrate_csr(
+            x,
+            v,
+            indptr,
+            tails,
+            heads,
+            w,
+            float(al[0]),
+            float(be[0]),
+            float(de[0]),
+            qcode,
+            p.model.code,
+            p.model.param_vector,
+            tab.a,
+            tab.b,
+            p.dt,
+            n,
+            p.save_every,
+            p.threshold,
+            out_x,
+            out_v,
+            parallel=N >= CSR_MIN_NODES,
+            s_idx=s_idx,
+            save_initial=done == 0,
+        )
+        if st:
+            status[0], stop_step[0], stop_agent[0] = st, step + done, agent
+            break
+        done += n
+        if progress is not None:
+            progress(done / p.n_steps)
+    return out_x[:, None], out_v[:, None], status, stop_step, stop_agent, S
+
+
+def _integrate_numpy(
+    p: Problem,
+    X: Array,
+    V: Array,
+    al: Array,
+    be: Array,
+    de: Array,
+    S: int,
+    status: NDArray[np.int64],
+    stop_step: NDArray[np.int64],
+    stop_agent: NDArray[np.int64],
+) -> tuple[Array, Array, NDArray[np.int64], NDArray[np.int64], NDArray[np.int64], int]:
+    """User models: numpy ``f`` once per stage, compiled coupling (layout (N, dim, B))."""
+    g, tab, dt, qcode = p.graph, _tableau(p), p.dt, QUANTIZER_CODES[p.kind]
+    x = np.moveaxis(X, 0, -1).copy(order="C")
+    v = np.moveaxis(V, 0, -1).copy(order="C")
+    B = x.shape[2]
+    out_x, out_v = np.full((S, *X.shape), np.nan), np.full((S, *X.shape), np.nan)
+    out_x[0], out_v[0] = X, V
+    alive = np.ones(B, dtype=bool)
+
+    def rhs(t: float, xs: Array, vs: Array) -> Array:
+        if p.sample_steps:
+            return f_of(t, xs, vs) + held
+        kv = f_of(t, xs, vs)
+        kernels.couple_block(xs, vs, kv, g.tails, g.heads, g.weights, al, be, de, qcode)
+        return kv
+
+    def f_of(t: float, xs: Array, vs: Array) -> Array:
+        out = p.model.f(np.moveaxis(xs, -1, 0), np.moveaxis(vs, -1, 0), t)
+        return np.ascontiguousarray(np.moveaxis(out, 0, -1))
+
+    held = np.zeros_like(v)
+    s_idx = 1
+    for step in range(p.n_steps):
+        t = step * dt
+        if p.sample_steps and step % p.sample_steps == 0:
+            held = np.zeros_like(v)
+            kernels.couple_block(x, v, held, g.tails, g.heads, g.weights, al, be, de, qcode)
+        kx: list[Array] = []
+        kv: list[Array] = []
+        for i in range(tab.stages):
+            xs, vs = x.copy(), v.copy()
+            for j in range(i):
+                if tab.a[i, j] != 0.0:
+                    xs += (dt * tab.a[i, j]) * kx[j]
+                    vs += (dt * tab.a[i, j]) * kv[j]
+            kx.append(vs)
+            kv.append(rhs(t + tab.c[i] * dt, xs, vs))
+        x = x + dt * sum((tab.b[i] * kx[i] for i in range(tab.stages)), np.zeros_like(x))
+        v = v + dt * sum((tab.b[i] * kv[i] for i in range(tab.stages)), np.zeros_like(v))
+        bad = ~(
+            np.all(np.abs(x) <= p.threshold, axis=(0, 1))
+            & np.all(np.abs(v) <= p.threshold, axis=(0, 1))
+        )
+        for b in np.flatnonzero(bad & alive):
+            alive[b] = False
+            rows = ~(
+                np.all(np.abs(x[:, :, b]) <= p.threshold, axis=1)
+                & np.all(np.abs(v[:, :, b]) <= p.threshold, axis=1)
+            )
+            n = int(np.flatnonzero(rows)[0])
+            code = kernels.agent_stop_code(x[n, :, b].copy(), v[n, :, b].copy(), p.threshold)
+            status[b], stop_step[b], stop_agent[b] = code, step + 1, n
+        x[:, :, ~alive] = 0.0
+        v[:, :, ~alive] = 0.0
+        if (step + 1) % p.save_every == 0 or step + 1 == p.n_steps:
+            out_x[s_idx][alive], out_v[s_idx][alive] = (
+                np.moveaxis(x, -1, 0)[alive],
+                np.moveaxis(v, -1, 0)[alive],
+            )
+            s_idx += 1
+        if not alive.any():
+            break
+    return out_x, out_v, status, stop_step, stop_agent, S

@@ -1,0 +1,192 @@
+"""What one call of an engine integrates: the closed loop of Eq. (dyn1), validated.
+
+A [Problem][edgeagree.simulation.problem.Problem] holds everything an engine needs that is the
+same for every run of a batch (the graph, the agent model, the quantizer kind, the method, the
+horizon and the output times); [Gains][edgeagree.simulation.problem.Gains] hold what varies per
+run (``alpha``, ``beta``, ``sigma`` and the quantizer of each run). Both are built by
+[simulate_system][edgeagree.simulation.simulate_system], which validates every argument once;
+engines trust them.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from .._validate import not_bool, positive_number
+from ..errors import ConfigError
+from ..graph import Digraph
+from ..integrators import ButcherTableau
+from ..models import AgentModel
+from ..quantizers import Quantizer
+
+__all__ = ["Gains", "Problem", "per_run", "quantizers_per_run", "sample_steps", "states", "steps"]
+
+Array = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class Problem:
+    """The shared part of a batch of runs.
+
+    Attributes
+    ----------
+    graph : Digraph
+    model : AgentModel
+    kind : str
+        The quantizer kind every run shares (the steps are per run, in
+        [Gains][edgeagree.simulation.problem.Gains]).
+    method : str
+        ``simulation.method``: a fixed-step tableau name or an engine name.
+    tableau : ButcherTableau or None
+        The fixed-step tableau (``None`` for engines that have none).
+    dt : float
+        The fixed step (and the output grid unit: saves are at multiples of ``dt save_every``).
+    n_steps : int
+        ``floor(t_end / dt)``: the horizon is ``n_steps dt``.
+    save_every : int
+    sample_steps : int
+        Zero-order-hold period in steps (0: measure continuously).
+    threshold : float
+        Divergence bound on every node state entry.
+    """
+
+    graph: Digraph
+    model: AgentModel
+    kind: str
+    method: str
+    tableau: ButcherTableau | None
+    dt: float
+    n_steps: int
+    save_every: int
+    sample_steps: int
+    threshold: float
+
+    @property
+    def t_end(self) -> float:
+        """The horizon actually integrated, ``n_steps dt``."""
+        return self.n_steps * self.dt
+
+    @property
+    def sample_period(self) -> float:
+        """The zero-order-hold period (``0.0``: none)."""
+        return self.sample_steps * self.dt
+
+    def save_steps(self) -> NDArray[np.int64]:
+        """The steps whose states are saved: every ``save_every``-th, and the last."""
+        out = np.arange(0, self.n_steps + 1, self.save_every, dtype=np.int64)
+        return out if out[-1] == self.n_steps else np.append(out, self.n_steps)
+
+    def save_times(self) -> Array:
+        """The saved times ``(S,)``, in s (the same for every engine)."""
+        return np.asarray(self.save_steps() * self.dt, dtype=np.float64)
+
+
+@dataclass(frozen=True)
+class Gains:
+    """What varies per run of a batch, each ``(B,)``.
+
+    Attributes
+    ----------
+    alpha, beta : (B,) ndarray of float
+        The coupling gains of Eq. (quantizedpro).
+    sigma : (B,) ndarray of float
+        ``sigma`` where the gains came from it (``alpha = sigma^2``, ``beta = sigma^3``), NaN
+        where ``alpha`` and ``beta`` were given.
+    quantizers : tuple of Quantizer
+        One per run, all of [Problem.kind][edgeagree.simulation.problem.Problem].
+    """
+
+    alpha: Array
+    beta: Array
+    sigma: Array
+    quantizers: tuple[Quantizer, ...]
+
+    @property
+    def delta(self) -> Array:
+        """The quantizer step of each run ``(B,)``."""
+        return np.array([q.delta for q in self.quantizers], dtype=np.float64)
+
+    @property
+    def size(self) -> int:
+        """``B``."""
+        return len(self.quantizers)
+
+
+def states(name: str, a: ArrayLike, N: int, dim: int) -> Array:
+    """Initial states as a ``(B, N, dim)`` float array (a 2-D array is one run), finite."""
+    arr = np.asarray(a, dtype=np.float64)
+    if arr.ndim == 2:
+        arr = arr[None]
+    if arr.ndim != 3 or arr.shape[1:] != (N, dim) or arr.shape[0] < 1:
+        raise ConfigError(
+            f"expected shape (N, dim) = ({N}, {dim}) or (B, {N}, {dim}), got {np.shape(a)}",
+            field=name,
+        )
+    if not np.all(np.isfinite(arr)):
+        bad = np.argwhere(~np.isfinite(arr))[0].tolist()
+        raise ConfigError(
+            f"entry {bad} is {arr[tuple(bad)]}; initial states must be finite", field=name
+        )
+    return arr
+
+
+def per_run(name: str, value: ArrayLike, B: int) -> Array:
+    """A positive finite scalar or ``(B,)`` array as a ``(B,)`` float array."""
+    not_bool(name, value)
+    arr = np.asarray(value, dtype=np.float64)
+    if arr.ndim == 0:
+        arr = np.full(B, float(arr))
+    if arr.shape != (B,):
+        raise ConfigError(f"expected a scalar or shape ({B},), got {np.shape(value)}", field=name)
+    if not np.all(np.isfinite(arr) & (arr > 0)):
+        raise ConfigError(f"expected positive finite values, got {arr.tolist()}", field=name)
+    return arr
+
+
+def quantizers_per_run(quantizer: Quantizer | Sequence[Quantizer], B: int) -> tuple[Quantizer, ...]:
+    """One [Quantizer][edgeagree.quantizers.Quantizer] per run, all of one kind."""
+    qs = (quantizer,) * B if isinstance(quantizer, Quantizer) else tuple(quantizer)
+    if len(qs) != B or not all(isinstance(q, Quantizer) for q in qs):
+        raise ConfigError(
+            f"expected a Quantizer or a sequence of {B} Quantizers (one per run), got "
+            f"{type(quantizer).__name__} of length {len(qs)}",
+            field="quantizer",
+        )
+    kinds = sorted({q.kind for q in qs})
+    if len(kinds) > 1:
+        raise ConfigError(
+            f"the runs of a batch share one quantizer kind, got {kinds}; run each kind in its "
+            "own batch",
+            field="quantizer",
+        )
+    return qs
+
+
+def steps(t_end: float, dt: float) -> int:
+    """``floor(t_end / dt)`` steps (with a relative slack of ``1e-9`` for decimal inputs)."""
+    if t_end < dt:
+        raise ConfigError(
+            f"expected t_end >= dt = {dt}, got {t_end}; lengthen the horizon or shorten the step",
+            field="simulation.t_end",
+        )
+    return math.floor(t_end / dt + 1e-9)
+
+
+def sample_steps(sample_period: float | None, dt: float) -> int:
+    """The zero-order-hold period in steps (0 for none); it must be a multiple of ``dt``."""
+    if sample_period is None:
+        return 0
+    h = positive_number("simulation.sample_period", sample_period)
+    m = round(h / dt)
+    if m < 1 or abs(h / dt - m) > 1e-9 * max(1.0, h / dt):
+        raise ConfigError(
+            f"expected a multiple of dt = {dt}, got {h}; choose dt so that sample_period/dt "
+            "is an integer",
+            field="simulation.sample_period",
+        )
+    return int(m)

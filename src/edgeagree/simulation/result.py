@@ -1,0 +1,206 @@
+"""The result of a simulation: a labelled ``xarray.Dataset``, the same for every engine.
+
+See [edgeagree.simulation][] for its variables. The per-run variables (``alpha``, ``beta``,
+``sigma``, ``delta``, the quantizer's bounds) describe every run of a batch; the attributes
+describe what the runs share (graph, model, quantizer kind, engine, horizon).
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Mapping
+from dataclasses import dataclass
+from os import PathLike
+from typing import Any
+
+import numpy as np
+import xarray as xr
+from numpy.typing import NDArray
+
+from .._files import write_with
+from ..edgespace import EdgeSpace
+from ..kernels import STOP_REASONS
+from .engine import Engine, RawRun
+from .problem import Gains, Problem
+
+__all__ = ["SimulationResult", "build_dataset", "load_result"]
+
+Array = NDArray[np.float64]
+
+
+@dataclass(frozen=True, eq=False)
+class SimulationResult:
+    """The outcome of a simulation: a labelled dataset (see the module docstring).
+
+    Attributes
+    ----------
+    ds : xarray.Dataset
+    """
+
+    ds: xr.Dataset
+
+    def __getitem__(self, key: str) -> xr.DataArray:
+        return self.ds[key]
+
+    @property
+    def ok(self) -> bool:
+        """True when every run finished without diverging."""
+        return bool(np.all(np.asarray(self.ds["status"]) == "ok"))
+
+    def final(self, name: str) -> NDArray[Any]:
+        """Last valid value of variable ``name`` of each run (``(run, ...)`` or ``(...)``)."""
+        da = self.ds[name]
+        if "run" not in da.dims:
+            return np.asarray(da.isel(time=-1))
+        last = self.ds["last_index"].values
+        return np.stack([da.isel(run=r, time=int(last[r])).values for r in range(last.size)])
+
+    def to_netcdf(self, path: str | PathLike[str]) -> None:
+        """Write the dataset to netCDF-4 (engine ``h5netcdf``), atomically: an interrupted
+        write leaves the previous file (or none), never a partial one."""
+        write_with(path, lambda tmp: self.ds.to_netcdf(tmp, engine="h5netcdf"))
+
+
+def load_result(path: str | PathLike[str]) -> SimulationResult:
+    """Read a result written by :meth:`SimulationResult.to_netcdf`."""
+    with xr.open_dataset(path, engine="h5netcdf") as ds:
+        return SimulationResult(ds.load())
+
+
+def _quiet_norm(a: Array, axis: tuple[int, ...]) -> Array:
+    with np.errstate(over="ignore"):
+        return np.asarray(np.sqrt(np.sum(a * a, axis=axis)))
+
+
+def build_dataset(
+    p: Problem,
+    engine: Engine,
+    es: EdgeSpace,
+    raw: RawRun,
+    gains: Gains,
+    batch: bool,
+    attrs: Mapping[str, Any],
+) -> xr.Dataset:
+    """The result dataset of ``raw`` (see the package docstring for its variables).
+
+    ``batch`` keeps the ``run`` dimension; a single run drops it. The saved times are the
+    problem's, whatever the engine; the time axis ends at the last saved index of any run.
+    """
+    g = p.graph
+    last, status, stop_agent = raw.last_index, raw.status, raw.stop_agent
+    keep = int(last.max()) + 1
+    xs, vs = raw.x[:keep], raw.v[:keep]
+    time = p.save_times()[:keep]
+    x_e = xs[:, :, g.tails] - xs[:, :, g.heads]
+    v_e = vs[:, :, g.tails] - vs[:, :, g.heads]
+    tree = es.tree_edges
+    z_T = np.stack([x_e[:, :, tree], v_e[:, :, tree]], axis=2)
+    # norms of states near the float range overflow to inf: that is the answer, not a fault
+    nrm = lambda a, ax: _quiet_norm(a, ax)  # noqa: E731 - a one-line helper
+    dis = np.concatenate(
+        [xs - xs.mean(axis=2, keepdims=True), vs - vs.mean(axis=2, keepdims=True)], axis=2
+    )
+    T, R = ("time", "run")
+    data = {
+        "x": ((T, R, "agent", "component"), xs, {"long_name": "position x_i", "units": "1"}),
+        "v": ((T, R, "agent", "component"), vs, {"long_name": "velocity v_i", "units": "1/s"}),
+        "x_e": ((T, R, "edge", "component"), x_e, {"long_name": "edge state x_tail - x_head"}),
+        "v_e": ((T, R, "edge", "component"), v_e, {"long_name": "edge state v_tail - v_head"}),
+        "z_T": (
+            (T, R, "part", "tree_edge", "component"),
+            z_T,
+            {"long_name": "spanning-tree states [x_T; v_T]"},
+        ),
+        "z_norm": (
+            (T, R),
+            np.sqrt(nrm(x_e, (2, 3)) ** 2 + nrm(v_e, (2, 3)) ** 2),
+            {"long_name": "|z| = |[x_e; v_e]|"},
+        ),
+        "z_T_norm": ((T, R), nrm(z_T, (2, 3, 4)), {"long_name": "|z_T|"}),
+        "x_e_norm": ((T, R), nrm(x_e, (2, 3)), {"long_name": "|x_e|"}),
+        "v_e_norm": ((T, R), nrm(v_e, (2, 3)), {"long_name": "|v_e|"}),
+        "disagreement": ((T, R), nrm(dis, (2, 3)), {"long_name": "|[x - 1 xbar; v - 1 vbar]|"}),
+    }
+    per_run: dict[str, tuple[Any, Mapping[str, Any]]] = {
+        "status": (_status_names(status, engine), {}),
+        "stop_reason": (_stop_reasons(status, p.threshold, engine), {}),
+        "stop_time": (raw.stop_time, {"units": "s"}),
+        "stop_agent": (np.array([str(g.nodes[a]) if a >= 0 else "" for a in stop_agent]), {}),
+        "last_index": (last, {}),
+        "alpha": (gains.alpha, {"long_name": "position coupling gain alpha"}),
+        "beta": (gains.beta, {"long_name": "velocity coupling gain beta"}),
+        "delta": (gains.delta, {"long_name": "quantizer step delta"}),
+        "sigma": (gains.sigma, {"long_name": "sigma (alpha = sigma^2, beta = sigma^3)"}),
+        "quantizer_abs_bound": (
+            np.array([q.abs_bound for q in gains.quantizers]),
+            {"long_name": "sup |q(a) - a| of the run's quantizer"},
+        ),
+        "quantizer_rel_bound": (
+            np.array([q.rel_bound for q in gains.quantizers]),
+            {"long_name": "sup |q(a) - a| / |a| of the run's quantizer"},
+        ),
+        **raw.extra,
+    }
+    # One constructor call (each later assignment would re-merge and re-align the whole
+    # dataset: milliseconds per variable), run axis first; a single run drops it here.
+    variables: dict[str, Any] = {}
+    for k, (d, a, at) in data.items():
+        a = np.moveaxis(a, 1, 0)
+        variables[k] = ((R, *d[:1], *d[2:]), a, at) if batch else ((*d[:1], *d[2:]), a[0], at)
+    for k, (vals, meta) in per_run.items():
+        variables[k] = ((R,), vals, meta) if batch else ((), vals[0], meta)
+    ds = xr.Dataset(
+        variables,
+        coords={
+            "time": ("time", time, {"units": "s"}),
+            "agent": ("agent", [str(n) for n in g.nodes]),
+            "component": ("component", np.arange(xs.shape[3])),
+            "edge": ("edge", np.arange(g.num_edges)),
+            "edge_tail": ("edge", [str(g.nodes[j]) for j in g.tails]),
+            "edge_head": ("edge", [str(g.nodes[i]) for i in g.heads]),
+            "edge_weight": ("edge", np.asarray(g.weights)),
+            "tree_edge": ("tree_edge", np.asarray(tree)),
+            "part": ("part", ["x", "v"]),
+        },
+        attrs={**attrs, **_problem_attrs(p, engine)},
+    )
+    return ds
+
+
+def _status_names(status: NDArray[np.int64], engine: Engine) -> NDArray[np.str_]:
+    """Per run: ``"ok"``, ``"diverged"`` (a ``STOP_REASONS`` code) or the engine's name."""
+    names = {0: "ok", **dict.fromkeys(STOP_REASONS, "diverged"), **engine.status_names}
+    return np.array([names.get(int(c), "stopped") for c in status], dtype=str)
+
+
+def _stop_reasons(status: NDArray[np.int64], thr: float, engine: Engine) -> NDArray[np.str_]:
+    """Per run: ``""`` if it finished, else what stopped it (``kernels.STOP_REASONS``)."""
+    text = {c: r.replace("threshold", f"threshold = {thr:g}") for c, r in STOP_REASONS.items()}
+    text.update(engine.status_names)
+    return np.array([text.get(int(c), "") for c in status], dtype=str)
+
+
+_DIVERGENCE_RULE = (
+    "a run stops, status 'diverged', at the first step where an entry of a node state x_i or "
+    "v_i exceeds threshold in magnitude or is not finite (see stop_reason); the edge states "
+    "may still converge: raise simulation.max_state (or threshold) if the node states "
+    "legitimately grow"
+)
+
+
+def _problem_attrs(p: Problem, engine: Engine) -> dict[str, Any]:
+    return {
+        "quantizer": p.kind,
+        "model": p.model.name,
+        "model_params": json.dumps(dict(p.model.params)),
+        "engine": engine.name,
+        "method": p.method,
+        "dt": p.dt,
+        "t_end": p.t_end,
+        "save_every": p.save_every,
+        "sample_period": p.sample_period,
+        **engine.attrs(p),
+        "threshold": p.threshold,
+        "divergence_rule": _DIVERGENCE_RULE,
+        "equation": "Eq. (dyn1) / (quantizedpro) of Zeng, Wang, Zheng",
+    }
