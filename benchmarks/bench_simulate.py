@@ -39,9 +39,9 @@ from scipy.integrate import solve_ivp
 
 import edgeagree.simulation as S
 from edgeagree import kernels as kernel
-from edgeagree.kernels import llvm
 from edgeagree.graph import Digraph
 from edgeagree.integrators import METHODS
+from edgeagree.kernels import llvm
 from edgeagree.models import resolve_model
 from edgeagree.quantizers import make_quantizer
 from edgeagree.scenario import load_scenario
