@@ -23,11 +23,12 @@ from edgeagree.scenario import load_scenario
 from edgeagree.sweep import (
     GridAxis,
     SweepStore,
+    check_metric,
     compute_chunk,
     parse_axis,
     parse_values,
     plan_sweep,
-    run_seed_sequence,
+    run_seed,
     run_sweep,
 )
 
@@ -74,7 +75,6 @@ GRID = ["quantizer.delta=0.1,1,6", "protocol.sigma=1.6:2.0:2"]
 
 def sweep(sc: Any, out: Path, **kw: Any) -> Any:
     kw.setdefault("scheduler", "synchronous")
-    kw.setdefault("plots", False)
     return run_sweep(sc, kw.pop("grid", GRID), kw.pop("seeds", 5), out, **kw)
 
 
@@ -141,12 +141,12 @@ def test_too_many_runs_needs_yes(sc: Any, tmp_path: Path) -> None:
 
 
 def test_bad_counts_and_names(sc: Any, tmp_path: Path) -> None:
-    with pytest.raises(ConfigError, match=r"seeds: expected a positive number"):
+    with pytest.raises(ConfigError, match=r"seeds: expected an integer >= 1, got 0"):
         plan_sweep(sc, GRID, 0)
-    with pytest.raises(ConfigError, match=r"chunk_size: expected a positive integer"):
+    with pytest.raises(ConfigError, match=r"chunk_size: expected an integer >= 1, got 0"):
         plan_sweep(sc, GRID, 2, chunk_size=0)
     with pytest.raises(UnknownChoiceError, match=r"metric: unknown metric 'error'.*'ss_z_final'"):
-        sweep(sc, tmp_path / "o", metric="error")
+        check_metric("error")
     with pytest.raises(ConfigError, match=r"each field may be one axis only"):
         plan_sweep(sc, ["quantizer.delta=1", "quantizer.delta=2"], 1)
 
@@ -171,7 +171,7 @@ def test_run_identity_depends_on_content(sc: Any) -> None:
     assert plan_sweep(direct, [], 2).runs["run_id"].tolist() == base
 
 
-def test_initial_states_come_from_the_runs_seed_sequence(sc: Any) -> None:
+def test_initial_states_come_from_the_one_seeding_rule(sc: Any) -> None:
     plan = plan_sweep(sc, GRID, 3)
     task = plan.chunks[0]
     seen: dict[str, Any] = {}
@@ -181,7 +181,9 @@ def test_initial_states_come_from_the_runs_seed_sequence(sc: Any) -> None:
         return fake_runner(sc_, x0, v0, delta, sigma)
 
     compute_chunk(task, spy)
-    rng = np.random.default_rng(np.random.SeedSequence(sc.initial.seed, spawn_key=(2,)))
+    # run s = 2 of a point draws with seed initial.seed + 2: x0 then v0 from default_rng(seed)
+    assert plan.runs["seed"].tolist()[:3] == [sc.initial.seed + s for s in range(3)]
+    rng = np.random.default_rng(sc.initial.seed + 2)
     x_expected = rng.uniform(-3.0, 3.0, (5, 3))
     v_expected = rng.uniform(-3.0, 3.0, (5, 3))
     np.testing.assert_array_equal(seen["x0"][2], x_expected)  # run (point 0, seed 2)
@@ -193,9 +195,19 @@ def test_initial_states_come_from_the_runs_seed_sequence(sc: Any) -> None:
 
 def test_independent_streams_differ_between_points(sc: Any) -> None:
     plan = plan_sweep(sc, GRID, 2, streams="independent")
-    keys = plan.chunks[0].spawn_keys
-    assert keys[0][1] == 0 and keys[2][1] == 0 and keys[0][0] != keys[2][0]
-    assert run_seed_sequence(0, 3).spawn_key == (3,)
+    seeds = plan.chunks[0].seeds
+    assert len(set(seeds)) == len(seeds)  # (point 0, s = 0, 1), (point 1, s = 0, 1): all differ
+    assert all(0 <= s < 2**60 for s in seeds)
+    assert seeds == tuple(plan.runs["seed"][: len(seeds)])
+    digest = plan.points["point_digest"][0]
+    # the documented rule: the first 15 hex digits of sha256("edgeagree-seed/<digest>/<s>")
+    import hashlib
+
+    text = f"edgeagree-seed/{digest}/1".encode()
+    assert seeds[1] == int(hashlib.sha256(text).hexdigest()[:15], 16)
+    assert run_seed(0, 3) == 3 and run_seed(5, 3) == 8
+    again = plan_sweep(sc, GRID, 2, streams="independent")
+    assert again.runs["seed"].tolist() == plan.runs["seed"].tolist()  # deterministic
 
 
 # ============================================================================ results
@@ -342,6 +354,47 @@ def test_unreachable_scheduler_fails_before_running(sc: Any, tmp_path: Path) -> 
     assert not (tmp_path / "o").exists()
 
 
+def test_a_sweep_run_is_rerun_bit_for_bit_by_simulate(tmp_path: Path) -> None:
+    """``edgeagree simulate SCENARIO --seed S`` with the run's grid values reruns the run."""
+    from edgeagree.metrics import METRICS, metrics_from_result
+    from edgeagree.simulate import simulate
+
+    sc = load_scenario("paper-uniform").with_overrides({"simulation.t_end": 2.0})
+    grid = ["quantizer.delta=0.5,2", "protocol.sigma=1.8,2.2"]
+    res = run_sweep(sc, grid, 3, tmp_path / "o", scheduler="synchronous", chunk_size=5,
+                    save_trajectories=10**6)  # fmt: skip
+    row = res.runs.iloc[7]  # delta = 2, sigma = 1.8, seed index 1: the 3rd run of a chunk of 5
+    assert (row["quantizer_delta"], row["protocol_sigma"], row["seed_index"]) == (2.0, 1.8, 1)
+    assert row["seed"] == sc.initial.seed + 1
+    point = sc.with_overrides({"quantizer.delta": 2.0, "protocol.sigma": 1.8})
+    one = simulate(point, seed=int(row["seed"]))
+    traj = tmp_path / "o" / "trajectories" / f"{row['chunk']}.nc"
+    with xr.open_dataset(traj, engine="h5netcdf") as ds:
+        stored = ds.sel(run=row["run_id"])
+        for var in ("x", "v"):  # the whole trajectory, bit for bit
+            np.testing.assert_array_equal(stored[var].values, one[var].values)
+    mine = metrics_from_result(one)
+    # simulate's norms |z|, |z_T| of a batch of 5 can differ from those of one run by an ulp
+    # (numpy's sum over a (time, run, edge, dim) array depends on its shape); states do not
+    for key in METRICS:
+        np.testing.assert_array_max_ulp(np.asarray(mine[key]).ravel(), np.array([row[key]]), 2)
+    # a point swept alone, one run per chunk: the metrics themselves are the same bits
+    alone = run_sweep(point, [], 2, tmp_path / "a", scheduler="synchronous", chunk_size=1)
+    solo = alone.runs.iloc[1]
+    assert solo["seed"] == row["seed"]
+    for key in METRICS:
+        assert np.array_equal(np.asarray(mine[key]).ravel(), [solo[key]], equal_nan=True), key
+
+
+def test_importing_the_sweep_leaves_matplotlib_out() -> None:
+    import subprocess
+    import sys
+
+    code = "import sys, edgeagree.sweep; print('matplotlib' in sys.modules)"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "False"
+
+
 def test_local_dask_cluster_gives_the_same_results(sc: Any, tmp_path: Path) -> None:
     ref = sweep(sc, tmp_path / "ref", runner=fake_runner, chunk_size=4)
     res = sweep(sc, tmp_path / "o", runner=fake_runner, chunk_size=4, scheduler=None,
@@ -353,8 +406,8 @@ def test_local_dask_cluster_gives_the_same_results(sc: Any, tmp_path: Path) -> N
 def test_real_kernel_batched_equals_one_by_one(tmp_path: Path) -> None:
     sc = load_scenario("paper-uniform").with_overrides({"simulation.t_end": 2.0})
     grid = ["quantizer.delta=0.5,2"]
-    a = run_sweep(sc, grid, 3, tmp_path / "a", scheduler="synchronous", chunk_size=6, plots=False)
-    b = run_sweep(sc, grid, 3, tmp_path / "b", scheduler="synchronous", chunk_size=1, plots=False)
+    a = run_sweep(sc, grid, 3, tmp_path / "a", scheduler="synchronous", chunk_size=6)
+    b = run_sweep(sc, grid, 3, tmp_path / "b", scheduler="synchronous", chunk_size=1)
     assert a.chunks_total == 1 and b.chunks_total == 6
     pd.testing.assert_frame_equal(a.runs.drop(columns="chunk"), b.runs.drop(columns="chunk"))
     assert not a.runs["diverged"].any()
@@ -386,17 +439,23 @@ def test_progress_bar_reports_runs_and_rate(sc: Any, tmp_path: Path, capsys) -> 
 
 
 def test_plot_draws_median_bands_and_bound(sc: Any, tmp_path: Path) -> None:
-    import matplotlib
+    from matplotlib.figure import Figure
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from edgeagree.plots.sweep import plot_metric, plot_sweep
 
-    from edgeagree.sweepplot import plot_metric
-
-    res = sweep(sc, tmp_path / "o", runner=fake_runner, plots=True)
-    pngs = sorted(p.name for p in res.files if p.suffix == ".png")
-    assert pngs == ["plot_ss_z_tail_mean_vs_quantizer_delta.png"]
-    fig, ax = plt.subplots()
+    res = sweep(sc, tmp_path / "o", runner=fake_runner)
+    assert not any(p.suffix in (".png", ".pdf") for p in res.files)  # the sweep draws nothing
+    files = plot_sweep(res.summary, "quantizer_delta", "ss_z_tail_mean", res.out,
+                       field="quantizer.delta")  # fmt: skip
+    assert sorted(p.name for p in files) == [
+        "plot_ss_z_tail_mean_vs_quantizer_delta.pdf", "plot_ss_z_tail_mean_vs_quantizer_delta.png",
+    ]  # fmt: skip
+    first = {p.name: p.read_bytes() for p in files}
+    again = plot_sweep(res.summary, "quantizer_delta", "ss_z_tail_mean", tmp_path,
+                       field="quantizer.delta")  # fmt: skip
+    assert {p.name: p.read_bytes() for p in again} == first  # no dates: the same bytes
+    fig = Figure()
+    ax = fig.add_subplot()
     plot_metric(ax, res.summary, "quantizer_delta", "ss_zT_tail_max", "protocol_sigma")
     labels = [line.get_label() for line in ax.get_lines()]
     # the printed radius is labelled as such (docs/errata.md, E3), the corrected bound beside
@@ -416,7 +475,6 @@ def test_plot_draws_median_bands_and_bound(sc: Any, tmp_path: Path) -> None:
     assert s["bound_zT_corrected"].isna().all()
     s2 = res.summary[res.summary["protocol_sigma"] == 2.0].sort_values("quantizer_delta")
     np.testing.assert_allclose(corrected.get_ydata(), s2["bound_zT_corrected"])
-    plt.close(fig)
 
 
 # ============================================================================ review fixes
@@ -449,7 +507,7 @@ def test_python_messages_name_parameters(sc: Any, tmp_path: Path) -> None:
     # the command line's phrasing travels with it
     assert "confirm with --yes, raise --max-runs" in exc.value.cli_message  # type: ignore[attr-defined]
     with pytest.raises(UnknownChoiceError) as exc2:
-        sweep(sc, tmp_path / "o", runner=fake_runner, metric="nosuch")
+        check_metric("nosuch")
     assert str(exc2.value).startswith("metric: unknown metric 'nosuch'")
     assert str(exc2.value).count("metric:") == 1
 

@@ -134,14 +134,12 @@ def scenario(tmp_path_factory: pytest.TempPathFactory) -> str:
 @pytest.fixture(scope="module")
 def reference(scenario: str, tmp_path_factory: pytest.TempPathFactory) -> pd.DataFrame:
     out = tmp_path_factory.mktemp("ref") / "o"
-    res = run_sweep(scenario, GRID, SEEDS, out, scheduler="synchronous", chunk_size=CHUNK,
-                    plots=False)  # fmt: skip
+    res = run_sweep(scenario, GRID, SEEDS, out, scheduler="synchronous", chunk_size=CHUNK)
     return res.runs
 
 
 def _sweep(scenario: str, out: Path, address: str, **kw: Any) -> Any:
-    return run_sweep(scenario, GRID, SEEDS, out, scheduler=address, chunk_size=CHUNK,
-                     plots=False, **kw)  # fmt: skip
+    return run_sweep(scenario, GRID, SEEDS, out, scheduler=address, chunk_size=CHUNK, **kw)
 
 
 def test_sweep_through_the_scheduler(

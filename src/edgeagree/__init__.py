@@ -19,7 +19,7 @@ which they depend on each other (a module imports only from those above it):
    as printed and as corrected, gain design, and the numerical audit of its proof.
 8. :mod:`~edgeagree.metrics`, :mod:`~edgeagree.sweep` - per-run metrics and resumable sweeps
    on Dask.
-9. :mod:`~edgeagree.plots`, :mod:`~edgeagree.sweepplot`, :mod:`~edgeagree.report`,
+9. :mod:`~edgeagree.plots` (paper and sweep figures), :mod:`~edgeagree.report`,
    :mod:`~edgeagree.reprotext`, :mod:`~edgeagree.reproduce` - figures, reports, and the
    reproduction of the paper's Sec. 4.
 10. :mod:`~edgeagree.cli` - the ``edgeagree`` command.
@@ -71,6 +71,7 @@ if TYPE_CHECKING:  # the lazily imported names, for type checkers and IDEs
         steady_state_error,
     )
     from .models import MODELS, AgentModel, LipschitzInfo, chua_lipschitz, resolve_model
+    from .plots import plot_sweep
     from .quantizers import QUANTIZERS, Quantizer, make_quantizer
     from .reproduce import ReproduceConfig
     from .simulate import (
@@ -82,7 +83,6 @@ if TYPE_CHECKING:  # the lazily imported names, for type checkers and IDEs
         step_refinement_check,
     )
     from .sweep import SweepPlan, SweepResult, plan_sweep, run_sweep
-    from .sweepplot import plot_sweep
     from .theory import (
         Certificate,
         TheoremAnalysis,
@@ -105,7 +105,7 @@ _LAZY = {
     "RefinementReport": "simulate",
     "SweepPlan": "sweep",
     "plan_sweep": "sweep",
-    "plot_sweep": "sweepplot",
+    "plot_sweep": "plots",
     "OBJECTIVES": "design",
     "solve_edge_lyapunov": "theory",
     "AuditFinding": "audit",

@@ -653,8 +653,8 @@ def _fmt_num(x: float) -> str:
 
 
 # ============================================================================ sweep
-def _print_sweep(res: Any, metric: str) -> None:
-    from .sweepplot import bound_column
+def _print_sweep(res: Any, metric: str, plots: Sequence[Any]) -> None:
+    from .plots.sweep import bound_column
 
     con = _console()
     rate = f"; {res.runs_per_second:.1f} runs/s" if res.chunks_computed else ""
@@ -685,7 +685,7 @@ def _print_sweep(res: Any, metric: str) -> None:
         )
     if len(res.diverged):
         con.print(f"[red]{len(res.diverged)} runs diverged[/red] (see runs.csv, column diverged)")
-    con.print(f"results in {res.out}: " + ", ".join(p.name for p in res.files))
+    con.print(f"results in {res.out}: " + ", ".join(p.name for p in (*res.files, *plots)))
 
 
 def _sweep_row(row: Any, dims: list[str], metric: str, bounds: list[tuple[str, str]]) -> list[str]:
@@ -744,10 +744,12 @@ def sweep_cmd(
     runs.csv, results.nc, summary.csv and plots of --metric with Theorem 1's bound.
     """
     from .errors import ConfigError
-    from .sweep import run_sweep
+    from .sweep import check_metric, find_axis, grid_items, parse_axis, run_sweep
 
     if scheduler is not None and workers is not None:
         raise ConfigError("give --scheduler or --workers, not both", field="workers")
+    check_metric(metric)  # the figures' options, checked before anything runs
+    axis = find_axis([parse_axis(g) for g in grid_items(list(grid))], plot_axis)
     targets: list[Any] = list(scenarios)
     if settings:
         over = parse_settings(settings)
@@ -756,8 +758,7 @@ def sweep_cmd(
         res = run_sweep(
             targets, list(grid), seeds, out, scheduler=scheduler, workers=workers,
             processes=not threads, resume=resume, chunk_size=chunk_size, max_runs=max_runs,
-            yes=yes, metric=metric, plot_axis=plot_axis, plots=not no_plots,
-            streams=streams,  # type: ignore[arg-type]
+            yes=yes, streams=streams,  # type: ignore[arg-type]
             save_trajectories=save_trajectories, progress=not no_progress and not as_json,
         )  # fmt: skip
     except ConfigError as exc:  # the sweep's Python phrasing (yes=True) becomes the options'
@@ -765,10 +766,15 @@ def sweep_cmd(
         if cli_message is None:
             raise
         raise ConfigError(cli_message, field=getattr(exc, "cli_field", exc.field)) from None
+    plots: list[Any] = []
+    if not no_plots and axis is not None:
+        from .plots.sweep import plot_sweep
+
+        plots = plot_sweep(res.summary, axis.dim, metric, res.out, field=axis.field)
     if as_json:
         _dump_json(json.loads(res.summary.to_json(orient="records")))
     else:
-        _print_sweep(res, metric)
+        _print_sweep(res, metric, plots)
 
 
 # ============================================================================ end sweep

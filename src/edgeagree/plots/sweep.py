@@ -1,19 +1,24 @@
 """Plots of a sweep: a metric against one grid axis, with spread bands and Theorem 1's bound.
 
-Plotting only: every number comes from the ``summary`` table of :mod:`edgeagree.sweep`
-(columns ``<metric>_median``, ``_q05``/``_q95``, ``_q25``/``_q75`` over the runs that did not
-diverge, and the radii ``bound_zT``/``bound_z`` of Eq. (uccond), ``|z| <= ||R^T|| |z_T|``
-by Eq. (xext): as printed, which docs/errata.md (E3) shows is *not* a valid bound, dashed and
-labelled "printed"; the corrected bound ``*_corrected`` solid). The module is the only one
-of the sweep machinery that imports matplotlib, with the non-interactive ``Agg`` backend.
+Plotting only: every number comes from the ``summary`` table of
+[summarize][edgeagree.sweep.summarize] (columns ``<metric>_median``, ``_q05``/``_q95``,
+``_q25``/``_q75`` over the runs that did not diverge, and the radii ``bound_zT``/``bound_z``
+of Eq. (uccond), ``|z| <= ||R^T|| |z_T|`` by Eq. (xext): as printed, which docs/errata.md (E3)
+shows is *not* a valid bound, dashed and labelled "printed"; the corrected bound
+``*_corrected`` solid). The module is the only one of the sweep machinery that imports
+matplotlib, and uses its object-oriented API only (``matplotlib.figure.Figure``, no
+``pyplot`` state). The sweep itself draws nothing: ``edgeagree sweep`` calls
+[plot_sweep][edgeagree.plots.sweep.plot_sweep] after [run_sweep][edgeagree.sweep.run_sweep]
+returns.
 
 One figure per scenario and per combination of the other axes' values (at most
-:data:`MAX_LINES` lines per figure: the other axes beyond the first are fixed at each of their
-values in turn). Each line is the median over seeds; the light band spans the 5-95 % quantiles
-and the darker one the 25-75 % quantiles. The y label is the metric in words
-(``METRIC_LABELS``); the x axis is logarithmic when its values are positive and span more
-than a decade (e.g. ``quantizer.delta = 0.01 ... 3``). Files:
-``plot_<metric>_vs_<axis>[_<scenario>].png`` and ``.pdf`` in the output folder.
+[MAX_LINES][edgeagree.plots.sweep.MAX_LINES] lines per figure: the other axes beyond the first
+are fixed at each of their values in turn). Each line is the median over seeds; the light
+band spans the 5-95 % quantiles and the darker one the 25-75 % quantiles. The y label is the
+metric in words (``METRIC_LABELS``); the x axis is logarithmic when its values are positive
+and span more than a decade (e.g. ``quantizer.delta = 0.01 ... 3``). Files:
+``plot_<metric>_vs_<axis>[_<scenario>].png`` and ``.pdf`` in the output folder, written
+atomically and without dates in their metadata (the same summary gives the same bytes).
 """
 
 from __future__ import annotations
@@ -26,13 +31,16 @@ from typing import Any
 
 import numpy as np
 import pandas as pd
+from matplotlib.figure import Figure
 
-__all__ = ["MAX_LINES", "bound_column", "plot_metric", "plot_sweep"]
+from .._files import write_with
+
+__all__ = ["MAX_LINES", "bound_column", "metric_label", "plot_metric", "plot_sweep", "wants_log_x"]
 
 #: Lines (values of the second axis) drawn on one figure at most.
 MAX_LINES = 8
 
-#: Axis labels of the metrics of :data:`edgeagree.metrics.METRICS`.
+#: Axis labels of the metrics of [METRICS][edgeagree.metrics.METRICS].
 METRIC_LABELS: dict[str, str] = {
     "ss_z_tail_mean": "steady-state |z| (mean over the tail)",
     "ss_z_tail_max": "steady-state |z| (max over the tail)",
@@ -90,13 +98,12 @@ def bound_column(metric: str) -> str | None:
     return _BOUND_OF[m.group(1)] if m else None
 
 
-def _pyplot() -> Any:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
+#: Metadata of each file format without dates or versions: the same figure, the same bytes.
+_METADATA: dict[str, dict[str, None]] = {
+    "png": {"Software": None},
+    "pdf": {"CreationDate": None, "Producer": None},
+    "svg": {"Date": None, "Creator": None},
+}
 
 
 def plot_metric(
@@ -117,7 +124,7 @@ def plot_metric(
     axis : str
         Summary column on the x axis (a grid axis' ``dim``).
     metric : str
-        A metric of :data:`edgeagree.metrics.METRICS`.
+        A metric of [METRICS][edgeagree.metrics.METRICS].
     group : str, optional
         Summary column with one line per value.
     label_field : str, optional
@@ -174,7 +181,7 @@ def plot_sweep(
     Parameters
     ----------
     summary : pandas.DataFrame
-        The sweep's summary (:func:`edgeagree.sweep.summarize`).
+        The sweep's summary ([summarize][edgeagree.sweep.summarize]).
     axis : str
         The grid axis' column (``GridAxis.dim``).
     metric : str
@@ -185,7 +192,6 @@ def plot_sweep(
     formats : sequence of str
         File formats.
     """
-    plt = _pyplot()
     others = [c for c in _axis_columns(summary) if c != axis]
     group, fixed = (others[0], others[1:]) if others else (None, [])
     files: list[Path] = []
@@ -194,18 +200,22 @@ def plot_sweep(
             sel = rows
             for c, v in zip(fixed, combo, strict=True):
                 sel = sel[sel[c] == v]
-            fig, ax = plt.subplots(figsize=(6.0, 4.0), layout="constrained")
+            fig = Figure(figsize=(6.0, 4.0), layout="constrained")
+            ax = fig.add_subplot()
             plot_metric(ax, sel, axis, metric, group, field)
             ax.set_title(_title(str(scenario), fixed, combo), fontsize="medium")
             if (sel[f"{metric}_median"].to_numpy(float) > 0).all() and metric != "decay_rate_zT":
                 ax.set_yscale("log")
             stem = _stem(metric, axis, str(scenario), summary, fixed, combo)
-            for fmt in formats:
-                path = Path(out) / f"{stem}.{fmt}"
-                fig.savefig(path, dpi=150)
-                files.append(path)
-            plt.close(fig)
+            files += [_save(fig, Path(out) / f"{stem}.{fmt}", fmt) for fmt in formats]
     return files
+
+
+def _save(fig: Figure, path: Path, fmt: str) -> Path:
+    """Write ``fig`` to ``path`` atomically, with no date in the file's metadata."""
+    meta = _METADATA.get(fmt)
+    write_with(path, lambda tmp: fig.savefig(tmp, format=fmt, dpi=150, metadata=meta))
+    return path
 
 
 def _axis_columns(summary: pd.DataFrame) -> list[str]:

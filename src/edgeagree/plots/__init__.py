@@ -1,0 +1,33 @@
+"""Figures (matplotlib, object-oriented API; plotting only, no computation).
+
+* [paper][edgeagree.plots.paper] - the figures of the paper's Sec. 4.
+* [sweep][edgeagree.plots.sweep] - a sweep's metric against one grid axis, with spread bands
+  and Theorem 1's bound.
+"""
+
+from __future__ import annotations
+
+from .paper import (
+    plot_decay,
+    plot_error_vs_delta,
+    plot_graph,
+    plot_rates,
+    plot_states,
+    save_figure,
+)
+from .sweep import MAX_LINES, bound_column, metric_label, plot_metric, plot_sweep, wants_log_x
+
+__all__ = [
+    "MAX_LINES",
+    "bound_column",
+    "metric_label",
+    "plot_decay",
+    "plot_error_vs_delta",
+    "plot_graph",
+    "plot_metric",
+    "plot_rates",
+    "plot_states",
+    "plot_sweep",
+    "save_figure",
+    "wants_log_x",
+]

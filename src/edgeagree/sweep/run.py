@@ -1,0 +1,203 @@
+"""The sweep: plan, check the folder, run the missing chunks, assemble and write the results.
+
+[run_sweep][edgeagree.sweep.run_sweep] validates everything (grid, counts, limits, the output
+folder, the scheduler) before anything runs, runs the chunks that are not stored yet, and
+writes ``runs.parquet``, ``runs.csv``, ``summary.csv`` and ``results.nc``. It draws no figure:
+the caller does, with [plot_sweep][edgeagree.plots.plot_sweep] (``edgeagree sweep`` does so
+after the sweep returns).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import time
+from collections.abc import Callable, Iterator, Sequence
+from pathlib import Path
+
+from .._validate import positive_int
+from ..metrics import DEFAULT_TAIL, DEFAULT_WINDOW
+from .chunk import Runner
+from .executors import Executor, open_executor
+from .grid import GridSpec
+from .plan import (
+    DEFAULT_CHUNK_SIZE,
+    DEFAULT_MAX_RUNS,
+    ChunkTask,
+    ScenarioSpec,
+    Streams,
+    SweepPlan,
+    option_error,
+    plan_sweep,
+)
+from .results import SweepResult, assemble_runs, summarize, to_dataset
+from .store import SweepStore, write_results
+
+__all__ = ["run_sweep"]
+
+
+def _resolve_chunk_size(store: SweepStore, chunk_size: int | None, resume: bool) -> int:
+    meta = store.stored_meta() if resume else None
+    stored = None if meta is None else int(meta.get("chunk_size", DEFAULT_CHUNK_SIZE))
+    if chunk_size is None:
+        return stored if stored is not None else DEFAULT_CHUNK_SIZE
+    chunk_size = positive_int("chunk_size", chunk_size)
+    if stored is not None and chunk_size != stored:
+        msg = f"{store.out} was started with chunk size {stored}, got {chunk_size}; resume with "
+        raise option_error(
+            msg + "the same chunk_size (or leave it out)", "chunk_size",
+            msg + "the same --chunk-size (or leave it out)", "--chunk-size",
+        )  # fmt: skip
+    return chunk_size
+
+
+def run_sweep(
+    scenarios: ScenarioSpec,
+    grid: GridSpec,
+    seeds: int,
+    out: str | Path,
+    *,
+    scheduler: str | None = None,
+    workers: int | None = None,
+    processes: bool = True,
+    resume: bool = False,
+    chunk_size: int | None = None,
+    max_runs: int = DEFAULT_MAX_RUNS,
+    yes: bool = False,
+    streams: Streams = "common",
+    save_trajectories: int = 0,
+    tail: float = DEFAULT_TAIL,
+    window: Sequence[float] = DEFAULT_WINDOW,
+    progress: bool = False,
+    runner: Runner | None = None,
+    connect_timeout: float = 10.0,
+) -> SweepResult:
+    """Run a sweep (or complete one with ``resume=True``) and write its results to ``out``.
+
+    Parameters
+    ----------
+    scenarios, grid, seeds : see [plan_sweep][edgeagree.sweep.plan_sweep].
+    out : path
+        Output folder (see [edgeagree.sweep][edgeagree.sweep] for its contents).
+    scheduler : str, optional
+        ``"tcp://host:port"`` of a running Dask scheduler, ``"synchronous"`` for no Dask, or
+        ``None`` (default) for an in-process ``LocalCluster``.
+    workers : int, optional
+        Workers of the local cluster (default: the usable CPU cores).
+    processes : bool
+        Local workers as processes (default: the kernel and the metrics then run in parallel
+        whatever they do with the GIL, and a crashing worker cannot take the driver down).
+    resume : bool
+        Complete the sweep stored in ``out``: keep every intact chunk, redo the others. An
+        ``out`` that holds no sweep is an error (nothing to resume).
+    chunk_size : int, optional
+        Runs per task (default [DEFAULT_CHUNK_SIZE][edgeagree.sweep.DEFAULT_CHUNK_SIZE], or
+        the stored one on resume).
+    max_runs, yes : int, bool
+        A sweep of more than ``max_runs`` runs is refused unless ``yes``.
+    streams : {"common", "independent"}
+        See [run_seed][edgeagree.sweep.run_seed].
+    save_trajectories : int
+        Keep at most this many samples of each run's trajectory (0: none).
+    tail, window : metric settings (see [edgeagree.metrics][edgeagree.metrics]).
+    progress : bool
+        Show a progress bar (runs done, runs per second, time left) on stderr.
+    runner : callable, optional
+        Replaces the batched kernel (see [compute_chunk][edgeagree.sweep.compute_chunk]); must
+        be importable by the workers.
+    connect_timeout : float
+        Seconds to wait for a scheduler and its first worker.
+
+    Returns
+    -------
+    SweepResult
+
+    Raises
+    ------
+    ConfigError
+        Every check of the input (grid fields, counts, limits, the output folder, the
+        scheduler) happens before anything runs.
+    """
+    store = SweepStore(out)
+    size = _resolve_chunk_size(store, chunk_size, resume)
+    plan = plan_sweep(
+        scenarios, grid, seeds, chunk_size=size, streams=streams,
+        save_trajectories=save_trajectories, tail=tail, window=window,
+        max_runs=None if yes else max_runs,
+    )  # fmt: skip
+    identity = plan.identity()
+    store.check(identity, resume)
+    with open_executor(scheduler, workers, processes=processes,
+                       connect_timeout=connect_timeout) as ex:  # fmt: skip
+        store.init(identity, size)
+        done = store.intact_chunks([c.key for c in plan.chunks]) if resume else set()
+        todo = [c for c in plan.chunks if c.key not in done]
+        start = time.perf_counter()
+        _execute(ex, todo, runner, store, plan, progress)
+        seconds = time.perf_counter() - start
+    return _finish(plan, store, ex.description, seconds, todo)
+
+
+def _execute(
+    ex: Executor,
+    todo: Sequence[ChunkTask],
+    runner: Runner | None,
+    store: SweepStore,
+    plan: SweepPlan,
+    progress: bool,
+) -> None:
+    reused = plan.num_runs - sum(c.size for c in todo)
+    with _progress(progress, plan.num_runs, reused, ex) as advance:
+        for output in ex.run(todo, runner):
+            store.write_chunk(output)
+            advance(len(output.table))
+
+
+@contextlib.contextmanager
+def _progress(show: bool, total: int, reused: int, ex: Executor) -> Iterator[Callable[[int], None]]:
+    if not show:
+        yield lambda n: None
+        return
+    from rich.console import Console
+    from rich.progress import (
+        BarColumn,
+        MofNCompleteColumn,
+        Progress,
+        TextColumn,
+        TimeRemainingColumn,
+    )
+
+    console = Console(stderr=True, highlight=False)
+    console.print(f"edgeagree sweep: {total} runs on {ex.description}")
+    if ex.dashboard:
+        console.print(f"Dask dashboard: {ex.dashboard}")
+    if reused:
+        console.print(f"resuming: {reused} runs already stored")
+    columns = (
+        TextColumn("runs"), BarColumn(), MofNCompleteColumn(),
+        TextColumn("{task.fields[rate]}"), TextColumn("left"), TimeRemainingColumn(),
+    )  # fmt: skip
+    start, state = time.perf_counter(), {"n": 0}
+    with Progress(*columns, console=console, transient=False) as bar:
+        task = bar.add_task("runs", total=total, completed=reused, rate="")
+
+        def advance(n: int) -> None:
+            state["n"] += n
+            rate = state["n"] / max(time.perf_counter() - start, 1e-9)
+            bar.update(task, advance=n, rate=f"{rate:.1f} runs/s")
+
+        yield advance
+
+
+def _finish(
+    plan: SweepPlan, store: SweepStore, executor: str, seconds: float, todo: Sequence[ChunkTask]
+) -> SweepResult:
+    runs = assemble_runs(plan, store)
+    summary = summarize(runs, plan)
+    ds = to_dataset(runs, plan)
+    files = write_results(store.out, runs, summary, ds)
+    n_computed = len(todo)
+    return SweepResult(
+        store.out, plan, runs, summary, ds, len(plan.chunks), n_computed,
+        len(plan.chunks) - n_computed, seconds, sum(c.size for c in todo), tuple(files),
+        executor,
+    )  # fmt: skip
