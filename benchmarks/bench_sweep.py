@@ -36,9 +36,9 @@ import numpy as np
 import pandas as pd
 
 from edgeagree.metrics import metrics_from_result
-from edgeagree.scenario import load_scenario, scenario_from_dict
+from edgeagree.scenario import initial_states, load_scenario, scenario_from_dict
 from edgeagree.simulate import simulate_batch
-from edgeagree.sweep import default_workers, draw_initial_states, plan_sweep, run_sweep
+from edgeagree.sweep import default_workers, plan_sweep, run_sweep
 
 GRID = ["quantizer.delta=0.01,0.1,1,2,3"]
 
@@ -48,8 +48,7 @@ def baseline(plan: Any) -> float:
     prepared = []
     for task in plan.chunks:
         sc = scenario_from_dict(task.scenario)
-        seqs = [np.random.SeedSequence(task.base_seed, spawn_key=k) for k in task.spawn_keys]
-        x0, v0 = draw_initial_states(sc, seqs)
+        x0, v0 = initial_states(sc, task.seeds)
         prepared.append((sc, x0, v0, np.asarray(task.delta), np.asarray(task.sigma)))
     start = time.perf_counter()
     for sc, x0, v0, delta, sigma in prepared:
@@ -60,7 +59,7 @@ def baseline(plan: Any) -> float:
 def timed_sweep(sc: Any, seeds: int, chunk: int, out: Path, **kw: Any) -> tuple[float, Any]:
     """Wall seconds of one :func:`run_sweep` (cluster start included) and its result."""
     start = time.perf_counter()
-    res = run_sweep(sc, GRID, seeds, out, chunk_size=chunk, plots=False, **kw)
+    res = run_sweep(sc, GRID, seeds, out, chunk_size=chunk, **kw)
     return time.perf_counter() - start, res
 
 
