@@ -107,7 +107,6 @@ nav:
       - design: api/design.md
       - audit: api/audit.md
       - sweep: api/sweep.md
-      - sweepplot: api/sweepplot.md
       - reproduce: api/reproduce.md
       - report: api/report.md
       - plots: api/plots.md

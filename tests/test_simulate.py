@@ -1,4 +1,4 @@
-"""Tests of edgeagree.simulate: closed forms, batches, the paper's claims, errors, netCDF."""
+"""Tests of edgeagree.simulation: closed forms, batches, the paper's claims, errors, netCDF."""
 
 from __future__ import annotations
 

@@ -73,6 +73,7 @@ if TYPE_CHECKING:  # the lazily imported names, for type checkers and IDEs
         steady_state_error,
     )
     from .models import MODELS, AgentModel, LipschitzInfo, chua_lipschitz, resolve_model
+    from .plots import plot_sweep
     from .quantizers import QUANTIZERS, Quantizer, make_quantizer
     from .reproduction import ReproduceConfig, reproduce
     from .simulation import (
@@ -115,6 +116,7 @@ _LAZY_MODULES = {
         "steady_state_error",
     ),
     "models": ("MODELS", "AgentModel", "LipschitzInfo", "chua_lipschitz", "resolve_model"),
+    "plots": ("plot_sweep",),
     "quantizers": ("QUANTIZERS", "Quantizer", "make_quantizer"),
     "reproduction": ("ReproduceConfig", "reproduce"),
     "simulation": (
@@ -218,6 +220,7 @@ __all__ = [
     "make_quantizer",
     "metrics_from_result",
     "plan_sweep",
+    "plot_sweep",
     "reproduce",
     "resolve_model",
     "roots",

@@ -18,7 +18,7 @@ a cell boundary. A fixed-step method then integrates the *sampled* vector field:
 evaluates ``Q`` where it lands, so the local error near a switch is ``O(h)`` whatever the
 order, and sliding motions along a switching surface become chattering of amplitude ``O(h)``.
 The order of a method shows only between switches (and for ``"none"``). Check a result with
-:func:`edgeagree.simulate.step_refinement_check`, which reruns at ``dt / 2``.
+[step_refinement_check][edgeagree.simulation.step_refinement_check], which reruns at ``dt / 2``.
 """
 
 from __future__ import annotations

@@ -1,10 +1,12 @@
-"""Figures (matplotlib, object-oriented API only; plotting never computes).
+"""Figures (matplotlib, object-oriented API; plotting only, no computation).
 
-[edgeagree.plots.paper][] draws the figures of the paper's Sec. 4 (the graph, the states of
-Figs. 2-3, the decay of Fig. 4, Table 1 as a figure, the rates), [edgeagree.plots.sweep][] the
-figures of a sweep. Every function returns a ``matplotlib.figure.Figure``;
-[save_figure][edgeagree.plots.save_figure] writes it as PNG and PDF, atomically and without
-dates in the files (the same figure gives the same bytes).
+* [paper][edgeagree.plots.paper] - the figures of the paper's Sec. 4.
+* [sweep][edgeagree.plots.sweep] - a sweep's metric against one grid axis, with spread bands
+  and Theorem 1's bound.
+
+Every function returns a ``matplotlib.figure.Figure``; [save_figure][edgeagree.plots.save_figure]
+writes one as PNG and PDF, atomically and without dates in the files (the same figure gives
+the same bytes).
 """
 
 from __future__ import annotations
@@ -17,12 +19,19 @@ from .paper import (
     plot_states,
     save_figure,
 )
+from .sweep import MAX_LINES, bound_column, metric_label, plot_metric, plot_sweep, wants_log_x
 
 __all__ = [
+    "MAX_LINES",
+    "bound_column",
+    "metric_label",
     "plot_decay",
     "plot_error_vs_delta",
     "plot_graph",
+    "plot_metric",
     "plot_rates",
     "plot_states",
+    "plot_sweep",
     "save_figure",
+    "wants_log_x",
 ]
