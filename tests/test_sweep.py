@@ -357,7 +357,7 @@ def test_unreachable_scheduler_fails_before_running(sc: Any, tmp_path: Path) -> 
 def test_a_sweep_run_is_rerun_bit_for_bit_by_simulate(tmp_path: Path) -> None:
     """``edgeagree simulate SCENARIO --seed S`` with the run's grid values reruns the run."""
     from edgeagree.metrics import METRICS, metrics_from_result
-    from edgeagree.simulate import simulate
+    from edgeagree.simulation import simulate
 
     sc = load_scenario("paper-uniform").with_overrides({"simulation.t_end": 2.0})
     grid = ["quantizer.delta=0.5,2", "protocol.sigma=1.8,2.2"]
@@ -374,11 +374,10 @@ def test_a_sweep_run_is_rerun_bit_for_bit_by_simulate(tmp_path: Path) -> None:
         for var in ("x", "v"):  # the whole trajectory, bit for bit
             np.testing.assert_array_equal(stored[var].values, one[var].values)
     mine = metrics_from_result(one)
-    # simulate's norms |z|, |z_T| of a batch of 5 can differ from those of one run by an ulp
-    # (numpy's sum over a (time, run, edge, dim) array depends on its shape); states do not
+    # the norms are summed run by run, so a run in a batch of 5 has the bits it has alone
     for key in METRICS:
-        np.testing.assert_array_max_ulp(np.asarray(mine[key]).ravel(), np.array([row[key]]), 2)
-    # a point swept alone, one run per chunk: the metrics themselves are the same bits
+        assert np.array_equal(np.asarray(mine[key]).ravel(), [row[key]], equal_nan=True), key
+    # a point swept alone, one run per chunk: the same bits
     alone = run_sweep(point, [], 2, tmp_path / "a", scheduler="synchronous", chunk_size=1)
     solo = alone.runs.iloc[1]
     assert solo["seed"] == row["seed"]

@@ -68,8 +68,15 @@ def load_result(path: str | PathLike[str]) -> SimulationResult:
 
 
 def _quiet_norm(a: Array, axis: tuple[int, ...]) -> Array:
+    """``sqrt(sum(a^2))`` over ``axis`` of the ``(time, run, ...)`` array ``a``, run by run on a
+    contiguous copy, so that a run's norm has the same bits in a batch of any size as alone
+    (numpy's pairwise sum over a strided block groups the terms by the block's layout)."""
+    inner = tuple(ax - 1 for ax in axis)
     with np.errstate(over="ignore"):
-        return np.asarray(np.sqrt(np.sum(a * a, axis=axis)))
+        cols = [
+            np.sum(np.square(np.ascontiguousarray(a[:, r])), axis=inner) for r in range(a.shape[1])
+        ]
+        return np.asarray(np.sqrt(np.stack(cols, axis=1)))
 
 
 def build_dataset(
