@@ -83,6 +83,7 @@ nav:
       - Conventions: conventions.md
       - Theorem 1, computed: theory.md
       - Errata: errata.md
+  - Architecture: architecture.md
   - Engine guides:
       - Simulation engine: simulation.md
       - Sweeps: sweeps.md
@@ -95,13 +96,14 @@ nav:
   - API reference:
       - api/index.md
       - errors: api/errors.md
+      - paper: api/paper.md
       - graph: api/graph.md
       - edgespace: api/edgespace.md
       - scenario: api/scenario.md
       - quantizers: api/quantizers.md
       - models: api/models.md
       - integrators: api/integrators.md
-      - simulate: api/simulate.md
+      - simulation: api/simulation.md
       - metrics: api/metrics.md
       - theory: api/theory.md
       - design: api/design.md

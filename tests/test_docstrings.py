@@ -36,11 +36,32 @@ ROOT = Path(__file__).resolve().parents[1]
 API_DIR = ROOT / "docs" / "api"
 #: Modules that are internal and have no page in the API reference (their docstrings are
 #: still checked).
-NO_API_PAGE = {"kernel", "cli", "reprotext"}
+NO_API_PAGE = {"kernels", "cli", "scenarios"}
 
 
 def _modules() -> list[str]:
-    return sorted(m.name for m in pkgutil.iter_modules(edgeagree.__path__) if not m.ispkg)
+    """Every module of the package, subpackages walked (``"sweep.plan"``), packages included."""
+    found = pkgutil.walk_packages(edgeagree.__path__, prefix="")
+    return sorted(m.name for m in found)
+
+
+def _documented_roots() -> list[str]:
+    """The top-level modules and packages that have an API page (public, not internal)."""
+    top = pkgutil.iter_modules(edgeagree.__path__)
+    return sorted(m.name for m in top if not m.name.startswith("_") and m.name not in NO_API_PAGE)
+
+
+def _is_package(name: str) -> bool:
+    return hasattr(importlib.import_module(f"edgeagree.{name}"), "__path__")
+
+
+def _submodules(package: str) -> list[str]:
+    mod = importlib.import_module(f"edgeagree.{package}")
+    return sorted(
+        f"{package}.{m.name}"
+        for m in pkgutil.iter_modules(mod.__path__)
+        if not m.name.startswith("_")
+    )
 
 
 def _has_doc(obj: Any) -> bool:
@@ -105,7 +126,9 @@ def test_the_walk_finds_the_api() -> None:
         "edgeagree.graph.Digraph.from_edges",
         "edgeagree.edgespace.EdgeSpace.L_hat_e",
         "edgeagree.scenario.Scenario.with_overrides",
-        "edgeagree.simulate.simulate_batch",
+        "edgeagree.simulation.simulate_batch",
+        "edgeagree.simulation.runs.simulate_batch",
+        "edgeagree.sweep.plan.plan_sweep",
         "edgeagree.theory.Certificate.uniform_radius",
     ):
         assert expected in names
@@ -212,18 +235,32 @@ def test_the_cli_check_catches_missing_help() -> None:
 
 
 # ---------------------------------------------------------------------- API pages
-def _page_members(module: str) -> list[str]:
-    text = (API_DIR / f"{module}.md").read_text()
-    assert f"::: edgeagree.{module}\n" in text, f"docs/api/{module}.md does not render the module"
-    block = text.split("members:", 1)[1] if "members:" in text else ""
+def _block_members(text: str, module: str) -> list[str]:
+    """The ``members:`` list of the ``::: edgeagree.<module>`` block of a page."""
+    head = f"::: edgeagree.{module}\n"
+    assert head in text, f"the API page does not render edgeagree.{module}"
+    block = text.split(head, 1)[1].split(":::", 1)[0]
+    block = block.split("members:", 1)[1] if "members:" in block else ""
     return re.findall(r"^\s+- (\w+)\s*$", block, re.M)
 
 
-@pytest.mark.parametrize("module", [m for m in _modules() if m not in NO_API_PAGE])
-def test_api_page_lists_exactly_the_module_all(module: str) -> None:
-    assert (API_DIR / f"{module}.md").is_file(), f"no API page docs/api/{module}.md"
-    mod = importlib.import_module(f"edgeagree.{module}")
-    assert _page_members(module) == list(mod.__all__)
+@pytest.mark.parametrize("root", _documented_roots())
+def test_api_page_lists_exactly_the_module_all(root: str) -> None:
+    page = API_DIR / f"{root}.md"
+    assert page.is_file(), f"no API page docs/api/{root}.md"
+    text = page.read_text()
+    mod = importlib.import_module(f"edgeagree.{root}")
+    if not _is_package(root):
+        assert _block_members(text, root) == list(mod.__all__)
+        return
+    # a package: the package itself (members: false), then one block per public module,
+    # each listing exactly that module's __all__; together they cover the package's __all__
+    listed: set[str] = set()
+    for sub in _submodules(root):
+        names = _block_members(text, sub)
+        assert sorted(names) == sorted(importlib.import_module(f"edgeagree.{sub}").__all__), sub
+        listed.update(names)
+    assert sorted(set(mod.__all__) - listed) == [], f"{root}: names of __all__ on no block"
 
 
 def test_every_api_page_is_in_the_nav() -> None:
