@@ -18,9 +18,10 @@ from rich.console import Console
 from rich.table import Table
 
 from . import __version__
+from ._files import dump_json
 from .edgespace import EdgeSpace, edge_space_report
 from .errors import EdgeAgreeError
-from .scenario import BUILTIN_SCENARIOS, Scenario, load_scenario
+from .scenario import BUILTIN_SCENARIOS, Scenario, as_scenario
 
 __all__ = ["cli", "main"]
 
@@ -36,11 +37,12 @@ def _console(err: bool = False) -> Console:
 
 
 def _load(scenario: str) -> Scenario:
-    return load_scenario(scenario)
+    return as_scenario(scenario)
 
 
 def _dump_json(data: Any) -> None:
-    click.echo(json.dumps(data, indent=2, sort_keys=False, allow_nan=False))
+    """Strict JSON on stdout: NaN and inf become null (JSON has neither)."""
+    click.echo(dump_json(data))
 
 
 @click.group(context_settings={"help_option_names": ["-h", "--help"], "max_content_width": 100})
