@@ -1,4 +1,4 @@
-"""Tests of edgeagree.audit: the step-by-step numerical audit of the proof of Theorem 1.
+"""Tests of edgeagree.theory.audit: the step-by-step numerical audit of the proof of Theorem 1.
 
 The expected verdicts are derived in docs/errata.md; the numbers checked here are those of
 closed-form counterexamples (``sqrt(2)`` for Eq. (normf), ``e^5`` for Eq. (esm) at ``t = 20``,
@@ -13,10 +13,10 @@ import math
 import numpy as np
 import pytest
 
-from edgeagree.audit import STEPS, AuditCase, audit_proof, random_qsc_digraph
 from edgeagree.edgespace import decompose
 from edgeagree.graph import Digraph, is_quasi_strongly_connected
 from edgeagree.scenario import load_scenario
+from edgeagree.theory import STEPS, AuditCase, audit_proof, random_qsc_digraph
 
 FAILING = {
     "edgelyap_sign",

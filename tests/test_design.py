@@ -1,4 +1,4 @@
-"""Tests of edgeagree.design: choosing sigma for Theorem 1.
+"""Tests of edgeagree.theory.design: choosing sigma for Theorem 1.
 
 Every designed gain is cross-checked against :func:`edgeagree.theory.analyze` (built from the
 dense matrices' closed forms) and against a brute-force scan on a fine grid.
@@ -9,12 +9,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from edgeagree.design import design_gain, design_scenario
 from edgeagree.edgespace import decompose
 from edgeagree.errors import ConfigError, UnknownChoiceError
 from edgeagree.graph import Digraph
 from edgeagree.scenario import load_scenario
-from edgeagree.theory import analyze
+from edgeagree.theory import analyze, design_gain, design_scenario
 
 XI_PUB = (0.0, 4.3871e-3)  # Sec. 4 of the paper
 XI_CHUA = (0.0, 0.02067652450291105)  # exact (docs/errata.md, E6)
@@ -116,7 +115,7 @@ def test_errors(es):
 
 # ------------------------------------------------------------------ review fixes
 def _random_graph(num_nodes: int, seed: int):
-    from edgeagree.audit import random_qsc_digraph
+    from edgeagree.theory import random_qsc_digraph
 
     g, _ = random_qsc_digraph(np.random.default_rng(seed), num_nodes, extra_edges=num_nodes)
     return decompose(g)
@@ -164,7 +163,7 @@ def test_max_rate_beats_a_fine_scan(es, variant):
 
 
 def test_objectives_say_what_they_maximise():
-    from edgeagree.design import OBJECTIVES
+    from edgeagree.theory import OBJECTIVES
 
     assert "largest pi" in OBJECTIVES["max_pi"] and "fastest" not in OBJECTIVES["max_pi"]
     assert "fastest certified decay" in OBJECTIVES["max_rate"]

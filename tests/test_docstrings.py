@@ -37,10 +37,14 @@ API_DIR = ROOT / "docs" / "api"
 #: Modules that are internal and have no page in the API reference (their docstrings are
 #: still checked).
 NO_API_PAGE = {"kernel", "cli", "reprotext"}
+#: Subpackages that hold data files, not code.
+DATA_PACKAGES = {"scenarios"}
 
 
 def _modules() -> list[str]:
-    return sorted(m.name for m in pkgutil.iter_modules(edgeagree.__path__) if not m.ispkg)
+    """The package's modules and subpackages (a subpackage's ``__all__`` is its public API)."""
+    found = pkgutil.iter_modules(edgeagree.__path__)
+    return sorted(m.name for m in found if m.name not in DATA_PACKAGES)
 
 
 def _has_doc(obj: Any) -> bool:

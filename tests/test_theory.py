@@ -17,7 +17,12 @@ import numpy as np
 import pytest
 
 from edgeagree.edgespace import decompose
-from edgeagree.errors import ConfigError, NotQuasiStronglyConnectedError, TooLargeError
+from edgeagree.errors import (
+    ArgumentTypeError,
+    ConfigError,
+    NotQuasiStronglyConnectedError,
+    TooLargeError,
+)
 from edgeagree.graph import Digraph
 from edgeagree.scenario import load_scenario
 from edgeagree.theory import (
@@ -26,6 +31,7 @@ from edgeagree.theory import (
     analyze_scenario,
     lambda_min_Q,
     model_lipschitz,
+    scenario_xi,
     solve_edge_lyapunov,
     theory_matrices,
 )
@@ -230,8 +236,16 @@ def test_model_without_lipschitz_constant():
         protocol=sc.protocol,
     )
     with pytest.raises(ConfigError, match=r"agents\.lipschitz.*no Lipschitz"):
-        analyze_scenario(fake)
+        scenario_xi(fake)
     assert model_lipschitz(object()) is None
+
+
+def test_analyze_scenario_takes_only_scenario_like_arguments():
+    # the one way in (scenario.as_scenario): a Scenario, a name or a path, nothing else
+    with pytest.raises(ArgumentTypeError, match=r"scenario: expected a Scenario"):
+        analyze_scenario(SimpleNamespace(agents=None))
+    by_name = analyze_scenario("paper-uniform").printed
+    assert by_name == analyze_scenario(load_scenario("paper-uniform")).printed
 
 
 # ------------------------------------------------------------------ errors
@@ -397,3 +411,13 @@ def test_exact_and_given_constants_still_certify():
     a = analyze_scenario("paper-logarithmic", delta_l=0.01)
     assert a.printed.feasible and a.corrected.feasible  # published, and computed exactly
     assert all(c.holds for c in a.corrected.conditions if c.name == "xi_is_a_bound")
+
+
+def test_importing_the_theory_does_not_import_matplotlib():
+    # compute never imports plotting (STYLE.md, rule 11): checked in a fresh interpreter
+    import subprocess
+    import sys
+
+    code = "import sys, edgeagree.theory; print('matplotlib' in sys.modules)"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "False"

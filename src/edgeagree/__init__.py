@@ -15,8 +15,8 @@ which they depend on each other (a module imports only from those above it):
    initial state, simulation).
 6. :mod:`~edgeagree.integrators`, :mod:`~edgeagree.kernel`, :mod:`~edgeagree.simulate` -
    Butcher tableaux, the compiled batched kernel, and simulations of Eq. (dyn1) as xarray data.
-7. :mod:`~edgeagree.theory`, :mod:`~edgeagree.design`, :mod:`~edgeagree.audit` - Theorem 1
-   as printed and as corrected, gain design, and the numerical audit of its proof.
+7. [edgeagree.theory][edgeagree.theory] - Theorem 1 as printed and as corrected, gain design,
+   and the numerical audit of its proof.
 8. :mod:`~edgeagree.metrics`, :mod:`~edgeagree.sweep` - per-run metrics and resumable sweeps
    on Dask.
 9. :mod:`~edgeagree.plots`, :mod:`~edgeagree.sweepplot`, :mod:`~edgeagree.report`,
@@ -58,8 +58,6 @@ from .graph import (
 from .scenario import BUILTIN_SCENARIOS, Scenario, load_scenario, scenario_from_dict
 
 if TYPE_CHECKING:  # the lazily imported names, for type checkers and IDEs
-    from .audit import AuditFinding, audit_proof
-    from .design import OBJECTIVES, GainDesign, design_gain, design_scenario
     from .integrators import METHODS, ButcherTableau, get_method
     from .metrics import (
         METRICS,
@@ -84,10 +82,16 @@ if TYPE_CHECKING:  # the lazily imported names, for type checkers and IDEs
     from .sweep import SweepPlan, SweepResult, plan_sweep, run_sweep
     from .sweepplot import plot_sweep
     from .theory import (
+        OBJECTIVES,
+        AuditFinding,
         Certificate,
+        GainDesign,
         TheoremAnalysis,
         analyze,
         analyze_scenario,
+        audit_proof,
+        design_gain,
+        design_scenario,
         solve_edge_lyapunov,
     )
 
@@ -106,13 +110,13 @@ _LAZY = {
     "SweepPlan": "sweep",
     "plan_sweep": "sweep",
     "plot_sweep": "sweepplot",
-    "OBJECTIVES": "design",
+    "OBJECTIVES": "theory",
     "solve_edge_lyapunov": "theory",
-    "AuditFinding": "audit",
-    "audit_proof": "audit",
-    "GainDesign": "design",
-    "design_gain": "design",
-    "design_scenario": "design",
+    "AuditFinding": "theory",
+    "audit_proof": "theory",
+    "GainDesign": "theory",
+    "design_gain": "theory",
+    "design_scenario": "theory",
     "METHODS": "integrators",
     "ButcherTableau": "integrators",
     "decay_rate": "metrics",

@@ -512,7 +512,7 @@ def design_cmd(scenario: str, as_json: bool, delta_l: float | None) -> None:
     printed and the corrected formulas of Theorem 1 are used. An infeasible design says which
     condition fails, by how much, and the largest xi or delta_l that would work. An admissible
     interval without upper end (xi = 0) is shown as (lo, inf), in JSON as [lo, null]."""
-    from .design import design_scenario
+    from .theory import design_scenario
 
     res = design_scenario(_load(scenario), delta_l=delta_l)
     out = {v: {k: d.to_dict() for k, d in ds.items()} for v, ds in res.items()}

@@ -39,20 +39,14 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.optimize import brentq, minimize_scalar
 
-from .edgespace import EdgeSpace
-from .errors import UnknownChoiceError
-from .graph import Digraph
-from .theory import (
-    ESTIMATED,
-    LyapunovSolution,
-    Variant,
-    as_edge_space,
-    lambda_min_Q,
-    solve_edge_lyapunov,
-    validate_delta_l,
-    validate_positive,
-    validate_xi,
-)
+from ..edgespace import EdgeSpace
+from ..errors import UnknownChoiceError
+from ..graph import Digraph
+from ..scenario import ScenarioLike, as_scenario
+from .certificate import quantizer_bounds
+from .inputs import Variant, as_edge_space, validate_delta_l, validate_positive, validate_xi
+from .lipschitz import ESTIMATED, scenario_xi
+from .lyapunov import LyapunovSolution, lambda_min_Q, solve_edge_lyapunov
 
 __all__ = ["OBJECTIVES", "GainDesign", "design_gain", "design_scenario"]
 
@@ -433,7 +427,9 @@ def _design_radius(p: _Problem, grid: Array, delta_u: float) -> GainDesign:
     )  # fmt: skip
 
 
-def design_scenario(sc: Any, *, delta_l: float | None = None) -> dict[str, dict[str, GainDesign]]:
+def design_scenario(
+    sc: ScenarioLike, *, delta_l: float | None = None
+) -> dict[str, dict[str, GainDesign]]:
     """All designs for a scenario, with the printed and the corrected formulas.
 
     Parameters
@@ -454,9 +450,7 @@ def design_scenario(sc: Any, *, delta_l: float | None = None) -> dict[str, dict[
         :func:`edgeagree.theory.analyze_scenario`). Constants only estimated by sampling
         certify nothing: every design is then infeasible with ``failing = "xi_is_a_bound"``.
     """
-    from .theory import _as_scenario, quantizer_bounds, scenario_xi
-
-    sc = _as_scenario(sc)
+    sc = as_scenario(sc)
     x = scenario_xi(sc)
     es = as_edge_space(sc.edge_space())
     sol = solve_edge_lyapunov(es)

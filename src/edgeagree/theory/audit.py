@@ -25,18 +25,15 @@ from numpy.typing import NDArray
 from scipy.integrate import solve_ivp
 from scipy.linalg import solve_continuous_lyapunov
 
-from .edgespace import EdgeSpace
-from .graph import Digraph
-from .quantizers import make_quantizer
-from .theory import (
-    analyze,
-    as_edge_space,
-    lambda_min_Q,
-    solve_edge_lyapunov,
-    theory_matrices,
-    validate_sigma,
-    validate_xi,
-)
+from ..edgespace import EdgeSpace, decompose
+from ..graph import Digraph
+from ..models import chua_lipschitz, resolve_model
+from ..paper import PAPER_XI
+from ..quantizers import make_quantizer
+from ..scenario import Scenario, as_scenario
+from .analysis import analyze
+from .inputs import as_edge_space, validate_sigma, validate_xi
+from .lyapunov import lambda_min_Q, solve_edge_lyapunov, theory_matrices
 
 __all__ = [
     "RTOL",
@@ -147,10 +144,10 @@ def _as_case(target: Any) -> AuditCase:
     if isinstance(target, tuple):
         space, sigma, xi, *rest = target
         return _as_case({"space": space, "sigma": sigma, "xi": xi, "n": rest[0] if rest else 1})
-    return _case_from_scenario(target)
+    return _case_from_scenario(as_scenario(target, field="target"))
 
 
-def _case_from_scenario(sc: Any) -> AuditCase:
+def _case_from_scenario(sc: Scenario) -> AuditCase:
     xi = sc.agents.lipschitz
     if xi is None:
         info = sc.model().lipschitz()
@@ -200,8 +197,6 @@ def random_qsc_digraph(
 
 
 def _random_case(rng: np.random.Generator, k: int) -> AuditCase:
-    from .edgespace import decompose
-
     N = int(rng.integers(3, 9))
     g, tree = random_qsc_digraph(rng, N, int(rng.integers(0, N + 2)))
     es = decompose(g, tree_edges=tree)
@@ -453,9 +448,7 @@ def _esm(w: _Worst, wc: _Worst) -> None:
         wc.add(actual / (1.0 * math.exp(-pi_ * t / (2 * lam))), {})
 
 
-def _chua(w: _Worst, xi2_published: float = 4.3871e-3) -> None:
-    from .models import chua_lipschitz, resolve_model
-
+def _chua(w: _Worst, xi2_published: float = PAPER_XI[1]) -> None:
     model = resolve_model("chua", {}, 3)
     exact = chua_lipschitz().xi2
     zeta, tau, chi, a = 0.01, 0.001, 0.018, -4.0 / 3.0
