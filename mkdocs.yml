@@ -108,7 +108,7 @@ nav:
       - audit: api/audit.md
       - sweep: api/sweep.md
       - sweepplot: api/sweepplot.md
-      - reproduce: api/reproduce.md
+      - reproduction: api/reproduction.md
       - report: api/report.md
       - plots: api/plots.md
   - Benchmarks: benchmarks.md

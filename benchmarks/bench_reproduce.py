@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-from edgeagree.reproduce import ReproduceConfig, reproduce
+from edgeagree.reproduction import ReproduceConfig, reproduce
 from edgeagree.scenario import load_scenario
 from edgeagree.simulate import simulate_batch
 

@@ -36,7 +36,7 @@ ROOT = Path(__file__).resolve().parents[1]
 API_DIR = ROOT / "docs" / "api"
 #: Modules that are internal and have no page in the API reference (their docstrings are
 #: still checked).
-NO_API_PAGE = {"kernel", "cli", "reprotext"}
+NO_API_PAGE = {"kernel", "cli"}
 #: Subpackages that hold data files, not code.
 DATA_PACKAGES = {"scenarios"}
 

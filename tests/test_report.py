@@ -1,11 +1,11 @@
-"""Tests of edgeagree.report: the same blocks render to Markdown and self-contained HTML."""
+"""Tests of edgeagree.reproduction.document: the same blocks render to Markdown and HTML."""
 
 from __future__ import annotations
 
 import base64
 from pathlib import Path
 
-from edgeagree.report import Document, Figure, Heading, Note, Paragraph, Table, fmt
+from edgeagree.reproduction.document import Document, Figure, Heading, Note, Paragraph, Table, fmt
 
 # 1x1 transparent PNG
 PNG = base64.b64decode(

@@ -9,7 +9,7 @@ import pytest
 
 from edgeagree.cli import main
 from edgeagree.errors import ConfigError
-from edgeagree.reproduce import ReproduceConfig, build_report, reproduce
+from edgeagree.reproduction import ReproduceConfig, build_report, reproduce
 
 TINY = ReproduceConfig.quick(
     runs=3, t_end=40.0, rate_runs=2, delta_l_sweep=(0.01, 0.3), deltas=(0.1, 1.0, 3.0)
@@ -93,10 +93,10 @@ def test_existing_folder_not_overwritten(quick_out: Path, capsys) -> None:
 
 
 def test_deterministic_and_force(tmp_path: Path, monkeypatch) -> None:
-    import edgeagree.reproduce as rp
+    import edgeagree.reproduction.outputs as rp
 
     # figures are tested above; here only the numbers and the folder swap matter
-    monkeypatch.setattr(rp, "_write_figures", lambda folder, summary, series: None)
+    monkeypatch.setattr(rp, "write_figures", lambda folder, summary, series: None)
     monkeypatch.setattr(rp, "build_report", lambda s: _NoFigures(s))
     out = tmp_path / "o"
     reproduce(out, TINY)
@@ -120,12 +120,12 @@ class _NoFigures:
 
 
 def test_failure_leaves_nothing(tmp_path: Path, monkeypatch) -> None:
-    import edgeagree.reproduce as rp
+    import edgeagree.reproduction.outputs as rp
 
     def boom(*args, **kwargs):
         raise RuntimeError("disk full")
 
-    monkeypatch.setattr(rp, "_write_figures", boom)
+    monkeypatch.setattr(rp, "write_figures", boom)
     out = tmp_path / "o"
     with pytest.raises(RuntimeError, match="disk full"):
         reproduce(out, TINY)
@@ -138,7 +138,7 @@ def test_failure_leaves_nothing(tmp_path: Path, monkeypatch) -> None:
         ({"runs": 0}, "runs: expected an integer >= 1"),
         ({"error_definition": "mean"}, "error_definition: expected one of"),
         ({"delta_l_sweep": (0.5, 1.5)}, r"delta_l_sweep: expected values in \(0, 1\)"),
-        ({"t_end": -1.0}, "t_end: expected a positive number"),
+        ({"t_end": -1.0}, "t_end: expected a positive finite number"),
     ],
 )
 def test_bad_config(kwargs, match) -> None:

@@ -19,9 +19,9 @@ which they depend on each other (a module imports only from those above it):
    and the numerical audit of its proof.
 8. :mod:`~edgeagree.metrics`, :mod:`~edgeagree.sweep` - per-run metrics and resumable sweeps
    on Dask.
-9. :mod:`~edgeagree.plots`, :mod:`~edgeagree.sweepplot`, :mod:`~edgeagree.report`,
-   :mod:`~edgeagree.reprotext`, :mod:`~edgeagree.reproduce` - figures, reports, and the
-   reproduction of the paper's Sec. 4.
+9. :mod:`~edgeagree.plots`, :mod:`~edgeagree.sweepplot` - figures;
+   [edgeagree.reproduction][edgeagree.reproduction] - the reproduction of the paper's Sec. 4
+   and its report.
 10. :mod:`~edgeagree.cli` - the ``edgeagree`` command.
 
 The core (levels 1-3 and 5) is imported with the package; every other name below is imported
@@ -70,7 +70,7 @@ if TYPE_CHECKING:  # the lazily imported names, for type checkers and IDEs
     )
     from .models import MODELS, AgentModel, LipschitzInfo, chua_lipschitz, resolve_model
     from .quantizers import QUANTIZERS, Quantizer, make_quantizer
-    from .reproduce import ReproduceConfig
+    from .reproduction import ReproduceConfig
     from .simulate import (
         RefinementReport,
         SimulationResult,
@@ -128,7 +128,7 @@ _LAZY = {
     "QUANTIZERS": "quantizers",
     "Quantizer": "quantizers",
     "make_quantizer": "quantizers",
-    "ReproduceConfig": "reproduce",
+    "ReproduceConfig": "reproduction",
     "SimulationResult": "simulate",
     "load_result": "simulate",
     "simulate_batch": "simulate",

@@ -254,7 +254,7 @@ def reproduce_cmd(
     """
     from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
-    from .reproduce import ReproduceConfig, check_output_folder, reproduce
+    from .reproduction import ReproduceConfig, check_output_folder, reproduce
 
     quantity, _, reduction = error.partition(":")
     overrides: dict[str, Any] = {

@@ -1,23 +1,25 @@
-"""The text of the reproduction report, built from ``summary.json`` alone.
+"""The wording of the reproduction report, built from ``summary.json`` alone.
 
-:func:`build_document` turns the summary written by :mod:`edgeagree.reproduce` into a
-:class:`~edgeagree.report.Document`. It reads nothing else and computes nothing beyond
-formatting and simple comparisons of numbers that are in the summary, so every number of the
-report can be traced to a key of ``summary.json``.
+[build_report][edgeagree.reproduction.build_report] turns the summary of
+[compute_summary][edgeagree.reproduction.compute_summary] into a
+[Document][edgeagree.reproduction.document.Document]. It reads nothing else and computes
+nothing beyond formatting and simple comparisons of numbers that are in the summary, so every
+number of the report can be traced to a key of ``summary.json``.
 """
 
 from __future__ import annotations
 
 from typing import Any
 
-from .report import Document, Figure, Heading, Note, Paragraph, Table, fmt
+from .document import Document, Figure, Heading, Note, Paragraph, Table, fmt
 
-__all__ = ["build_document"]
+__all__ = ["ERRATA", "build_report"]
 
+#: The errata page the report cites for every correction of the paper.
 ERRATA = "docs/errata.md"
 
 
-def build_document(s: dict[str, Any]) -> Document:
+def build_report(s: dict[str, Any]) -> Document:
     """The reproduction report of the paper's Sec. 4 from the summary ``s``."""
     doc = Document("edgeagree: reproduction of Sec. 4 of Zeng, Wang and Zheng")
     cfg = s["config"]

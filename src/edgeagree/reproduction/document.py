@@ -3,7 +3,8 @@
 A report is a list of blocks (headings, paragraphs, tables, figures, notes). The same blocks
 render to ``report.md`` (figures linked) and ``report.html`` (figures embedded as base64 PNG,
 no external resource), so the two never disagree. Numbers enter the blocks already formatted
-by :func:`fmt`, from the data that is also written to ``summary.json``.
+by [fmt][edgeagree.reproduction.document.fmt], from the data that is also written to
+``summary.json``.
 """
 
 from __future__ import annotations
