@@ -171,3 +171,31 @@ def test_quick_report_says_table1_has_not_settled(quick_out: Path) -> None:
     dist = s["table1"]["distance_to_paper"]
     assert set(dist) == {"dt", "dt/2"}
     assert all(v is None or v >= 0 for v in dist.values())
+
+
+def test_monte_carlo_runs_follow_the_one_seeding_rule() -> None:
+    # run r of Table 1 has the seed cfg.seed + r: `edgeagree simulate paper-uniform --seed S`
+    # (same horizon, step and quantizer) reruns it, and gives the same error
+    import numpy as np
+
+    from edgeagree.metrics import steady_state_error
+    from edgeagree.reproduction import compute_summary
+    from edgeagree.scenario import load_scenario
+    from edgeagree.simulate import simulate
+
+    cfg = ReproduceConfig.quick(
+        runs=2, seed=7, table1_t_end=40.0, t_end=40.0, checkpoints=(20.0, 40.0), deltas=(1.0,),
+        delta_l_sweep=(0.01,), rate_runs=1, refinement_runs=1,
+    )  # fmt: skip
+    summary, _ = compute_summary(cfg)
+    sc = load_scenario("paper-uniform").with_overrides(
+        {"simulation.t_end": 40.0, "simulation.save_every": cfg.save_every}
+    )
+    errors = []
+    for seed in (7, 8):
+        ds = simulate(sc, delta=1.0, seed=seed).ds
+        errors.append(steady_state_error(np.asarray(ds["time"]), np.asarray(ds["z_norm"])))
+    row = summary["table1"]["rows"][0]
+    assert row["error"]["n"] == 2
+    assert row["error"]["mean"] == pytest.approx(float(np.mean(errors)), rel=1e-9)
+    assert row["error"]["std"] == pytest.approx(float(np.std(errors, ddof=1)), rel=1e-9)

@@ -14,10 +14,11 @@ reported to a ``progress`` callback:
 6. *trends* - the paper's qualitative claims checked on the data
    ([edgeagree.reproduction.trends][edgeagree.reproduction.trends]).
 
-Seeds: Monte-Carlo run ``r`` of Table 1 draws its initial state from
-``SeedSequence(cfg.seed, spawn_key=(1, r))``, of the rate sweep from ``spawn_key=(2, r)``.
-The statistics over runs are those of [describe][edgeagree.metrics.describe]. Nothing here
-draws a figure or writes a file.
+Seeds: Monte-Carlo run ``r`` has the seed ``cfg.seed + r`` and its initial state follows the
+one seeding rule of [initial_states][edgeagree.scenario.initial_states] (the Table 1 runs and
+the rate sweep's share their seeds); the figures' runs have the seed ``cfg.seed``. Any run can
+be rerun alone with ``edgeagree simulate paper-uniform --seed S``. The statistics over runs are
+those of [describe][edgeagree.metrics.describe]. Nothing here draws a figure or writes a file.
 """
 
 from __future__ import annotations
@@ -44,23 +45,16 @@ from ..theory import analyze
 from .config import QUANTITIES, Progress, ReproduceConfig, config_dict
 from .trends import table1_checks, trends
 
-__all__ = ["STEP_NAMES", "VARIANT_LABELS", "compute_summary"]
+__all__ = ["STEP_NAMES", "VARIANT_LABELS", "compute_summary", "run_seeds"]
 
 #: The steps reported to the ``progress`` callback, in order.
 STEP_NAMES = ("setup", "certificate", "table 1", "figures", "rate sweep", "report")
 
 
 # ============================================================================ helpers
-def _initial_states(
-    cfg: ReproduceConfig, n_runs: int, shape: tuple[int, int], stream: int
-) -> tuple[np.ndarray, np.ndarray]:
-    """``(B, N, dim)`` initial states; run ``r`` uses ``SeedSequence(seed, spawn_key=(s, r))``."""
-    xs, vs = [], []
-    for r in range(n_runs):
-        rng = np.random.default_rng(np.random.SeedSequence(cfg.seed, spawn_key=(stream, r)))
-        xs.append(rng.uniform(cfg.low, cfg.high, shape))
-        vs.append(rng.uniform(cfg.low, cfg.high, shape))
-    return np.stack(xs), np.stack(vs)
+def run_seeds(cfg: ReproduceConfig, n_runs: int) -> list[int]:
+    """The seeds of the first ``n_runs`` Monte-Carlo runs: ``cfg.seed + r``."""
+    return [cfg.seed + r for r in range(n_runs)]
 
 
 def _scenario(
@@ -78,10 +72,11 @@ def _scenario(
     return load_scenario(name).with_overrides(overrides)
 
 
-def _simulate_batch(sc: Scenario, x0: np.ndarray, v0: np.ndarray) -> Any:
+def _simulate_seeds(sc: Scenario, seeds: Sequence[int]) -> Any:
+    """The runs of ``sc`` with the given seeds (initial states by the one seeding rule)."""
     from ..simulate import simulate_batch
 
-    return simulate_batch(sc, x0=x0, v0=v0).ds
+    return simulate_batch(sc, seeds=list(seeds)).ds
 
 
 # ============================================================================ step 1: setup
@@ -246,8 +241,7 @@ def _table1(
     cfg: ReproduceConfig, theory: dict[str, Any], tick: Callable[[float], None]
 ) -> dict[str, Any]:
     rows = []
-    N = len(load_scenario("paper-uniform").digraph().nodes)
-    x0, v0 = _initial_states(cfg, cfg.runs, (N, 3), stream=1)
+    seeds = run_seeds(cfg, cfg.runs)
     for k, delta in enumerate(cfg.deltas):
         sc = _scenario(
             "paper-uniform",
@@ -256,7 +250,7 @@ def _table1(
             t_end=cfg.table1_t_end,
             **{"quantizer.delta": delta},
         )
-        ds = _simulate_batch(sc, x0, v0)
+        ds = _simulate_seeds(sc, seeds)
         t = np.asarray(ds["time"])
         z = np.asarray(ds["z_norm"])
         at = {
@@ -284,7 +278,7 @@ def _table1(
                 "diverged": diverged,
             }
         )
-        rows[-1]["refinement"] = _refine(cfg, delta, x0, v0, key)
+        rows[-1]["refinement"] = _refine(cfg, delta, seeds, key)
         tick((k + 1) / len(cfg.deltas))
     return {
         **table1_checks(rows),
@@ -299,11 +293,9 @@ def _table1(
     }
 
 
-def _refine(
-    cfg: ReproduceConfig, delta: float, x0: np.ndarray, v0: np.ndarray, key: str
-) -> dict[str, Any]:
+def _refine(cfg: ReproduceConfig, delta: float, seeds: Sequence[int], key: str) -> dict[str, Any]:
     """Table 1's error on the first runs at ``dt`` and at each ``dt / f``."""
-    n = min(cfg.refinement_runs, x0.shape[0])
+    n = min(cfg.refinement_runs, len(seeds))
     quantity, definition = key.split(":")
     var = QUANTITIES[quantity][0]
     out: dict[str, Any] = {"runs": n}
@@ -315,7 +307,7 @@ def _refine(
             t_end=cfg.table1_t_end,
             **{"quantizer.delta": delta, "simulation.dt": cfg.dt / f},
         )
-        ds = _simulate_batch(sc, x0[:n], v0[:n])
+        ds = _simulate_seeds(sc, seeds[:n])
         t = np.asarray(ds["time"])
         out[f"dt/{f}" if f > 1 else "dt"] = {
             "dt": cfg.dt / f,
@@ -367,13 +359,12 @@ def _fig4(ds_log: Any) -> dict[str, Any]:
 
 # ============================================================================ step 6: rates
 def _rate_sweep(cfg: ReproduceConfig, tick: Callable[[float], None]) -> dict[str, Any]:
-    N = load_scenario("paper-logarithmic").digraph().num_nodes
-    x0, v0 = _initial_states(cfg, cfg.rate_runs, (N, 3), stream=2)
+    seeds = run_seeds(cfg, cfg.rate_runs)
     rows = []
     for k, dl in enumerate(cfg.delta_l_sweep):
         delta_u = -math.log1p(-dl)
         sc = _scenario("paper-logarithmic", cfg, cfg.save_every, **{"quantizer.delta": delta_u})
-        ds = _simulate_batch(sc, x0, v0)
+        ds = _simulate_seeds(sc, seeds)
         rates = decay_rate(np.asarray(ds["time"]), np.asarray(ds["z_T_norm"]))
         certs = _log_certificates(delta_u, dl)
         rows.append(
