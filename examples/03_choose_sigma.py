@@ -13,12 +13,11 @@ from __future__ import annotations
 from _common import out_dir, result
 
 from edgeagree.cli import main as edgeagree_cli
-from edgeagree.design import design_gain
 from edgeagree.metrics import decay_rate
 from edgeagree.models import chua_lipschitz
 from edgeagree.scenario import load_scenario
 from edgeagree.simulate import simulate
-from edgeagree.theory import analyze_scenario
+from edgeagree.theory import analyze_scenario, design_gain
 
 
 def main():

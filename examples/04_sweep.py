@@ -16,7 +16,7 @@ import time
 
 from _common import out_dir, result
 
-from edgeagree.reproduce import PAPER_TABLE1
+from edgeagree.paper import PAPER_TABLE1
 from edgeagree.scenario import load_scenario
 from edgeagree.sweep import run_sweep
 

@@ -136,3 +136,16 @@ def test_accepts_parts_tuple_and_case():
     fs2 = audit_proof(AuditCase(es, 3.0, (0.01, 0.02), 2), np.random.default_rng(0), samples=5)
     assert [f.holds for f in fs1] == [f.holds for f in fs2]
     assert {f.step for f in fs1 if not f.holds} == FAILING
+
+
+def test_a_scenario_name_is_the_same_case_as_the_scenario():
+    # one way in (scenario.as_scenario): a built-in name, a path or a Scenario
+    import numpy as np
+
+    by_name = audit_proof("paper-uniform", np.random.default_rng(1), samples=3)
+    by_object = audit_proof(load_scenario("paper-uniform"), np.random.default_rng(1), samples=3)
+    assert [(f.step, f.holds, f.worst_ratio) for f in by_name] == [
+        (f.step, f.holds, f.worst_ratio) for f in by_object
+    ]
+    with pytest.raises(TypeError, match="target: expected a Scenario"):
+        audit_proof(3.5)

@@ -199,3 +199,13 @@ def test_monte_carlo_runs_follow_the_one_seeding_rule() -> None:
     assert row["error"]["n"] == 2
     assert row["error"]["mean"] == pytest.approx(float(np.mean(errors)), rel=1e-9)
     assert row["error"]["std"] == pytest.approx(float(np.std(errors, ddof=1)), rel=1e-9)
+
+
+def test_computing_the_reproduction_does_not_import_matplotlib() -> None:
+    # compute never imports plotting (STYLE.md, rule 11): only writing the figures draws them
+    import subprocess
+    import sys
+
+    code = "import sys, edgeagree.reproduction; print('matplotlib' in sys.modules)"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "False"

@@ -351,7 +351,7 @@ def _one_line(exc: BaseException) -> str:
 
 
 # ============================================================================ analyze, design
-# (block owned by the stability-theory work, issue #3: edgeagree.theory / edgeagree.design)
+# (block owned by the stability-theory work, issue #3: edgeagree.theory, its design included)
 _ANALYZE_ROWS: tuple[tuple[str, str], ...] = (
     ("sigma", "sigma"),
     ("sigma_min", "sigma_min = sqrt(lambda_max(H)/2 + 1)"),

@@ -58,7 +58,8 @@ def reproduce(
     out : path
         Output folder; must not exist unless ``force``.
     config : ReproduceConfig, optional
-        Defaults to the full reproduction; :meth:`ReproduceConfig.quick` for a short one.
+        Defaults to the full reproduction;
+        [ReproduceConfig.quick][edgeagree.reproduction.ReproduceConfig.quick] for a short one.
     force : bool
         Replace an existing ``out`` (only once the new one is complete).
     progress : callable (step: str, fraction: float), optional

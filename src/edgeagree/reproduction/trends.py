@@ -25,7 +25,8 @@ STEADY_TOL = 0.2
 def table1_checks(rows: list[dict[str, Any]]) -> dict[str, Any]:
     """Whether Table 1 has settled, and how far each step's errors are from the paper's row.
 
-    ``settled``: the mean ``|z|`` changed by less than :data:`STEADY_TOL` (relative) between
+    ``settled``: the mean ``|z|`` changed by less than
+    [STEADY_TOL][edgeagree.reproduction.trends.STEADY_TOL] (relative) between
     the last two checkpoints, for every ``delta_u``. ``distance_to_paper``: for each step of
     the refinement, the mean over ``delta_u`` of ``|ln(error / paper)|`` (0 is a perfect
     match; ln 2 = 0.69 is a factor of 2 on average); ``distance_to_paper_at``: the same for

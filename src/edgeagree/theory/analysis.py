@@ -115,7 +115,8 @@ def analyze(
     n : int
         Agent dimension.
     quantizer : {"uniform", "midtread", "logarithmic", "none"}
-        Quantizer kind; with ``delta`` its step (see :func:`quantizer_bounds`).
+        Quantizer kind; with ``delta`` its step (see
+        [quantizer_bounds][edgeagree.theory.quantizer_bounds]).
     delta : float, optional
     delta_l : float, optional
         A relative quantization bound in (0, 1) used as is by both certificates.
@@ -211,13 +212,13 @@ def analyze_scenario(
     delta_l: float | None = None,
     radius: float | None = DEFAULT_RADIUS,
 ) -> TheoremAnalysis:
-    """Evaluate Theorem 1 on a :class:`~edgeagree.scenario.Scenario`.
+    """Evaluate Theorem 1 on a [Scenario][edgeagree.scenario.Scenario].
 
     Parameters
     ----------
     sc : Scenario, str or path
         A scenario, a built-in scenario name (``"paper-uniform"``) or a TOML file, as for
-        :func:`edgeagree.simulate.simulate`.
+        [simulate][edgeagree.simulate.simulate].
     overrides : mapping, optional
         Dotted overrides (``{"protocol.sigma": 2.0}``) applied first.
     sigma, delta : float, optional
@@ -234,7 +235,8 @@ def analyze_scenario(
     TheoremAnalysis
         The printed certificate uses ``agents.lipschitz`` when given, else the model's own
         constants; the corrected one uses the model's constants when computed exactly
-        (:func:`scenario_xi`). Constants that are only estimated by sampling certify nothing.
+        ([scenario_xi][edgeagree.theory.scenario_xi]). Constants that are only estimated by
+        sampling certify nothing.
 
     Raises
     ------

@@ -4,8 +4,8 @@ Each step of the proof is checked on a case (the paper's, or any scenario) and, 
 random quasi-strongly connected digraphs. Where a step bounds a norm, the bound is evaluated on
 random vectors and on adversarial ones, and the worst ratio ``lhs / rhs`` is reported (the
 claim holds when it stays ``<= 1``, up to ``RTOL``). Identities report their largest residual
-relative to the size of the terms. Each result is an :class:`AuditFinding`; ``docs/errata.md``
-discusses those that fail.
+relative to the size of the terms. Each result is an
+[AuditFinding][edgeagree.theory.AuditFinding]; ``docs/errata.md`` discusses those that fail.
 
 Steps (``STEPS``): ``edgelyap_sign``, ``p_pd_iff_sigma_gt_1``, ``q_closed_form``,
 ``schur_identity``, ``q_pd_iff_sigma_gt_sigma_min``, ``stsubsys``, ``normf``, ``normque``,
@@ -541,8 +541,9 @@ def audit_proof(
     Parameters
     ----------
     target : Scenario, AuditCase, mapping or tuple
-        The case: a scenario; an :class:`AuditCase`; ``{"space", "sigma", "xi", "n",
-        "delta_u", "delta_log"}``; or ``(space, sigma, xi[, n])``.
+        The case: a scenario (a Scenario, a built-in name or a TOML file); an
+        [AuditCase][edgeagree.theory.AuditCase]; ``{"space", "sigma", "xi", "n", "delta_u",
+        "delta_log"}``; or ``(space, sigma, xi[, n])``.
     rng : numpy.random.Generator, optional
         Source of the random vectors and graphs (``default_rng(0)`` when omitted).
     samples : int

@@ -253,7 +253,8 @@ class Certificate:
 
     @property
     def convergence_time(self) -> float | None:
-        """:meth:`convergence_time_for` at the stored ``radius`` and ``z0_norm``."""
+        """[convergence_time_for][edgeagree.theory.Certificate.convergence_time_for] at the stored
+        ``radius`` and ``z0_norm``."""
         if self.radius is None or self.z0_norm is None:
             return None
         return self.convergence_time_for(self.radius, self.z0_norm)

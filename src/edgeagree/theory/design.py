@@ -1,7 +1,8 @@
 """Gain design for Theorem 1: choosing ``sigma`` (``alpha = sigma^2``, ``beta = sigma^3``).
 
 All figures of the theorem are closed-form functions of ``sigma`` once ``H`` is known (see
-:mod:`edgeagree.theory`), so a design costs one eigendecomposition plus ``O(N)`` per ``sigma``:
+[edgeagree.theory][edgeagree.theory]), so a design costs one eigendecomposition plus ``O(N)`` per
+``sigma``:
 
 * ``margin(sigma) = lambda_min(Q(sigma)) - 2 xi (sigma + 1) lambda_max(H)``;
 * ``pi(sigma) = margin(sigma) - 2 delta_l sigma^2 (1 + sigma^2) ||H L_hat_O|| ||R^T||``;
@@ -19,12 +20,14 @@ double integrator) the margin is ``lambda_min(Q) > 0`` for *every* ``sigma > sig
 admissible interval has no upper end and is reported as ``(sigma_min, inf)``. Every search
 below scans a log-spaced grid first and only then refines (``brentq`` on a sign change of the
 margin, bounded scalar minimisation around the best grid point); where the objective's best
-point is the grid's last one, the grid is extended tenfold (up to :data:`SIGMA_CAP`).
+point is the grid's last one, the grid is extended tenfold (up to
+[SIGMA_CAP][edgeagree.theory.design.SIGMA_CAP]).
 
 Objectives (``OBJECTIVES``): ``"smallest_sigma"``, ``"max_pi"`` (largest ``pi``, given
 ``delta_l``), ``"max_rate"`` (fastest certified decay of Eq. (esm), given ``delta_l``; its
 maximiser is smaller than that of ``pi`` since ``lambda_max(P)`` grows with ``sigma``),
-``"min_radius"`` (given ``delta_u``). An infeasible design is a :class:`GainDesign` that says
+``"min_radius"`` (given ``delta_u``). An infeasible design is a
+[GainDesign][edgeagree.theory.GainDesign] that says
 which condition fails, by how much at the best ``sigma`` found, and what would have to change.
 """
 
@@ -154,7 +157,8 @@ class GainDesign:
         ``max(1, sqrt(lambda_max(H)/2 + 1))``.
     admissible_interval : (float, float) or None
         The range of admissible gains found by the scan (its first connected piece); the
-        upper end is ``inf`` when there is none (``xi = 0``; ``None`` in :meth:`to_dict`).
+        upper end is ``inf`` when there is none (``xi = 0``; ``None`` in
+        [to_dict][edgeagree.theory.GainDesign.to_dict]).
     best_sigma : float
         Where the failing quantity came closest to holding (infeasible designs).
     failing : str or None
@@ -207,7 +211,7 @@ def _refine_max(f: Callable[[Array], Array], grid: Array) -> tuple[float, float]
     """Maximise ``f`` on the grid, then by bounded minimisation around the best point.
 
     Where the best grid point is the last one, the grid is extended tenfold (up to
-    :data:`SIGMA_CAP`) until the maximum lies inside it.
+    [SIGMA_CAP][edgeagree.theory.design.SIGMA_CAP]) until the maximum lies inside it.
     """
     vals = f(grid)
     while int(np.nanargmax(np.where(np.isfinite(vals), vals, -np.inf))) == grid.size - 1:
@@ -290,7 +294,7 @@ def design_gain(
     delta_u : float, optional
         Absolute quantization bound, required by ``"min_radius"``.
     variant : {"printed", "corrected"}
-        Which formulas of Theorem 1 to design with (see :mod:`edgeagree.theory`).
+        Which formulas of Theorem 1 to design with (see [edgeagree.theory][edgeagree.theory]).
     lyapunov : LyapunovSolution, optional
         A precomputed ``H`` for ``space``.
 
@@ -447,7 +451,7 @@ def design_scenario(
         always, ``"min_radius"`` for uniform quantizers and ``"max_pi"``, ``"max_rate"`` when
         a relative bound is known. The printed designs use ``agents.lipschitz`` when given,
         the corrected ones the model's own constants when computed exactly (as
-        :func:`edgeagree.theory.analyze_scenario`). Constants only estimated by sampling
+        [analyze_scenario][edgeagree.theory.analyze_scenario]). Constants only estimated by sampling
         certify nothing: every design is then infeasible with ``failing = "xi_is_a_bound"``.
     """
     sc = as_scenario(sc)

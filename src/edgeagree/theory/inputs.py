@@ -121,12 +121,13 @@ def validate_positive(value: Any, name: str) -> float:
 
 
 def as_edge_space(space: EdgeSpace | Digraph) -> EdgeSpace:
-    """Return the :class:`EdgeSpace` of ``space`` and refuse graphs too large to analyse.
+    """Return the [EdgeSpace][edgeagree.edgespace.EdgeSpace] of ``space`` and refuse graphs too
+    large to analyse.
 
     Raises
     ------
     NotQuasiStronglyConnectedError
-        If a :class:`Digraph` has no directed spanning tree.
+        If a [Digraph][edgeagree.graph.Digraph] has no directed spanning tree.
     TooLargeError
         If ``N - 1 > THEORY_MAX``.
     ConfigError

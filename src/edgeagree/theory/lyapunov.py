@@ -66,12 +66,13 @@ class LyapunovSolution:
         (the printed equation has no positive definite solution). The Lyapunov operator is
         linear and, the spectrum of ``L_hat_e`` lying in ``Re > 0``, invertible, so that
         solution is exactly ``-H`` and this is ``-lambda_min(H)``
-        (:func:`edgeagree.audit.audit_proof` solves the printed equation on its own).
+        ([audit_proof][edgeagree.theory.audit_proof] solves the printed equation on its own).
     norm_H_LO : float
         ``||H L_hat_O||_2``.
     relative_residual : float
         ``||R||_inf / (1 + 2 ||H||_inf ||L_hat_e||_inf)`` with ``R = H L_hat_e + L_hat_e^T H
-        - I``; at most :data:`LYAPUNOV_RTOL` (else :func:`solve_edge_lyapunov` raises).
+        - I``; at most [LYAPUNOV_RTOL][edgeagree.theory.LYAPUNOV_RTOL] (else
+        [solve_edge_lyapunov][edgeagree.theory.solve_edge_lyapunov] raises).
     """
 
     H: Array
@@ -282,7 +283,8 @@ def theory_matrices(
     sigma : float
         Gain, ``alpha = sigma^2``, ``beta = sigma^3``.
     H : (N-1, N-1) array_like, optional
-        The Lyapunov matrix; by default that of :func:`solve_edge_lyapunov` (the ``+I`` sign).
+        The Lyapunov matrix; by default that of
+        [solve_edge_lyapunov][edgeagree.theory.solve_edge_lyapunov] (the ``+I`` sign).
         Pass the printed (``-I``) solution to see the closed form of ``Q`` fail.
 
     Returns
