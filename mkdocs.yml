@@ -106,10 +106,7 @@ nav:
       - simulation: api/simulation.md
       - metrics: api/metrics.md
       - theory: api/theory.md
-      - design: api/design.md
-      - audit: api/audit.md
       - sweep: api/sweep.md
-      - reproduce: api/reproduce.md
-      - report: api/report.md
+      - reproduction: api/reproduction.md
       - plots: api/plots.md
   - Benchmarks: benchmarks.md

@@ -4,7 +4,7 @@ The paper's uniform case (Sec. 4.1: 5 Chua agents, ``t_end = 300``, ``dt = 0.01`
 over Table 1's ``delta_u = 0.01, 0.1, 1, 2, 3`` with ``--seeds`` random initial states each.
 
 * **Baseline**: the same runs, cut into the same chunks, with the same initial states, passed
-  straight to :func:`edgeagree.simulate.simulate_batch` in this process, one chunk after the
+  straight to `edgeagree.simulation.simulate_batch` in this process, one chunk after the
   other, with nothing stored.
 * **sweep, synchronous**: :func:`edgeagree.sweep.run_sweep` with ``scheduler="synchronous"``
   (no Dask): planning, seeding, metrics, atomic chunk files and manifest, assembly, tables,

@@ -1,4 +1,4 @@
-"""Tests of edgeagree.audit: the step-by-step numerical audit of the proof of Theorem 1.
+"""Tests of edgeagree.theory.audit: the step-by-step numerical audit of the proof of Theorem 1.
 
 The expected verdicts are derived in docs/errata.md; the numbers checked here are those of
 closed-form counterexamples (``sqrt(2)`` for Eq. (normf), ``e^5`` for Eq. (esm) at ``t = 20``,
@@ -13,10 +13,10 @@ import math
 import numpy as np
 import pytest
 
-from edgeagree.audit import STEPS, AuditCase, audit_proof, random_qsc_digraph
 from edgeagree.edgespace import decompose
 from edgeagree.graph import Digraph, is_quasi_strongly_connected
 from edgeagree.scenario import load_scenario
+from edgeagree.theory import STEPS, AuditCase, audit_proof, random_qsc_digraph
 
 FAILING = {
     "edgelyap_sign",
@@ -136,3 +136,16 @@ def test_accepts_parts_tuple_and_case():
     fs2 = audit_proof(AuditCase(es, 3.0, (0.01, 0.02), 2), np.random.default_rng(0), samples=5)
     assert [f.holds for f in fs1] == [f.holds for f in fs2]
     assert {f.step for f in fs1 if not f.holds} == FAILING
+
+
+def test_a_scenario_name_is_the_same_case_as_the_scenario():
+    # one way in (scenario.as_scenario): a built-in name, a path or a Scenario
+    import numpy as np
+
+    by_name = audit_proof("paper-uniform", np.random.default_rng(1), samples=3)
+    by_object = audit_proof(load_scenario("paper-uniform"), np.random.default_rng(1), samples=3)
+    assert [(f.step, f.holds, f.worst_ratio) for f in by_name] == [
+        (f.step, f.holds, f.worst_ratio) for f in by_object
+    ]
+    with pytest.raises(TypeError, match="target: expected a Scenario"):
+        audit_proof(3.5)

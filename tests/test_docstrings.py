@@ -41,8 +41,8 @@ NO_API_PAGE = {"kernels", "cli", "scenarios"}
 
 def _modules() -> list[str]:
     """Every module of the package, subpackages walked (``"sweep.plan"``), packages included."""
-    found = pkgutil.walk_packages(edgeagree.__path__, prefix="")
-    return sorted(m.name for m in found)
+    found = pkgutil.walk_packages(edgeagree.__path__, prefix="edgeagree.")
+    return sorted(m.name.removeprefix("edgeagree.") for m in found)
 
 
 def _documented_roots() -> list[str]:
@@ -100,6 +100,10 @@ def _own_members(cls: type) -> Iterator[tuple[str, Any]]:
                 yield name, func.func
 
 
+def _is_alias(obj: Any) -> bool:
+    return getattr(obj, "__module__", "") in ("typing", "collections.abc", "types")
+
+
 def _api_objects() -> Iterator[tuple[str, Any]]:
     """``(qualified name, object)`` for every public function, class and method."""
     for name in _public_names(edgeagree):
@@ -114,6 +118,8 @@ def _api_objects() -> Iterator[tuple[str, Any]]:
                 yield qual, obj
                 for attr, member in _own_members(obj):
                     yield f"{qual}.{attr}", member
+            elif _is_alias(obj):  # a type alias (Literal[...], Callable[...]) has no docstring
+                continue
             elif callable(obj) and not isinstance(obj, click.Command):
                 yield qual, obj
 

@@ -9,7 +9,7 @@ import pytest
 
 from edgeagree.cli import main
 from edgeagree.errors import ConfigError
-from edgeagree.reproduce import ReproduceConfig, build_report, reproduce
+from edgeagree.reproduction import ReproduceConfig, build_report, reproduce
 
 TINY = ReproduceConfig.quick(
     runs=3, t_end=40.0, rate_runs=2, delta_l_sweep=(0.01, 0.3), deltas=(0.1, 1.0, 3.0)
@@ -93,10 +93,10 @@ def test_existing_folder_not_overwritten(quick_out: Path, capsys) -> None:
 
 
 def test_deterministic_and_force(tmp_path: Path, monkeypatch) -> None:
-    import edgeagree.reproduce as rp
+    import edgeagree.reproduction.outputs as rp
 
     # figures are tested above; here only the numbers and the folder swap matter
-    monkeypatch.setattr(rp, "_write_figures", lambda folder, summary, series: None)
+    monkeypatch.setattr(rp, "write_figures", lambda folder, summary, series: None)
     monkeypatch.setattr(rp, "build_report", lambda s: _NoFigures(s))
     out = tmp_path / "o"
     reproduce(out, TINY)
@@ -120,12 +120,12 @@ class _NoFigures:
 
 
 def test_failure_leaves_nothing(tmp_path: Path, monkeypatch) -> None:
-    import edgeagree.reproduce as rp
+    import edgeagree.reproduction.outputs as rp
 
     def boom(*args, **kwargs):
         raise RuntimeError("disk full")
 
-    monkeypatch.setattr(rp, "_write_figures", boom)
+    monkeypatch.setattr(rp, "write_figures", boom)
     out = tmp_path / "o"
     with pytest.raises(RuntimeError, match="disk full"):
         reproduce(out, TINY)
@@ -138,7 +138,7 @@ def test_failure_leaves_nothing(tmp_path: Path, monkeypatch) -> None:
         ({"runs": 0}, "runs: expected an integer >= 1"),
         ({"error_definition": "mean"}, "error_definition: expected one of"),
         ({"delta_l_sweep": (0.5, 1.5)}, r"delta_l_sweep: expected values in \(0, 1\)"),
-        ({"t_end": -1.0}, "t_end: expected a positive number"),
+        ({"t_end": -1.0}, "t_end: expected a positive finite number"),
     ],
 )
 def test_bad_config(kwargs, match) -> None:
@@ -171,3 +171,41 @@ def test_quick_report_says_table1_has_not_settled(quick_out: Path) -> None:
     dist = s["table1"]["distance_to_paper"]
     assert set(dist) == {"dt", "dt/2"}
     assert all(v is None or v >= 0 for v in dist.values())
+
+
+def test_monte_carlo_runs_follow_the_one_seeding_rule() -> None:
+    # run r of Table 1 has the seed cfg.seed + r: `edgeagree simulate paper-uniform --seed S`
+    # (same horizon, step and quantizer) reruns it, and gives the same error
+    import numpy as np
+
+    from edgeagree.metrics import steady_state_error
+    from edgeagree.reproduction import compute_summary
+    from edgeagree.scenario import load_scenario
+    from edgeagree.simulation import simulate
+
+    cfg = ReproduceConfig.quick(
+        runs=2, seed=7, table1_t_end=40.0, t_end=40.0, checkpoints=(20.0, 40.0), deltas=(1.0,),
+        delta_l_sweep=(0.01,), rate_runs=1, refinement_runs=1,
+    )  # fmt: skip
+    summary, _ = compute_summary(cfg)
+    sc = load_scenario("paper-uniform").with_overrides(
+        {"simulation.t_end": 40.0, "simulation.save_every": cfg.save_every}
+    )
+    errors = []
+    for seed in (7, 8):
+        ds = simulate(sc, delta=1.0, seed=seed).ds
+        errors.append(steady_state_error(np.asarray(ds["time"]), np.asarray(ds["z_norm"])))
+    row = summary["table1"]["rows"][0]
+    assert row["error"]["n"] == 2
+    assert row["error"]["mean"] == pytest.approx(float(np.mean(errors)), rel=1e-9)
+    assert row["error"]["std"] == pytest.approx(float(np.std(errors, ddof=1)), rel=1e-9)
+
+
+def test_computing_the_reproduction_does_not_import_matplotlib() -> None:
+    # compute never imports plotting (STYLE.md, rule 11): only writing the figures draws them
+    import subprocess
+    import sys
+
+    code = "import sys, edgeagree.reproduction; print('matplotlib' in sys.modules)"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "False"

@@ -210,7 +210,7 @@ def reproduce_cmd(
     """
     from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
-    from .reproduce import ReproduceConfig, check_output_folder, reproduce
+    from .reproduction import ReproduceConfig, check_output_folder, reproduce
 
     quantity, _, reduction = error.partition(":")
     overrides: dict[str, Any] = {
@@ -307,7 +307,7 @@ def _one_line(exc: BaseException) -> str:
 
 
 # ============================================================================ analyze, design
-# (block owned by the stability-theory work, issue #3: edgeagree.theory / edgeagree.design)
+# (block owned by the stability-theory work, issue #3: edgeagree.theory, its design included)
 _ANALYZE_ROWS: tuple[tuple[str, str], ...] = (
     ("sigma", "sigma"),
     ("sigma_min", "sigma_min = sqrt(lambda_max(H)/2 + 1)"),
@@ -468,7 +468,7 @@ def design_cmd(scenario: str, as_json: bool, delta_l: float | None) -> None:
     printed and the corrected formulas of Theorem 1 are used. An infeasible design says which
     condition fails, by how much, and the largest xi or delta_l that would work. An admissible
     interval without upper end (xi = 0) is shown as (lo, inf), in JSON as [lo, null]."""
-    from .design import design_scenario
+    from .theory import design_scenario
 
     res = design_scenario(_load(scenario), delta_l=delta_l)
     out = {v: {k: d.to_dict() for k, d in ds.items()} for v, ds in res.items()}

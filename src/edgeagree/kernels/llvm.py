@@ -195,9 +195,11 @@ sfence: Any = intrinsic(_sfence_typing)
 
 
 rows_first: Any = intrinsic(_rows_stage_typing(first=True))
+rows_first.__doc__ = "The first stage's eight entries (see `_rows_stage_typing`)."
 
 
 rows_stage: Any = intrinsic(_rows_stage_typing(first=False))
+rows_stage.__doc__ = "A later non-final stage's eight entries (see `_rows_stage_typing`)."
 
 
 rows_last: Any = intrinsic(_rows_last_typing)

@@ -70,6 +70,7 @@ FMAX = 1.7976931348623157e308
 # Branch-free (the conditionals below compile to selects), so that loops over runs vectorise.
 @njit(cache=True, error_model="numpy", inline="always")
 def q_uniform(a, d):
+    """The mid-rise map ``d (floor(a / d) + 1/2)`` of Eq. (qus); ``a`` beyond the grid."""
     q = d * (np.floor(a / d) + 0.5)
     q = q if q >= -FMAX else -FMAX
     q = q if q <= FMAX else FMAX
@@ -78,6 +79,7 @@ def q_uniform(a, d):
 
 @njit(cache=True, error_model="numpy", inline="always")
 def q_midtread(a, d):
+    """``d round(a / d)``, halves away from zero; ``a`` beyond the grid."""
     q = d * math.copysign(np.floor(abs(a) / d + 0.5), a)
     q = q if q >= -FMAX else -FMAX
     q = q if q <= FMAX else FMAX
@@ -125,11 +127,13 @@ def q_log(a, d):
 
 @njit(cache=True, error_model="numpy", inline="always")
 def q_none(a, d):
+    """Exact measurements: ``a``."""
     return a
 
 
 @njit(cache=True, error_model="numpy", inline="always")
 def qz(qcode, a, d):
+    """The quantizer of code ``qcode`` (``QUANTIZER_CODES``) of step ``d`` at ``a``."""
     if qcode == 1:
         return q_uniform(a, d)
     if qcode == 2:

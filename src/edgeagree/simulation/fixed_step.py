@@ -50,6 +50,7 @@ class FixedStepEngine(Engine):
     def run(
         self, problem: Problem, X: Array, V: Array, gains: Gains, progress: Progress = None
     ) -> RawRun:
+        """Integrate with the problem's tableau and step on the compiled kernels."""
         al = np.ascontiguousarray(gains.alpha)
         be = np.ascontiguousarray(gains.beta)
         de = np.ascontiguousarray(gains.delta)
@@ -66,6 +67,7 @@ class FixedStepEngine(Engine):
         return RawRun(xs, vs, status, stop_time, stop_agent, last)
 
     def attrs(self, problem: Problem) -> dict[str, Any]:
+        """The tableau and the step."""
         return {"method": _tableau(problem).name, "dt": problem.dt}
 
 
