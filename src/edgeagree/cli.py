@@ -280,8 +280,33 @@ def parse_settings(settings: Sequence[str]) -> dict[str, Any]:
 
 
 # ============================================================================ entry point
+def _terminated(signum: int, frame: Any) -> None:
+    """SIGTERM becomes an exception, so that the cleanup of every write (``except
+    BaseException``: remove the temporary file) and of the Dask cluster runs."""
+    raise SystemExit(128 + signum)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run the command line; bad input gives one line on stderr and exit status 2."""
+    """Run the command line; bad input gives one line on stderr and exit status 2.
+
+    Ctrl-C (SIGINT) ends with status 130 and SIGTERM with 143, both after the cleanup: an
+    interrupted write leaves the old file as it was and no temporary file.
+    """
+    import signal
+    import threading
+
+    main_thread = threading.current_thread() is threading.main_thread()
+    previous = signal.signal(signal.SIGTERM, _terminated) if main_thread else None
+    try:
+        return _run(argv)
+    finally:
+        if main_thread:
+            signal.signal(signal.SIGTERM, previous)
+
+
+def _run(argv: Sequence[str] | None) -> int:
+    import signal
+
     try:
         cli.main(
             args=list(argv) if argv is not None else None,
@@ -291,6 +316,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     except click.exceptions.Abort:
         click.echo("edgeagree: interrupted", err=True)
         return 130
+    except SystemExit as exc:
+        if exc.code == 128 + signal.SIGTERM:
+            click.echo("edgeagree: terminated", err=True)
+        raise
     except click.exceptions.Exit as exc:
         return int(exc.exit_code)
     except click.ClickException as exc:

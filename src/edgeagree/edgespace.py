@@ -32,9 +32,11 @@ import scipy.linalg as sla
 from numpy.typing import NDArray
 from scipy.optimize import linear_sum_assignment
 
+from ._validate import positive_number
 from .errors import ConfigError, TooLargeError
 from .graph import (
     Digraph,
+    as_digraph,
     bfs_tree_edges,
     check_dense_size,
     incidence,
@@ -422,10 +424,9 @@ def check_lemmas(es: EdgeSpace | Digraph, rtol: float = 1e-8) -> tuple[LemmaChec
         of its minimal polynomial when the co-tree is not empty), ``lemma3`` (``L_hat_e`` holds
         exactly the nonzero eigenvalues) and ``simtrans``.
     """
-    if isinstance(es, Digraph):
-        es = decompose(es)
+    rtol = positive_number("rtol", rtol)
     if not isinstance(es, EdgeSpace):
-        raise TypeError(f"es: expected an EdgeSpace or a Digraph, got {type(es).__name__}")
+        es = decompose(as_digraph(es, "es"))
     g = es.graph
     N, L = g.num_nodes, g.num_edges
     _require_spectral(max(N, L), "check_lemmas")

@@ -31,12 +31,19 @@ import scipy.sparse as sp
 from numpy.typing import ArrayLike, NDArray
 from scipy.sparse.csgraph import breadth_first_order, connected_components
 
-from .errors import ConfigError, GraphError, NotQuasiStronglyConnectedError, TooLargeError
+from .errors import (
+    ArgumentTypeError,
+    ConfigError,
+    GraphError,
+    NotQuasiStronglyConnectedError,
+    TooLargeError,
+)
 
 __all__ = [
     "DENSE_MAX_BYTES",
     "Digraph",
     "adjacency",
+    "as_digraph",
     "bfs_tree_edges",
     "check_dense_size",
     "edge_laplacian",
@@ -168,12 +175,24 @@ class Digraph:
         nodes : sequence of hashable, optional
             Node labels; ``0 .. N-1`` when omitted.
         """
+        if isinstance(A, str | bytes) or A is None or isinstance(A, nx.Graph | Digraph):
+            raise ArgumentTypeError(
+                f"expected an (N, N) array_like or sparse matrix of numbers, got "
+                f"{type(A).__name__} {A!r:.60}",
+                field="A",
+            )
         if sp.issparse(A):
             coo = sp.coo_array(A)
             shape = coo.shape
             heads, tails, vals = coo.row, coo.col, coo.data
         else:
-            dense = np.asarray(A, dtype=np.float64)
+            try:
+                dense = np.asarray(A, dtype=np.float64)
+            except (TypeError, ValueError):
+                raise ArgumentTypeError(
+                    f"expected an (N, N) array_like of numbers, got {type(A).__name__} {A!r:.60}",
+                    field="A",
+                ) from None
             shape = dense.shape
             if dense.ndim != 2:
                 raise GraphError(f"A: expected a square (N, N) matrix, got shape {shape}")
@@ -457,6 +476,32 @@ def check_dense_size(rows: int, cols: int, what: str, max_bytes: int | None = No
         )
 
 
+def as_digraph(g: Any, field: str = "g") -> Digraph:
+    """``g`` as a [Digraph][edgeagree.graph.Digraph]: a ``networkx.DiGraph`` is converted with
+    [Digraph.from_networkx][edgeagree.graph.Digraph.from_networkx] (edge ``(u, v)``: tail
+    ``u``, head ``v``); anything else is refused.
+
+    Raises
+    ------
+    ArgumentTypeError
+        Naming ``field``, what is expected and what was given (an undirected
+        ``networkx.Graph`` is refused: orient it first, e.g. ``G.to_directed()``).
+    """
+    if isinstance(g, Digraph):
+        return g
+    if isinstance(g, nx.DiGraph) and not g.is_multigraph():
+        return Digraph.from_networkx(g)
+    hint = ""
+    if isinstance(g, nx.Graph):
+        hint = (
+            "; orient it first (networkx.DiGraph(G) or G.to_directed()), then Digraph.from_networkx"
+        )
+    raise ArgumentTypeError(
+        f"expected a Digraph (or a networkx.DiGraph), got {type(g).__name__} {g!r:.60}{hint}",
+        field=field,
+    )
+
+
 def _build(
     rows: NDArray[Any],
     cols: NDArray[Any],
@@ -481,6 +526,7 @@ def incidence(g: Digraph, sparse: bool = False) -> Matrix:
     array([[ 1.],
            [-1.]])
     """
+    g = as_digraph(g)
     L = g.num_edges
     k = np.arange(L)
     rows = np.concatenate([g.tails, g.heads])
@@ -491,24 +537,28 @@ def incidence(g: Digraph, sparse: bool = False) -> Matrix:
 
 def in_incidence(g: Digraph, sparse: bool = False) -> Matrix:
     """In-incidence matrix ``E_odot`` (N x L): -1 at the head of each edge, 0 elsewhere."""
+    g = as_digraph(g)
     L = g.num_edges
     return _build(g.heads, np.arange(L), -np.ones(L), (g.num_nodes, L), sparse, "E_odot")
 
 
 def weighted_in_incidence(g: Digraph, sparse: bool = False) -> Matrix:
     """Weighted in-incidence ``E_odot^w = E_odot W`` (N x L): ``-w_k`` at the head of edge k."""
+    g = as_digraph(g)
     L = g.num_edges
     return _build(g.heads, np.arange(L), -g.weights, (g.num_nodes, L), sparse, "E_odot^w")
 
 
 def weight_matrix(g: Digraph, sparse: bool = False) -> Matrix:
     """Weight matrix ``W = diag(w_1, ..., w_L)`` (L x L)."""
+    g = as_digraph(g)
     k = np.arange(g.num_edges)
     return _build(k, k, g.weights, (g.num_edges, g.num_edges), sparse, "W")
 
 
 def adjacency(g: Digraph, sparse: bool = False) -> Matrix:
     """Adjacency matrix ``A = [a_ij]`` (N x N): ``a_ij = w_k`` for ``e_k = (j, i)``."""
+    g = as_digraph(g)
     N = g.num_nodes
     return _build(g.heads, g.tails, g.weights, (N, N), sparse, "A")
 
@@ -522,6 +572,7 @@ def laplacian(g: Digraph, sparse: bool = False) -> Matrix:
 
     so that ``L_G 1 = 0`` and ``(L_G x)_i = sum_j a_ij (x_i - x_j)``.
     """
+    g = as_digraph(g)
     N = g.num_nodes
     rows = np.concatenate([g.heads, g.heads])
     cols = np.concatenate([g.heads, g.tails])
@@ -537,6 +588,7 @@ def edge_laplacian(g: Digraph, sparse: bool = False) -> Matrix:
     ``[L_e]_{kl} = E[head(l), k] (-w_l)``: ``+w_l`` when edges k and l share their head,
     ``-w_l`` when the head of ``l`` is the tail of ``k``.
     """
+    g = as_digraph(g)
     if sparse:
         return sp.csr_array(incidence(g, True).T @ weighted_in_incidence(g, True))
     check_dense_size(g.num_edges, g.num_edges, "L_e")

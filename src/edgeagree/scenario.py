@@ -68,6 +68,7 @@ from pydantic import (
     model_validator,
 )
 
+from ._sizes import MAX_STEPS, RunSize, check_run_size
 from .edgespace import EdgeSpace, decompose
 from .errors import ArgumentTypeError, ConfigError, EdgeAgreeError
 from .graph import Digraph
@@ -222,14 +223,30 @@ class SimulationConfig(_Section):
     ``max_state``: a run stops, marked diverged, when a node state's magnitude exceeds it or
     is not finite (edge agreement does not need bounded node states, but states near the
     float range make the edge states meaningless).
+
+    ``max_bytes``: the limit on the estimated memory of one run (default 4 GiB, see
+    [edgeagree._sizes][edgeagree._sizes]); a scenario whose run would need more is refused
+    at validation, before anything is allocated.
     """
 
     t_end: PosFloat = 300.0
     dt: PosFloat = 0.01
     method: str = "rk4"
-    save_every: Annotated[StrictInt, Field(ge=1)] = 10
+    save_every: Annotated[StrictInt, Field(ge=1, le=MAX_STEPS)] = 10
     sample_period: PosFloat | None = None
     max_state: PosFloat = 1e8
+    max_bytes: PosFloat | None = None
+
+    def n_steps(self) -> int:
+        """``floor(t_end / dt)``, refused beyond what the kernels can count."""
+        ratio = self.t_end / self.dt
+        if not ratio < MAX_STEPS:
+            raise ValueError(
+                f"simulation.t_end: t_end / dt = {ratio:.3g} steps, more than the "
+                f"{MAX_STEPS:.3g} the kernels can count; shorten the horizon or lengthen "
+                "the step (simulation.dt)"
+            )
+        return math.floor(ratio + 1e-9)
 
     @model_validator(mode="after")
     def _check(self) -> SimulationConfig:
@@ -273,6 +290,7 @@ class Scenario(_Section):
     def _check(self) -> Scenario:
         g = _wrap("graph", self.graph.digraph)
         self._digraph = g
+        self._check_size(g)
         if self.graph.spanning_tree is not None:
             tree = _tree_positions(self.graph.spanning_tree, g)
             self._edge_space = _wrap("graph.spanning_tree", lambda: decompose(g, tree))
@@ -281,6 +299,15 @@ class Scenario(_Section):
         self._check_initial(g.num_nodes)
         self._check_registries()
         return self
+
+    def _check_size(self, g: Digraph) -> None:
+        """Refuse, before anything is allocated, a run too large for ``simulation.max_bytes``."""
+        sim = self.simulation
+        size = RunSize.of(sim.n_steps(), sim.save_every, g.num_nodes, g.num_edges, self.agents.dim)
+        _wrap(
+            "simulation",
+            lambda: check_run_size(size, sim.max_bytes, raise_with="simulation.max_bytes"),
+        )
 
     def _check_initial(self, N: int) -> None:
         for key in ("x", "v"):
@@ -455,6 +482,13 @@ def scenario_from_dict(
     base_dir : path, optional
         Folder against which a relative ``graph.edge_list`` is resolved.
     """
+    if not isinstance(data, Mapping):
+        raise ArgumentTypeError(
+            f"expected a mapping of sections (the TOML structure), got {type(data).__name__} "
+            f"{_short_repr(data)}",
+            field="data",
+            source=source,
+        )
     ctx = {"base_dir": str(base_dir) if base_dir is not None else None}
     try:
         sc = Scenario.model_validate(dict(data), context=ctx)

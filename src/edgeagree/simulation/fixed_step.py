@@ -18,6 +18,7 @@ measures and quantizes at ``t = m h`` and holds ``u_i`` until the next sample.
 from __future__ import annotations
 
 import math
+import time
 from collections.abc import Callable
 from typing import Any
 
@@ -30,7 +31,7 @@ from ..quantizers import QUANTIZER_CODES
 from .engine import ENGINES, Engine, Progress, RawRun
 from .problem import Gains, Problem
 
-__all__ = ["CSR_MIN_NODES", "FixedStepEngine"]
+__all__ = ["CSR_MIN_NODES", "SLICE_SECONDS", "FixedStepEngine"]
 
 Array = NDArray[np.float64]
 
@@ -40,6 +41,12 @@ Array = NDArray[np.float64]
 #: quantizer and is 1.6-1.8x faster from 2,000; for the logarithmic one it is faster from 100,
 #: 2.3-2.7x from 600).
 CSR_MIN_NODES = 500
+
+#: Wall-clock length aimed at for one call of a compiled kernel. A kernel call cannot be
+#: interrupted (Python handles Ctrl-C and SIGTERM between calls only), so the horizon is cut
+#: into time slices of about this duration whether or not a progress bar is shown: Ctrl-C
+#: stops a run within about a second.
+SLICE_SECONDS = 0.25
 
 
 class FixedStepEngine(Engine):
@@ -108,10 +115,10 @@ def _integrate(
     X0 = np.moveaxis(X, 0, -1).copy(order="C")  # the kernel overwrites it: never the caller's
     V0 = np.moveaxis(V, 0, -1).copy(order="C")
     block = max(1, min(64, -(-B // 2)))
-    chunk = p.n_steps if progress is None else _chunk_steps(p)
+    slices = _TimeSlices(p)
     done, s0 = 0, 0
     while done < p.n_steps:
-        n = min(chunk, p.n_steps - done)
+        n = min(slices.next(), p.n_steps - done)
         n_saved = n // p.save_every + (1 if n % p.save_every else 0) + (1 if done == 0 else 0)
         ox, ov = out_x[s0 : s0 + n_saved], out_v[s0 : s0 + n_saved]
         before = status.copy()
@@ -143,6 +150,7 @@ def _integrate(
             1 if done else 0,
         )
         stop_step[(status != 0) & (before == 0)] += done  # the kernel counts from the chunk
+        slices.done(n)
         done += n
         s0 += n_saved
         if progress is not None:
@@ -157,10 +165,30 @@ def _integrate(
     )
 
 
-def _chunk_steps(p: Problem) -> int:
-    unit = math.lcm(p.save_every, max(p.sample_steps, 1))
-    target = max(1, p.n_steps // 50)
-    return max(unit, (target // unit) * unit)
+class _TimeSlices:
+    """Chunk lengths, in steps, of about ``SLICE_SECONDS`` each: a first short chunk is
+    timed, and each next one is scaled to the measured rate
+    (growing at most 4-fold, so a first call slowed by compilation cannot make a long one).
+    Every length is a multiple of ``save_every`` and of the sampling period, as the kernels'
+    output indexing requires."""
+
+    def __init__(self, p: Problem, first: int = 256):
+        self.unit = math.lcm(p.save_every, max(p.sample_steps, 1))
+        self.n = self._round(first)
+        self.start = time.perf_counter()
+
+    def _round(self, n: float) -> int:
+        return max(1, int(n) // self.unit) * self.unit
+
+    def next(self) -> int:
+        """The length of the next chunk (the clock starts now)."""
+        self.start = time.perf_counter()
+        return self.n
+
+    def done(self, n: int) -> None:
+        """Record that the chunk of ``n`` steps just finished; size the next one."""
+        elapsed = max(time.perf_counter() - self.start, 1e-6)
+        self.n = self._round(min(4.0 * n, n * SLICE_SECONDS / elapsed))
 
 
 def _integrate_csr(
@@ -183,10 +211,10 @@ def _integrate_csr(
     x, v = X[0].copy(), V[0].copy()
     N, dim = x.shape
     out_x, out_v = np.full((S, N, dim), np.nan), np.full((S, N, dim), np.nan)
-    chunk = p.n_steps if progress is None else _chunk_steps(p)
+    slices = _TimeSlices(p)
     done, s_idx = 0, 1
     while done < p.n_steps:
-        n = min(chunk, p.n_steps - done)
+        n = min(slices.next(), p.n_steps - done)
         st, step, agent, s_idx = kernels.integrate_csr(
             x,
             v,
@@ -215,6 +243,7 @@ def _integrate_csr(
         if st:
             status[0], stop_step[0], stop_agent[0] = st, step + done, agent
             break
+        slices.done(n)
         done += n
         if progress is not None:
             progress(done / p.n_steps)

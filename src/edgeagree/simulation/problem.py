@@ -174,7 +174,14 @@ def steps(t_end: float, dt: float) -> int:
             f"expected t_end >= dt = {dt}, got {t_end}; lengthen the horizon or shorten the step",
             field="simulation.t_end",
         )
-    return math.floor(t_end / dt + 1e-9)
+    ratio = t_end / dt
+    if not ratio < 2**62:  # the kernels count steps in int64; inf and 1e300 stop here
+        raise ConfigError(
+            f"t_end / dt = {ratio:.3g} steps, more than the kernels can count; shorten the "
+            "horizon or lengthen the step",
+            field="simulation.t_end",
+        )
+    return math.floor(ratio + 1e-9)
 
 
 def sample_steps(sample_period: float | None, dt: float) -> int:

@@ -20,10 +20,11 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from .._sizes import RunSize, check_run_size
 from .._validate import not_bool, positive_int, positive_number
 from ..edgespace import EdgeSpace, decompose
-from ..errors import ConfigError
-from ..graph import Digraph
+from ..errors import ArgumentTypeError, ConfigError
+from ..graph import Digraph, as_digraph
 from ..integrators import METHODS, ButcherTableau, get_method
 from ..models import AgentModel
 from ..quantizers import Quantizer, make_quantizer
@@ -64,6 +65,7 @@ def simulate_system(
     threshold: float = 1e8,
     attrs: Mapping[str, Any] | None = None,
     progress: Callable[[float], None] | None = None,
+    max_bytes: float | None = None,
 ) -> SimulationResult:
     """Integrate the quantized closed loop, Eq. (dyn1), for one run or a batch.
 
@@ -98,6 +100,10 @@ def simulate_system(
         Extra dataset attributes (a scenario's JSON goes here).
     progress : callable, optional
         Called with the finished fraction after each chunk of steps.
+    max_bytes : float, optional
+        Limit on the estimated memory of the result (default 4 GiB, see
+        [edgeagree._sizes][edgeagree._sizes]); a larger call is refused before anything is
+        allocated.
 
     Returns
     -------
@@ -130,11 +136,21 @@ def simulate_system(
     >>> bool(r["z_norm"][-1] < 1e-3), str(r["status"].values)
     (True, 'ok')
     """
+    graph = as_digraph(graph, "graph")
+    if not isinstance(model, AgentModel):
+        raise ArgumentTypeError(
+            f"expected an AgentModel, got {type(model).__name__} {model!r:.60}; build one with "
+            "edgeagree.models.resolve_model(name, params, dim)",
+            field="model",
+        )
     dt = positive_number("simulation.dt", dt)
     t_end = positive_number("simulation.t_end", t_end)
     n_steps = steps(t_end, dt)
     every = positive_int("simulation.save_every", save_every)
     N, dim = graph.num_nodes, model.dim
+    runs = int(np.shape(x0)[0]) if np.ndim(x0) == 3 else 1
+    size = RunSize.of(n_steps, every, N, graph.num_edges, dim, runs)
+    check_run_size(size, max_bytes, raise_with="max_bytes, simulation.max_bytes in a scenario")
     X = states("initial.x", x0, N, dim)
     V = states("initial.v", v0, N, dim)
     if X.shape != V.shape:
@@ -299,6 +315,7 @@ def run_scenario(
         threshold=_threshold(sc, threshold),
         attrs={"scenario": json.dumps(sc.to_dict()), "scenario_name": sc.name},
         progress=progress,
+        max_bytes=sim.max_bytes,
     )
 
 

@@ -15,10 +15,11 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import ConfigError
+from ..errors import ArgumentTypeError, ConfigError
 from ..scenario import Scenario, field_value
 
 __all__ = [
+    "MAX_AXIS_VALUES",
     "GridAxis",
     "GridSpec",
     "find_axis",
@@ -27,6 +28,11 @@ __all__ = [
     "parse_values",
     "typed_axis",
 ]
+
+
+#: The most values one axis may have; ``a:b:n`` with a larger ``n`` is refused before the
+#: values are made (a sweep's ``max_runs`` bounds the whole grid later).
+MAX_AXIS_VALUES = 1_000_000
 
 
 @dataclass(frozen=True)
@@ -78,10 +84,18 @@ def parse_values(text: str, field: str = "grid") -> tuple[float, ...]:
             count = int(n)
             if count < 1:
                 raise ValueError
+            if count > MAX_AXIS_VALUES:
+                raise ConfigError(
+                    f"'{text}' asks for {count} values, more than the {MAX_AXIS_VALUES} an axis "
+                    "may have; use fewer points (start:stop:count with a smaller count)",
+                    field=field,
+                )
             vals = np.linspace(float(a), float(b), count)
             out = tuple(round(float(v), 12) for v in vals)
         else:
             out = tuple(float(v) for v in text.split(",") if v.strip())
+    except ConfigError:
+        raise
     except ValueError:
         raise ConfigError(
             f"expected comma-separated numbers or 'start:stop:count', got {text!r}", field=field
@@ -118,8 +132,22 @@ def parse_axis(spec: str | tuple[str, Sequence[float]] | GridAxis) -> GridAxis:
                 field="grid",
             )
         return GridAxis(name.strip(), parse_values(text, name.strip()))
+    if not (isinstance(spec, tuple | list) and len(spec) == 2 and isinstance(spec[0], str)):
+        raise ArgumentTypeError(
+            f"expected a 'FIELD=VALUES' string, a (field, values) pair or a GridAxis, got "
+            f"{type(spec).__name__} {spec!r:.60}",
+            field="grid",
+        )
     name, values = spec
-    vals = tuple(float(v) for v in np.atleast_1d(np.asarray(values, dtype=float)))
+    try:
+        if isinstance(values, str | bytes):
+            raise TypeError
+        vals = tuple(float(v) for v in np.atleast_1d(np.asarray(values, dtype=float)))
+    except (TypeError, ValueError):
+        raise ArgumentTypeError(
+            f"expected a sequence of numbers, got {type(values).__name__} {values!r:.60}",
+            field=name,
+        ) from None
     return GridAxis(str(name), _check_values(vals, str(name)))
 
 
@@ -139,6 +167,13 @@ def grid_items(grid: Any) -> list[Any]:
         and not isinstance(grid[1], str)
     ):
         return [grid]
+    if not isinstance(grid, Sequence) or isinstance(grid, bytes):
+        raise ArgumentTypeError(
+            f"expected a sequence of axes ('FIELD=VALUES' strings, (field, values) pairs or "
+            f"GridAxis), a mapping of fields to values, or one axis; got {type(grid).__name__} "
+            f"{grid!r:.60}",
+            field="grid",
+        )
     return list(grid)
 
 

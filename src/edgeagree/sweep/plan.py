@@ -38,9 +38,10 @@ import numpy as np
 import pandas as pd
 
 from .._files import dump_json, sha256_text
-from .._validate import positive_int
-from ..errors import ConfigError, UnknownChoiceError
-from ..metrics import DEFAULT_TAIL, DEFAULT_WINDOW
+from .._sizes import RunSize, check_run_size
+from .._validate import nonnegative_int, positive_int
+from ..errors import ConfigError, EdgeAgreeError, UnknownChoiceError
+from ..metrics import DEFAULT_TAIL, DEFAULT_WINDOW, validate_fraction
 from ..scenario import Scenario, ScenarioLike, as_scenario
 from .grid import GridAxis, GridSpec, grid_items, parse_axis, typed_axis
 
@@ -273,6 +274,8 @@ def plan_sweep(
         bad counts, more than ``max_runs`` runs.
     """
     seeds, chunk_size = positive_int("seeds", seeds), positive_int("chunk_size", chunk_size)
+    save_trajectories = nonnegative_int("save_trajectories", save_trajectories)
+    tail = validate_fraction(tail, "tail")
     if streams not in ("common", "independent"):
         raise UnknownChoiceError(
             f"streams: expected one of ['common', 'independent'], got {streams!r}",
@@ -288,6 +291,7 @@ def plan_sweep(
     for sc in scs:
         _check_axes_apply(sc, axes)
     points, point_scs = _points(scs, axes)
+    _check_chunk_memory(point_scs, min(chunk_size, seeds * len(point_scs)))
     runs = _runs(points, point_scs, axes, seeds, streams)
     settings = {"save_trajectories": int(save_trajectories), "tail": float(tail)}
     chunks = _chunks(runs, point_scs, chunk_size, settings, window)
@@ -309,6 +313,23 @@ def _check_limit(n_runs: int, max_runs: int | None) -> None:
             "--yes, raise --max-runs, or shrink the grid or --seeds",
             "--max-runs",
         )
+
+
+def _check_chunk_memory(point_scs: Sequence[Scenario], runs: int) -> None:
+    """A chunk integrates up to ``runs`` runs at once: refuse one that would not fit."""
+    for sc in point_scs:
+        g, sim = sc.digraph(), sc.simulation
+        size = RunSize.of(
+            sim.n_steps(), sim.save_every, g.num_nodes, g.num_edges, sc.agents.dim, runs
+        )
+        try:
+            check_run_size(
+                size, sim.max_bytes, what=f"a chunk of {runs} runs of {sc.name!r}",
+                raise_with="simulation.max_bytes, e.g. --set simulation.max_bytes=1e10; or a "
+                "smaller chunk size",
+            )  # fmt: skip
+        except EdgeAgreeError as exc:
+            raise ConfigError(str(exc), field="chunk_size") from None
 
 
 def _check_axes_apply(sc: Scenario, axes: Sequence[GridAxis]) -> None:

@@ -1,0 +1,94 @@
+"""Size estimates made before anything is allocated: steps, saved samples and bytes of a run.
+
+A run of ``n_steps = floor(t_end / dt)`` steps keeps ``S = ceil(n_steps / save_every) + 1``
+samples of the node states ``x, v`` (``(S, B, N, dim)`` each) and of the edge states
+``x_e, v_e`` (``(S, B, L, dim)`` each), in float64: about ``16 S B dim (N + L)`` bytes, held
+twice while the result is built. [check_run_size][edgeagree._sizes.check_run_size] refuses a
+run whose estimate exceeds the limit (``simulation.max_bytes``, default
+[DEFAULT_MAX_BYTES][edgeagree._sizes.DEFAULT_MAX_BYTES]) with the estimate, the limit and the
+ways to change it. The checks use Python integers, so no horizon overflows them.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from .errors import TooLargeError
+
+__all__ = ["DEFAULT_MAX_BYTES", "MAX_STEPS", "RunSize", "check_run_size", "format_bytes"]
+
+#: Default limit on the estimated memory of one simulation call (4 GiB).
+DEFAULT_MAX_BYTES = 4 * 2**30
+
+#: The kernels count steps in int64; a horizon of more steps is refused whatever the memory.
+MAX_STEPS = 2**62
+
+
+@dataclass(frozen=True)
+class RunSize:
+    """The estimate of one simulation call.
+
+    Attributes
+    ----------
+    n_steps, n_saved, n_bytes : int
+        Steps integrated, samples kept per run, bytes of the result (all runs).
+    """
+
+    n_steps: int
+    n_saved: int
+    n_bytes: int
+
+    @classmethod
+    def of(
+        cls, n_steps: int, save_every: int, nodes: int, edges: int, dim: int, runs: int = 1
+    ) -> RunSize:
+        """The estimate for ``runs`` runs of ``n_steps`` steps on ``nodes`` agents of ``dim``
+        components and ``edges`` edges, keeping every ``save_every``-th step and the last."""
+        n_saved = -(-n_steps // save_every) + 1
+        return cls(n_steps, n_saved, 2 * 16 * n_saved * runs * dim * (nodes + edges))
+
+
+def format_bytes(n: float) -> str:
+    """``1.5 GiB``, ``12 KiB`` ... (binary units)."""
+    for unit in ("B", "KiB", "MiB", "GiB", "TiB", "PiB", "EiB"):
+        if abs(n) < 1024 or unit == "EiB":
+            return f"{n:.3g} {unit}" if unit != "B" else f"{int(n)} B"
+        n /= 1024
+    return f"{n:.3g} EiB"  # pragma: no cover
+
+
+def check_run_size(
+    size: RunSize, max_bytes: float | None, *, what: str = "the run", raise_with: str
+) -> RunSize:
+    """Refuse ``size`` if it exceeds ``max_bytes`` (``None``: the default) or
+    [MAX_STEPS][edgeagree._sizes.MAX_STEPS].
+
+    Parameters
+    ----------
+    size : RunSize
+    max_bytes : float or None
+    what : str
+        What is estimated, in the message (``"the run"``, ``"a chunk of 64 runs"``).
+    raise_with : str
+        How to raise the limit, in the message (``"simulation.max_bytes"``, ``"--max-bytes"``).
+
+    Raises
+    ------
+    TooLargeError
+        (a `MemoryError`) naming the estimate, the limit and the fixes.
+    """
+    limit = DEFAULT_MAX_BYTES if max_bytes is None else max_bytes
+    if size.n_steps > MAX_STEPS:
+        raise TooLargeError(
+            f"{what} has {size.n_steps:.3g} steps, more than the {MAX_STEPS:.3g} the kernels "
+            "can count; shorten the horizon (simulation.t_end) or lengthen the step "
+            "(simulation.dt)"
+        )
+    if size.n_bytes > limit:
+        raise TooLargeError(
+            f"{what} would need about {format_bytes(size.n_bytes)} ({size.n_steps:.4g} steps, "
+            f"{size.n_saved:.4g} saved samples per run), more than the limit of "
+            f"{format_bytes(limit)}; save less often (simulation.save_every), shorten the "
+            f"horizon (simulation.t_end), or raise the limit ({raise_with})"
+        )
+    return size
