@@ -529,6 +529,10 @@ def design_cmd(scenario: str, as_json: bool, delta_l: float | None) -> None:
     default=None,
     help="Override simulation.max_state (divergence bound on |x_i|, |v_i|).",
 )
+@click.option(
+    "--max-bytes", "max_bytes", type=float, default=None,
+    help="Override simulation.max_bytes (the limit on a run's estimated memory, default 4 GiB).",
+)  # fmt: skip
 @click.option("--no-progress", is_flag=True, help="No progress bar.")
 @click.option("--force", is_flag=True, help="Replace FILE.nc if it exists.")
 def simulate_cmd(
@@ -541,6 +545,7 @@ def simulate_cmd(
     dt: float | None,
     save_every: int | None,
     max_state: float | None,
+    max_bytes: float | None,
     no_progress: bool,
     force: bool,
 ) -> None:
@@ -559,6 +564,7 @@ def simulate_cmd(
         "simulation.dt": dt,
         "simulation.save_every": save_every,
         "simulation.max_state": max_state,
+        "simulation.max_bytes": max_bytes,
     }
     over = {k: v for k, v in over.items() if v is not None}
     _check_output_file(out, ".nc", force)  # before any integration: a long run is not lost
@@ -682,6 +688,14 @@ def _sweep_row(row: Any, dims: list[str], metric: str, bounds: list[tuple[str, s
     ]  # fmt: skip
 
 
+#: The parameters of run_sweep named in its errors, and the options that set them.
+_SWEEP_OPTIONS = {
+    "out": "--out", "workers": "--workers", "scheduler": "--scheduler",
+    "chunk_size": "--chunk-size", "save_trajectories": "--save-trajectories",
+    "seeds": "--seeds", "streams": "--streams", "resume": "--resume", "max_runs": "--max-runs",
+}  # fmt: skip
+
+
 @cli.command("sweep")
 @click.argument("scenarios", nargs=-1, required=True, metavar="SCENARIO...")
 @click.option("--grid", "grid", multiple=True, metavar="FIELD=VALUES",
@@ -700,6 +714,9 @@ def _sweep_row(row: Any, dims: list[str], metric: str, bounds: list[tuple[str, s
               help="Workers of the local cluster (default: the CPU cores).")  # fmt: skip
 @click.option("--threads", is_flag=True, help="Local workers as threads, not processes.")
 @click.option("--resume", is_flag=True, help="Complete the sweep stored in --out.")
+@click.option("--force", is_flag=True,
+              help="Write into --out although it holds files and no sweep (or replace the "
+              "sweep there).")  # fmt: skip
 @click.option("--chunk-size", "chunk_size", type=int, default=None,
               help="Runs per task (default 64, or the stored one on --resume).")  # fmt: skip
 @click.option("--max-runs", "max_runs", type=int, default=100_000, show_default=True,
@@ -721,6 +738,7 @@ def sweep_cmd(
     scheduler: str | None, workers: int | None, threads: bool, resume: bool,
     chunk_size: int | None, max_runs: int, yes: bool, metric: str, plot_axis: str | None,
     streams: str, save_trajectories: int, no_plots: bool, no_progress: bool, as_json: bool,
+    force: bool,
 ) -> None:  # fmt: skip
     """Sweep scenario fields over a grid, with SEEDS random initial states per point.
 
@@ -732,7 +750,7 @@ def sweep_cmd(
     from .sweep import check_metric, find_axis, grid_items, parse_axis, run_sweep
 
     if scheduler is not None and workers is not None:
-        raise ConfigError("give --scheduler or --workers, not both", field="workers")
+        raise ConfigError("give --scheduler or --workers, not both", field="--workers")
     check_metric(metric)  # the figures' options, checked before anything runs
     axis = find_axis([parse_axis(g) for g in grid_items(list(grid))], plot_axis)
     targets: list[Any] = list(scenarios)
@@ -745,11 +763,16 @@ def sweep_cmd(
             processes=not threads, resume=resume, chunk_size=chunk_size, max_runs=max_runs,
             yes=yes, streams=streams,  # type: ignore[arg-type]
             save_trajectories=save_trajectories, progress=not no_progress and not as_json,
+            force=force,
         )  # fmt: skip
     except ConfigError as exc:  # the sweep's Python phrasing (yes=True) becomes the options'
         cli_message = getattr(exc, "cli_message", None)
         if cli_message is None:
-            raise
+            if exc.field not in _SWEEP_OPTIONS:
+                raise
+            raise ConfigError(
+                exc.message, field=_SWEEP_OPTIONS[exc.field], source=exc.source
+            ) from None
         raise ConfigError(cli_message, field=getattr(exc, "cli_field", exc.field)) from None
     plots: list[Any] = []
     if not no_plots and axis is not None:

@@ -31,10 +31,14 @@ Built-in models carry an integer :attr:`~AgentModel.code` and a float64 paramete
 
 from __future__ import annotations
 
+import contextlib
 import importlib
 import math
-from collections.abc import Callable, Mapping
+import os
+import sys
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -292,16 +296,44 @@ MODELS: dict[str, Callable[[Mapping[str, float], int], AgentModel]] = {
 }
 
 
-def _load_user(name: str, params: Mapping[str, float], dim: int) -> AgentModel:
-    module_name, _, func_name = name.partition(":")
+def _import_user(module_name: str, search: Sequence[str]) -> Any:
+    """Import ``module_name`` with the folders of ``search`` first on ``sys.path``."""
+    folders = [str(Path(f).resolve()) for f in search]
+    added = [f for f in folders if f not in sys.path]
+    sys.path[:0] = added
     try:
-        func = getattr(importlib.import_module(module_name), func_name)
-    except (ImportError, AttributeError) as exc:
+        return importlib.import_module(module_name)
+    finally:
+        for f in added:
+            with contextlib.suppress(ValueError):
+                sys.path.remove(f)
+
+
+def _load_user(
+    name: str, params: Mapping[str, float], dim: int, search: Sequence[str] = ()
+) -> AgentModel:
+    module_name, _, func_name = name.partition(":")
+    where = "the scenario's folder, the current folder or PYTHONPATH"
+    try:
+        module = _import_user(module_name, (*search, os.getcwd()))
+    except ImportError as exc:
         raise ConfigError(
             f"cannot load user model {name!r} ({exc}); give 'module:function' with the module "
-            "importable from the current directory or PYTHONPATH",
+            f"in {where}",
             field="agents.model",
         ) from None
+    except Exception as exc:  # the module's own error: SyntaxError, or any raise on import
+        line = f" (line {exc.lineno})" if isinstance(exc, SyntaxError) and exc.lineno else ""
+        raise ConfigError(
+            f"user module {module_name!r} failed on import with {type(exc).__name__}{line}: "
+            f"{exc}; fix the module",
+            field="agents.model",
+        ) from None
+    func = getattr(module, func_name, None)
+    if func is None:
+        raise ConfigError(
+            f"module {module_name!r} has no function {func_name!r}", field="agents.model"
+        )
     if not callable(func):
         raise ConfigError(f"{name!r} is not callable", field="agents.model")
     p = {k: _finite(k, v) for k, v in params.items()}
@@ -330,7 +362,9 @@ def _probe(model: AgentModel) -> None:
         )
 
 
-def resolve_model(name: str, params: Mapping[str, float], dim: int) -> AgentModel:
+def resolve_model(
+    name: str, params: Mapping[str, float], dim: int, search: Sequence[str] = ()
+) -> AgentModel:
     """Return the agent model ``name`` with parameters ``params`` and dimension ``dim``.
 
     Parameters
@@ -341,6 +375,10 @@ def resolve_model(name: str, params: Mapping[str, float], dim: int) -> AgentMode
         Model parameters; unknown names are refused (user models get them as keywords).
     dim : int
         ``n``, the dimension of each agent's ``x_i`` and ``v_i``.
+    search : sequence of str, optional
+        Folders searched first for the module of a ``"module:function"`` model (a scenario
+        passes its own folder); the current folder is searched after them, then
+        ``sys.path``.
 
     Raises
     ------
@@ -362,7 +400,7 @@ def resolve_model(name: str, params: Mapping[str, float], dim: int) -> AgentMode
     if name in MODELS:
         return MODELS[name](params, int(dim))
     if ":" in name:
-        return _load_user(name, params, int(dim))
+        return _load_user(name, params, int(dim), search)
     raise UnknownChoiceError(
         f"unknown model {name!r}; valid models are {', '.join(sorted(MODELS))} or "
         "'module:function' for a user model",

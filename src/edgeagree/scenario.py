@@ -100,9 +100,12 @@ Label = StrictInt | str
 
 
 def _no_bool(value: Any) -> Any:
-    """TOML's ``true`` would otherwise pass as the number 1.0."""
+    """Numbers are numbers: TOML's ``true`` would otherwise pass as 1.0, and ``"1.0"`` as
+    1.0 (pydantic's lax mode parses strings)."""
     if isinstance(value, bool):
         raise ValueError(f"expected a number, got {str(value).lower()}")
+    if isinstance(value, str | bytes):
+        raise ValueError(f"expected a number, got the string {value!r}; write it without quotes")
     return value
 
 
@@ -177,6 +180,16 @@ class ProtocolConfig(_Section):
     alpha: PosFloat | None = None
     beta: PosFloat | None = None
 
+    @model_validator(mode="after")
+    def _check(self) -> ProtocolConfig:
+        for name, power, given in (("alpha", 2, self.alpha), ("beta", 3, self.beta)):
+            if given is None and not math.isfinite(_power(self.sigma, power)):
+                raise ValueError(
+                    f"sigma = {self.sigma:g} gives {name} = sigma^{power} beyond "
+                    "the float range; give a smaller sigma"
+                )
+        return self
+
     @property
     def alpha_value(self) -> float:
         """``alpha``; ``sigma^2`` unless given."""
@@ -186,6 +199,13 @@ class ProtocolConfig(_Section):
     def beta_value(self) -> float:
         """``beta``; ``sigma^3`` unless given."""
         return self.sigma**3 if self.beta is None else self.beta
+
+
+def _power(x: float, n: int) -> float:
+    try:
+        return float(x**n)
+    except OverflowError:
+        return math.inf
 
 
 class QuantizerConfig(_Section):
@@ -212,6 +232,11 @@ class InitialConfig(_Section):
     def _check(self) -> InitialConfig:
         if not self.low < self.high:
             raise ValueError(f"expected low < high, got low={self.low}, high={self.high}")
+        if not math.isfinite(self.high - self.low):
+            raise ValueError(
+                f"high - low = {self.high} - ({self.low}) is beyond the float range; the "
+                "uniform draw needs a finite width: narrow the interval"
+            )
         if (self.x is None) != (self.v is None):
             raise ValueError("give both 'x' and 'v' or neither")
         return self
@@ -287,7 +312,8 @@ class Scenario(_Section):
     _source: str | None = PrivateAttr(default=None)
 
     @model_validator(mode="after")
-    def _check(self) -> Scenario:
+    def _check(self, info: ValidationInfo) -> Scenario:
+        self._base_dir = (info.context or {}).get("base_dir")  # user models are found there
         g = _wrap("graph", self.graph.digraph)
         self._digraph = g
         self._check_size(g)
@@ -322,9 +348,7 @@ class Scenario(_Section):
                 )
 
     def _check_registries(self) -> None:
-        _wrap(
-            "agents", lambda: resolve_model(self.agents.model, self.agents.params, self.agents.dim)
-        )
+        _wrap("agents", self.model)
         _wrap("quantizer", lambda: make_quantizer(self.quantizer.kind, self.quantizer.delta))
         if self.simulation.method not in METHODS:
             raise ValueError(
@@ -362,8 +386,21 @@ class Scenario(_Section):
         return x[0], v[0]
 
     def model(self) -> AgentModel:
-        """The agent model (see [resolve_model][edgeagree.models.resolve_model])."""
-        return resolve_model(self.agents.model, self.agents.params, self.agents.dim)
+        """The agent model (see [resolve_model][edgeagree.models.resolve_model]); the module
+        of a ``"module:function"`` model is looked for in the scenario file's folder first,
+        then in the current folder, then on ``sys.path``."""
+        search = [self._base_dir] if self._base_dir else []
+        return resolve_model(self.agents.model, self.agents.params, self.agents.dim, search)
+
+    @property
+    def base_dir(self) -> str | None:
+        """The folder of the scenario file (relative paths and user modules are found there)."""
+        return self._base_dir
+
+    @property
+    def source(self) -> str | None:
+        """The file (or built-in name) the scenario was read from, named in errors."""
+        return self._source
 
     def make_quantizer(self) -> Quantizer:
         """The quantizer (see [make_quantizer][edgeagree.quantizers.make_quantizer])."""

@@ -93,7 +93,16 @@ def check_output_folder(out: str | Path, force: bool = False) -> Path:
     ConfigError
         If ``out`` exists and ``force`` is false, is not a folder, or its parent is missing.
     """
+    if not str(out).strip():
+        raise ConfigError("expected a folder name, got ''", field="out")
     out = Path(out)
+    here = Path.cwd().resolve()
+    if out.resolve() == here or out.resolve() in here.parents:
+        raise ConfigError(
+            f"{str(out)!r} is the current folder or holds it; the reproduction replaces its "
+            "output folder as a whole: name a new folder, e.g. reproduce-out",
+            field="out",
+        )
     if out.exists() and not force:
         raise ConfigError(
             f"{str(out)!r} exists; pass --force to replace it (or choose another folder)",

@@ -26,6 +26,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .. import kernels
+from ..errors import ConfigError
 from ..integrators import ButcherTableau
 from ..quantizers import QUANTIZER_CODES
 from .engine import ENGINES, Engine, Progress, RawRun
@@ -250,6 +251,23 @@ def _integrate_csr(
     return out_x[:, None], out_v[:, None], status, stop_step, stop_agent, S
 
 
+def _model_output(p: Problem, out: Any, layout: tuple[int, ...]) -> Array:
+    """A user model's ``f`` output checked at every call (the probe saw one shape only)."""
+    want = (layout[2], layout[0], layout[1])
+    try:
+        arr = np.asarray(out, dtype=np.float64)
+    except (TypeError, ValueError):
+        arr = np.zeros(0)
+    if arr.shape != want:
+        raise ConfigError(
+            f"user model {p.model.name!r} returned shape {np.shape(out)} (type "
+            f"{type(out).__name__}) for x, v of shape {want}; f(x, v, t) must return an array "
+            "shaped like x for any leading axes (use x[..., k] for component k)",
+            field="agents.model",
+        )
+    return arr
+
+
 def _integrate_numpy(
     p: Problem,
     X: Array,
@@ -280,7 +298,7 @@ def _integrate_numpy(
 
     def f_of(t: float, xs: Array, vs: Array) -> Array:
         out = p.model.f(np.moveaxis(xs, -1, 0), np.moveaxis(vs, -1, 0), t)
-        return np.ascontiguousarray(np.moveaxis(out, 0, -1))
+        return np.ascontiguousarray(np.moveaxis(_model_output(p, out, xs.shape), 0, -1))
 
     held = np.zeros_like(v)
     s_idx = 1

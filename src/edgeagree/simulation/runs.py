@@ -291,12 +291,33 @@ def run_scenario(
         Default: ``simulation.max_state``.
     progress : callable, optional
     """
-    pr, sim = sc.protocol, sc.simulation
+    pr = sc.protocol
     alpha: float | None = pr.alpha_value if sigma is None else pr.alpha
     beta: float | None = pr.beta_value if sigma is None else pr.beta
     if sigma is None:
         sigma = pr.sigma
     B = np.shape(x0)[0] if np.ndim(x0) == 3 else 1
+    try:
+        return _run_scenario(sc, x0, v0, delta, sigma, alpha, beta, threshold, B, progress)
+    except ConfigError as exc:
+        if exc.source is not None or sc.source is None:
+            raise
+        raise ConfigError(exc.message, field=exc.field, source=sc.source) from None
+
+
+def _run_scenario(
+    sc: Scenario,
+    x0: ArrayLike,
+    v0: ArrayLike,
+    delta: ArrayLike | None,
+    sigma: ArrayLike | None,
+    alpha: float | None,
+    beta: float | None,
+    threshold: float | None,
+    B: int,
+    progress: Callable[[float], None] | None,
+) -> SimulationResult:
+    sim = sc.simulation
     return simulate_system(
         sc.digraph(),
         sc.model(),

@@ -72,7 +72,7 @@ def compute_chunk(task: ChunkTask, runner: Runner | None = None) -> ChunkOutput:
         column per metric of [METRICS][edgeagree.metrics.METRICS], in the task's run order.
     """
     start = time.perf_counter()
-    sc = scenario_from_dict(task.scenario)
+    sc = scenario_from_dict(task.scenario, source=task.source, base_dir=task.base_dir)
     x0, v0 = initial_states(sc, task.seeds)
     run = runner if runner is not None else default_runner
     result = run(sc, x0, v0, np.asarray(task.delta), np.asarray(task.sigma))

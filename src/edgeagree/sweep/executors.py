@@ -91,7 +91,35 @@ def _check_address(address: str) -> str:
             f"expected a Dask scheduler address such as 'tcp://127.0.0.1:8786', got {address!r}",
             field="scheduler",
         )
+    if scheme == "inproc":
+        _check_inproc(address)
+    elif scheme != "ucx":
+        host, colon, port = rest.rstrip("/").rpartition(":")
+        if not colon or not host or not port.isdigit():
+            raise ConfigError(
+                f"expected HOST:PORT after {scheme}://, such as 'tcp://127.0.0.1:8786', got "
+                f"{address!r} (no port)",
+                field="scheduler",
+            )
     return address
+
+
+def _check_inproc(address: str) -> None:
+    """An ``inproc://`` scheduler lives in this process: refuse at once one that is not here
+    (Dask would wait for it until its timeout)."""
+    from distributed.comm.inproc import global_manager
+
+    try:
+        listener = global_manager.get_listener_for(address.partition("://")[2])
+    except ValueError:
+        listener = None
+    if listener is None:
+        raise ConfigError(
+            f"no Dask scheduler at {address!r} in this process; an inproc:// address names a "
+            "scheduler started in the same Python process. Give tcp://HOST:PORT, or leave out "
+            "the scheduler for a local cluster",
+            field="scheduler",
+        )
 
 
 def default_workers() -> int:

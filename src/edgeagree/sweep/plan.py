@@ -146,6 +146,9 @@ class ChunkTask:
     save_trajectories : int
         Keep at most this many samples of each run's trajectory (0: none).
     tail, window : metric settings (see [run_metrics][edgeagree.metrics.run_metrics]).
+    source, base_dir : str, optional
+        The scenario's file and folder: errors on the worker name the file, and a user
+        model's module is found beside it.
     """
 
     key: str
@@ -157,6 +160,8 @@ class ChunkTask:
     save_trajectories: int = 0
     tail: float = DEFAULT_TAIL
     window: tuple[float, float] = DEFAULT_WINDOW
+    source: str | None = None
+    base_dir: str | None = None
 
     @property
     def size(self) -> int:
@@ -428,6 +433,8 @@ def _chunk(
         save_trajectories=int(settings["save_trajectories"]),
         tail=float(settings["tail"]),
         window=(float(window[0]), float(window[1])),
+        source=pscs[0].source,
+        base_dir=pscs[0].base_dir,
     )
 
 

@@ -70,6 +70,7 @@ def run_sweep(
     progress: bool = False,
     runner: Runner | None = None,
     connect_timeout: float = 10.0,
+    force: bool = False,
 ) -> SweepResult:
     """Run a sweep (or complete one with ``resume=True``) and write its results to ``out``.
 
@@ -106,6 +107,9 @@ def run_sweep(
         be importable by the workers.
     connect_timeout : float
         Seconds to wait for a scheduler and its first worker.
+    force : bool
+        Write into ``out`` although it is neither new, nor empty, nor this sweep's folder (an
+        old sweep there is replaced).
 
     Returns
     -------
@@ -125,16 +129,19 @@ def run_sweep(
         max_runs=None if yes else max_runs,
     )  # fmt: skip
     identity = plan.identity()
-    store.check(identity, resume)
-    with open_executor(scheduler, workers, processes=processes,
-                       connect_timeout=connect_timeout) as ex:  # fmt: skip
-        store.init(identity, size)
-        done = store.intact_chunks([c.key for c in plan.chunks]) if resume else set()
-        todo = [c for c in plan.chunks if c.key not in done]
-        start = time.perf_counter()
-        _execute(ex, todo, runner, store, plan, progress)
-        seconds = time.perf_counter() - start
-    return _finish(plan, store, ex.description, seconds, todo)
+    store.check(identity, resume, force)
+    with store.lock():
+        if force and not resume:
+            store.clear()
+        with open_executor(scheduler, workers, processes=processes,
+                           connect_timeout=connect_timeout) as ex:  # fmt: skip
+            store.init(identity, size)
+            done = store.intact_chunks([c.key for c in plan.chunks]) if resume else set()
+            todo = [c for c in plan.chunks if c.key not in done]
+            start = time.perf_counter()
+            _execute(ex, todo, runner, store, plan, progress)
+            seconds = time.perf_counter() - start
+        return _finish(plan, store, ex.description, seconds, todo)
 
 
 def _execute(

@@ -14,7 +14,9 @@ import contextlib
 import io
 import json
 import os
-from collections.abc import Mapping, Sequence
+import shutil
+import socket
+from collections.abc import Iterator, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -38,7 +40,14 @@ class SweepStore:
     """
 
     def __init__(self, out: str | Path):
+        if not isinstance(out, str | os.PathLike) or not str(out).strip():
+            raise option_error(
+                f"expected a folder name, got {out!r}", "out",
+                f"expected a folder name, got {out!r}", "--out",
+            )  # fmt: skip
         self.out = Path(out)
+        self.lock_path = self.out / ".sweep.lock"
+        self.owner_path = self.out / ".sweep.lock.owner"
         self.meta_path = self.out / "sweep.json"
         self.manifest_path = self.out / "manifest.jsonl"
         self.chunk_dir = self.out / "chunks"
@@ -50,21 +59,25 @@ class SweepStore:
         if not self.meta_path.is_file():
             return None
         try:
-            meta: dict[str, Any] = json.loads(self.meta_path.read_text())
-        except (OSError, json.JSONDecodeError) as exc:
-            raise option_error(
-                f"cannot read {self.meta_path}: {exc}; remove the folder or choose another out",
-                "out",
-                f"cannot read {self.meta_path}: {exc}; remove the folder or choose another --out",
-                "--out",
-            ) from None
-        return meta
+            meta = json.loads(self.meta_path.read_text())
+        except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+            problem = f"cannot read {self.meta_path}: {exc}"
+        else:
+            problem = _meta_problem(meta)
+            if not problem:
+                return dict(meta)
+            problem = f"{self.meta_path} is not a sweep's sweep.json: {problem}"
+        raise option_error(
+            f"{problem}; remove the folder or choose another out", "out",
+            f"{problem}; remove the folder or choose another --out", "--out",
+        )  # fmt: skip
 
-    def check(self, identity: Mapping[str, Any], resume: bool) -> None:
-        """Refuse to overwrite another sweep, or to resume a different one (read-only)."""
-        meta = self.stored_meta()
+    def check(self, identity: Mapping[str, Any], resume: bool, force: bool = False) -> None:
+        """Refuse to write into a folder that is neither new, nor empty, nor this sweep's
+        (unless ``force``), to overwrite another sweep, or to resume a different one."""
+        meta = None if force and not resume else self.stored_meta()
         if meta is None:
-            self._check_fresh(resume)
+            self._check_fresh(resume, force)
             return
         if not resume:
             raise option_error(
@@ -87,9 +100,23 @@ class SweepStore:
                 "--out",
             )
 
-    def _check_fresh(self, resume: bool) -> None:
+    def _check_fresh(self, resume: bool, force: bool) -> None:
         if self.out.exists() and not self.out.is_dir():
             raise ConfigError(f"{self.out} exists and is not a folder", field="out")
+        ours = {self.lock_path.name, self.owner_path.name}
+        foreign = sorted(p.name for p in self.out.iterdir() if p.name not in ours) if (
+            self.out.is_dir() and not resume and not force
+        ) else []  # fmt: skip
+        if foreign:
+            shown = ", ".join(foreign[:5]) + (" ..." if len(foreign) > 5 else "")
+            msg = (
+                f"{self.out} is not empty ({shown}) and holds no sweep (no sweep.json); a "
+                "sweep writes only into a new or empty folder or its own: choose another "
+            )
+            raise option_error(
+                msg + "out, or pass force=True to write into it", "out",
+                msg + "--out, or pass --force to write into it", "--out",
+            )  # fmt: skip
         if resume:
             what = "is not there" if not self.out.exists() else "holds no sweep.json"
             raise option_error(
@@ -100,6 +127,48 @@ class SweepStore:
                 "start the sweep there",
                 "--resume",
             )
+
+    @contextlib.contextmanager
+    def lock(self) -> Iterator[None]:
+        """Hold the folder's lock (``.sweep.lock``, a ``filelock.FileLock``) while the sweep
+        writes; the holder's pid and host are in ``.sweep.lock.owner``.
+
+        Raises
+        ------
+        ConfigError
+            At once, naming the holder, if another process holds the lock.
+        """
+        import filelock
+
+        created = not self.out.exists()
+        self.out.mkdir(parents=True, exist_ok=True)
+        lock = filelock.FileLock(self.lock_path, timeout=0)
+        try:
+            lock.acquire()
+        except filelock.Timeout:
+            owner = _read_owner(self.owner_path)
+            msg = f"{self.out} is in use by another sweep ({owner}); wait for it to finish"
+            raise option_error(
+                msg + " or choose another out", "out", msg + " or choose another --out", "--out"
+            ) from None
+        try:
+            self.owner_path.write_text(f"pid {os.getpid()} on host {socket.gethostname()}\n")
+            yield
+        finally:
+            with contextlib.suppress(OSError):
+                self.owner_path.unlink()
+            lock.release()
+            if created and {p.name for p in self.out.iterdir()} <= {self.lock_path.name}:
+                with contextlib.suppress(OSError):  # refused before anything was written
+                    self.lock_path.unlink(missing_ok=True)
+                    self.out.rmdir()
+
+    def clear(self) -> None:
+        """Remove this folder's sweep files (``force`` over an old sweep); others are kept."""
+        for path in (self.meta_path, self.manifest_path):
+            path.unlink(missing_ok=True)
+        for folder in (self.chunk_dir, self.traj_dir):
+            shutil.rmtree(folder, ignore_errors=True)
 
     def init(self, identity: Mapping[str, Any], chunk_size: int) -> None:
         """Create the folder and write ``sweep.json`` (kept if it is already there)."""
@@ -172,6 +241,25 @@ class SweepStore:
     def read_chunk(self, key: str) -> pd.DataFrame:
         """The metrics table of a stored chunk."""
         return pd.read_parquet(self.chunk_path(key))
+
+
+def _meta_problem(meta: Any) -> str:
+    """What is wrong with the shape of a ``sweep.json`` (``""``: nothing)."""
+    if not isinstance(meta, dict):
+        return f"expected a JSON object, got {type(meta).__name__}"
+    if not isinstance(meta.get("identity"), dict):
+        return "expected an 'identity' object"
+    size = meta.get("chunk_size")
+    if isinstance(size, bool) or not isinstance(size, int) or size < 1:
+        return f"expected 'chunk_size' an integer >= 1, got {size!r}"
+    return ""
+
+
+def _read_owner(path: Path) -> str:
+    try:
+        return path.read_text().strip() or "holder unknown"
+    except OSError:
+        return "holder unknown"
 
 
 def _matches(path: Path, sha: str) -> bool:
