@@ -625,10 +625,13 @@ def _sim_status_rows(ds: Any) -> list[tuple[str, str]]:
     if status == "ok":
         return [("status", status)]
     reason = str(ds["stop_reason"].values) if "stop_reason" in ds else ""
-    return [
-        ("status", f"{status}: {reason} (agent {ds['stop_agent'].values})"),
-        ("hint", "the edge states may still converge: raise simulation.max_state (--max-state)"),
-    ]
+    hint = "the edge states may still converge: raise simulation.max_state (--max-state)"
+    if "non-finite" in reason:  # NaN or inf: a larger bound would change nothing
+        hint = (
+            "a state became NaN or inf: check the agent model (agents.model) for NaN or "
+            "overflow, or shorten the step (simulation.dt)"
+        )
+    return [("status", f"{status}: {reason} (agent {ds['stop_agent'].values})"), ("hint", hint)]
 
 
 def _quantizer_text(ds: Any) -> str:

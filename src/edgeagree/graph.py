@@ -263,11 +263,18 @@ class Digraph:
             df = pd.read_csv(path, **opts)
             types = pd.api.types
             if not all(types.is_integer_dtype(t) for t in df.dtypes.iloc[:2]) or (
-                df.shape[1] == 3 and not types.is_numeric_dtype(df.dtypes.iloc[2])
-            ):  # labels or weights that are not plain numbers: re-read as text
+                df.shape[1] == 3
+                and not (types.is_numeric_dtype(df.dtypes.iloc[2]) and df.iloc[:, 2].notna().all())
+            ):  # labels or weights that are not plain numbers (or NaN): re-read as text
                 df = pd.read_csv(path, dtype=str, keep_default_na=False, **opts)
         except OSError as exc:
             raise ConfigError(f"cannot read edge list: {exc.strerror}", source=str(path)) from exc
+        except UnicodeDecodeError as exc:
+            raise ConfigError(
+                f"not a text edge list (byte {exc.object[exc.start]:#04x} at offset {exc.start} "
+                "is not UTF-8); expected rows 'tail,head' or 'tail,head,weight'",
+                source=str(path),
+            ) from None
         except (pd.errors.ParserError, pd.errors.EmptyDataError) as exc:
             msg = " ".join(str(exc).split())
             raise ConfigError(
@@ -300,7 +307,7 @@ class Digraph:
         w = _csv_weights(df, offset)
         uniq, inverse = np.unique(labels.ravel(), return_inverse=True)
         pos = inverse.reshape(-1, 2)
-        nodes = tuple(int(u) if isinstance(u, np.integer) else str(u) for u in uniq)
+        nodes = tuple(int(u) if isinstance(u, int | np.integer) else str(u) for u in uniq)
         return cls(nodes, pos[:, 0], pos[:, 1], w)
 
     def to_networkx(self) -> nx.DiGraph:
@@ -416,6 +423,9 @@ def _node_index(nodes: tuple[Hashable, ...]) -> dict[Hashable, int]:
     return index
 
 
+_INT_TEXT = re.compile(r"[+-]?\d+")
+
+
 def _text_labels(ends: Any, offset: int) -> NDArray[Any]:
     """Node labels read as text: ints when every label is an integer, else stripped strings."""
     import pandas as pd
@@ -428,8 +438,17 @@ def _text_labels(ends: Any, offset: int) -> NDArray[Any]:
             "'tail,head' or 'tail,head,weight'"
         )
     flat = ends.to_numpy().ravel()
+    if all(_INT_TEXT.fullmatch(str(t)) for t in flat):  # exact, however many digits
+        exact = [int(t) for t in flat]
+        if all(-(2**63) <= i < 2**63 for i in exact):
+            return np.asarray(exact, dtype=np.int64).reshape(-1, 2)
+        return np.asarray(exact, dtype=object).reshape(-1, 2)
     as_num = pd.to_numeric(pd.Series(flat), errors="coerce")
-    if as_num.notna().all() and bool((as_num == as_num.round()).all()):
+    if (
+        as_num.notna().all()
+        and bool((as_num == as_num.round()).all())
+        and bool((as_num.abs() < 2**53).all())  # beyond, a float is not the label written
+    ):
         return np.asarray(as_num.to_numpy(), dtype=np.int64).reshape(-1, 2)
     return np.asarray(flat, dtype=str).reshape(-1, 2)
 
@@ -449,7 +468,7 @@ def _csv_weights(df: Any, offset: int) -> NDArray[np.float64]:
                 f"data row {n + offset}: missing weight; give 'tail,head,weight' "
                 "on every row, or no weight on any row (all weights 1)"
             )
-        raise GraphError(f"data row {n + offset}: weight {str(raw)!r} is not a number")
+        raise GraphError(f"data row {n + offset}: weight {str(raw)!r} is not a finite number")
     return w
 
 
