@@ -7,10 +7,11 @@ unreadable or unwritable file) is printed as one line on stderr and the exit sta
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import sys
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from typing import Any
 
 import click
@@ -38,6 +39,17 @@ def _console(err: bool = False) -> Console:
 
 def _load(scenario: str) -> Scenario:
     return as_scenario(scenario)
+
+
+@contextlib.contextmanager
+def _naming(sc: Scenario) -> Iterator[None]:
+    """Errors raised while working on ``sc`` name its file (the library's name the field)."""
+    try:
+        yield
+    except EdgeAgreeError as exc:
+        if not sc.source or str(exc).startswith(sc.source):
+            raise
+        raise type(exc)(f"{sc.source}: {exc}") from None
 
 
 def _dump_json(data: Any) -> None:
@@ -140,8 +152,10 @@ def graph_cmd(scenario: str, as_json: bool) -> None:
     The report gives the nodes, edges, root, tree and co-tree edges, T, L_hat_e, L_hat_O, the
     Laplacian's eigenvalues and the numerical checks of Lemmas 1-3.
     """
-    es = _load(scenario).edge_space()
-    report = edge_space_report(es)
+    sc = _load(scenario)
+    with _naming(sc):
+        es = sc.edge_space()
+        report = edge_space_report(es)
     if as_json:
         _dump_json(report)
     else:
@@ -442,7 +456,9 @@ def analyze_cmd(
         overrides["protocol.sigma"] = sigma
     if delta is not None:
         overrides["quantizer.delta"] = delta
-    result = analyze_scenario(_load(scenario), overrides, delta_l=delta_l, radius=radius)
+    sc = _load(scenario)
+    with _naming(sc):
+        result = analyze_scenario(sc, overrides, delta_l=delta_l, radius=radius)
     d = result.to_dict()
     if as_json:
         _dump_json(d)
@@ -499,7 +515,9 @@ def design_cmd(scenario: str, as_json: bool, delta_l: float | None) -> None:
     interval without upper end (xi = 0) is shown as (lo, inf), in JSON as [lo, null]."""
     from .theory import design_scenario
 
-    res = design_scenario(_load(scenario), delta_l=delta_l)
+    sc = _load(scenario)
+    with _naming(sc):
+        res = design_scenario(sc, delta_l=delta_l)
     out = {v: {k: d.to_dict() for k, d in ds.items()} for v, ds in res.items()}
     if as_json:
         _dump_json(out)
