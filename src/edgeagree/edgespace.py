@@ -27,13 +27,14 @@ from dataclasses import dataclass, field
 from functools import cached_property
 from typing import Any
 
+import networkx as nx
 import numpy as np
 import scipy.linalg as sla
 from numpy.typing import NDArray
 from scipy.optimize import linear_sum_assignment
 
 from ._validate import positive_number
-from .errors import ConfigError, TooLargeError
+from .errors import ArgumentTypeError, ConfigError, TooLargeError
 from .graph import (
     Digraph,
     as_digraph,
@@ -426,6 +427,11 @@ def check_lemmas(es: EdgeSpace | Digraph, rtol: float = 1e-8) -> tuple[LemmaChec
     """
     rtol = positive_number("rtol", rtol)
     if not isinstance(es, EdgeSpace):
+        if not isinstance(es, Digraph | nx.DiGraph):
+            raise ArgumentTypeError(
+                f"expected an EdgeSpace or a Digraph, got {type(es).__name__} {es!r:.60}",
+                field="es",
+            )
         es = decompose(as_digraph(es, "es"))
     g = es.graph
     N, L = g.num_nodes, g.num_edges

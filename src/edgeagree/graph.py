@@ -423,6 +423,7 @@ def _node_index(nodes: tuple[Hashable, ...]) -> dict[Hashable, int]:
     return index
 
 
+_NONFINITE = ("nan", "inf", "infinity")
 _INT_TEXT = re.compile(r"[+-]?\d+")
 
 
@@ -468,7 +469,10 @@ def _csv_weights(df: Any, offset: int) -> NDArray[np.float64]:
                 f"data row {n + offset}: missing weight; give 'tail,head,weight' "
                 "on every row, or no weight on any row (all weights 1)"
             )
-        raise GraphError(f"data row {n + offset}: weight {str(raw)!r} is not a finite number")
+        kind = (
+            "a finite number" if str(raw).strip().lstrip("+-").lower() in _NONFINITE else "a number"
+        )
+        raise GraphError(f"data row {n + offset}: weight {str(raw)!r} is not {kind}")
     return w
 
 
