@@ -172,12 +172,13 @@ class SweepStore:
 
     def init(self, identity: Mapping[str, Any], chunk_size: int) -> None:
         """Create the folder and write ``sweep.json`` (kept if it is already there)."""
-        self.chunk_dir.mkdir(parents=True, exist_ok=True)
-        for stale in self.chunk_dir.glob(".tmp-*"):
-            stale.unlink(missing_ok=True)
-        if not self.meta_path.is_file():
+        self.out.mkdir(parents=True, exist_ok=True)
+        if not self.meta_path.is_file():  # first: a folder with anything else is this sweep's
             meta = {"identity": identity, "chunk_size": chunk_size}
             atomic_write_bytes(self.meta_path, dump_json(meta, indent=1).encode())
+        self.chunk_dir.mkdir(exist_ok=True)
+        for stale in self.chunk_dir.glob(".tmp-*"):
+            stale.unlink(missing_ok=True)
 
     # ------------------------------------------------------------------ chunks
     def chunk_path(self, key: str) -> Path:

@@ -1,0 +1,417 @@
+"""Issue 12, hardening: every bad input refused before any big allocation, in one line.
+
+CLI cases run the real command in a subprocess (``python -m edgeagree.cli``) and assert exit
+status 2, one line on stderr naming the file or the option and the field, and no traceback.
+Python API cases assert the exception type and its message.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+
+import networkx as nx
+import numpy as np
+import pytest
+
+from edgeagree.errors import ArgumentTypeError, ConfigError, TooLargeError
+
+SRC = str(Path(__file__).resolve().parents[1] / "src")
+
+TRIANGLE = """
+[graph]
+edges = [[1, 2], [2, 3], [3, 1]]
+"""
+
+
+def _env() -> dict[str, str]:
+    return {**os.environ, "PYTHONPATH": SRC, "COLUMNS": "200"}
+
+
+def cli(*argv: str, cwd: Path, timeout: float = 300) -> subprocess.CompletedProcess[str]:
+    """Run ``edgeagree ARGV`` in a subprocess."""
+    return subprocess.run(
+        [sys.executable, "-m", "edgeagree.cli", *argv],
+        cwd=cwd, env=_env(), capture_output=True, text=True, timeout=timeout,
+    )  # fmt: skip
+
+
+def refused(res: subprocess.CompletedProcess[str], *words: str) -> str:
+    """Assert a clean refusal: status 2, one line on stderr, no traceback; return the line."""
+    err = res.stderr.strip()
+    assert res.returncode == 2, (res.returncode, err[-3000:])
+    assert "Traceback" not in err, err
+    assert len(err.splitlines()) == 1, err
+    for w in words:
+        assert w in err, (w, err)
+    return err
+
+
+def scenario(tmp: Path, body: str, name: str = "s.toml") -> Path:
+    path = tmp / name
+    path.write_text(TRIANGLE + textwrap.dedent(body))
+    return path
+
+
+# ============================================================================ size estimates
+@pytest.mark.parametrize(
+    ("body", "words"),
+    [
+        ("[simulation]\nt_end = 1e12\n", ["PiB", "simulation.max_bytes", "save less often"]),
+        ("[simulation]\nt_end = 1e6\nsave_every = 1\n", ["GiB", "1e+08 steps"]),
+        ("[agents]\ndim = 10000000\nmodel = 'double-integrator'\n", ["GiB", "limit of 4 GiB"]),
+    ],
+)
+def test_too_large_scenarios_are_refused_at_validation(tmp_path, body, words) -> None:
+    """The estimate (steps, saved samples, bytes), the limit and the ways to change it, at
+    validation: nothing of the size is allocated."""
+    from edgeagree.scenario import load_scenario
+
+    path = scenario(tmp_path, body)
+    with pytest.raises(ConfigError) as info:
+        load_scenario(path)
+    msg = str(info.value)
+    assert msg.startswith(str(path)) and "simulation" in msg
+    for w in words:
+        assert w in msg
+
+
+def test_too_large_cli_runs_are_refused(tmp_path) -> None:
+    path = scenario(tmp_path, "[simulation]\nt_end = 1e12\n")
+    refused(cli("simulate", str(path), "--out", "x.nc", cwd=tmp_path), str(path), "PiB")
+    refused(
+        cli("simulate", "paper-uniform", "--dt", "1e-300", "--out", "x.nc", cwd=tmp_path),
+        "paper-uniform", "simulation.t_end", "steps",
+    )  # fmt: skip
+    assert not (tmp_path / "x.nc").exists()
+
+
+def test_max_bytes_raises_the_limit() -> None:
+    """simulation.max_bytes (and --max-bytes) move the limit both ways."""
+    from edgeagree.scenario import load_scenario
+
+    sc = load_scenario("paper-uniform")
+    with pytest.raises(ConfigError, match="limit of 1 KiB"):
+        sc.with_overrides({"simulation.max_bytes": 1024.0})
+    big = sc.with_overrides({"simulation.t_end": 1e6, "simulation.save_every": 1,
+                             "simulation.max_bytes": 1e12})  # fmt: skip
+    assert big.simulation.max_bytes == 1e12
+
+
+def test_simulate_system_estimates_the_batch() -> None:
+    from edgeagree.graph import Digraph
+    from edgeagree.models import resolve_model
+    from edgeagree.quantizers import make_quantizer
+    from edgeagree.simulation import simulate_system
+
+    g = Digraph.from_edges([(0, 1), (1, 2), (2, 0)])
+    m, q = resolve_model("double-integrator", {}, 1), make_quantizer("none", 1.0)
+    x = np.zeros((1000, 3, 1))
+    with pytest.raises(TooLargeError, match="max_bytes"):
+        simulate_system(g, m, q, x, x, t_end=1e4, dt=0.01, max_bytes=1e9)
+
+
+def test_huge_grid_axis_refused_before_expanding() -> None:
+    from edgeagree.sweep import parse_values
+
+    with pytest.raises(ConfigError, match="100000000 values"):
+        parse_values("0.1:1:100000000", "quantizer.delta")
+
+
+def test_grid_values_checked_at_planning(tmp_path) -> None:
+    """`--grid simulation.t_end=5,1e12` fails at planning: nothing runs, no folder."""
+    res = cli("sweep", "paper-uniform", "--grid", "simulation.t_end=5,1e12", "--out", "sw",
+              "--scheduler", "synchronous", cwd=tmp_path)  # fmt: skip
+    refused(res, "simulation.t_end", "1000000000000.0", "PiB")
+    assert not (tmp_path / "sw").exists()
+
+
+def test_chunk_memory_checked_at_planning() -> None:
+    from edgeagree.sweep import plan_sweep
+
+    sc = "paper-uniform"
+    with pytest.raises(ConfigError, match="a chunk of 64 runs"):
+        plan_sweep(sc, ["simulation.max_bytes=5e7", "protocol.sigma=1.6,1.7"], 32)
+
+
+# ============================================================================ clean refusals
+@pytest.mark.parametrize(
+    ("body", "words"),
+    [
+        ("[simulation]\nsave_every = 100000000000000000000000\n", ["simulation.save_every"]),
+        ("[initial]\nlow = -1e308\nhigh = 1e308\n", ["initial", "float range"]),
+        ("[quantizer]\ndelta = '1.0'\n", ["quantizer.delta", "without quotes"]),
+        ("[protocol]\nsigma = 1e120\n", ["protocol", "float range"]),
+    ],
+)
+def test_scenario_refusals(tmp_path, body, words) -> None:
+    from edgeagree.scenario import load_scenario
+
+    path = scenario(tmp_path, body)
+    with pytest.raises(ConfigError) as info:
+        load_scenario(path)
+    for w in [str(path), *words]:
+        assert w in str(info.value)
+
+
+def test_sigma_overflow_from_the_cli(tmp_path) -> None:
+    res = cli("simulate", "paper-uniform", "--sigma", "1e120", "--out", "x.nc", cwd=tmp_path)
+    refused(res, "paper-uniform", "sigma", "float range")
+
+
+USER_MODULE = """
+import numpy as np
+
+def ok(x, v, t):
+    return -np.asarray(x)
+
+def later(x, v, t):
+    x = np.asarray(x)
+    return -x if x.shape[0] == 2 else np.zeros(3)
+
+def nan(x, v, t):
+    return np.full(np.shape(x), np.nan)
+"""
+
+
+def _user_scenario(tmp: Path, model: str, name: str = "u.toml") -> Path:
+    (tmp / "umod.py").write_text(USER_MODULE)
+    (tmp / "usyntax.py").write_text("def f(x v t):\n    pass\n")
+    (tmp / "uraise.py").write_text("raise RuntimeError('boom on import')\n")
+    return scenario(tmp, f"[agents]\ndim = 2\nmodel = '{model}'\n[simulation]\nt_end = 1\n", name)
+
+
+@pytest.mark.parametrize(
+    ("model", "words"),
+    [
+        ("usyntax:f", ["agents.model", "SyntaxError", "line 1"]),
+        ("uraise:f", ["agents.model", "RuntimeError", "boom on import"]),
+        ("umod:later", ["agents.model", "returned shape (3,)"]),
+    ],
+)
+def test_user_model_refusals(tmp_path, model, words) -> None:
+    path = _user_scenario(tmp_path, model)
+    refused(cli("simulate", str(path), "--out", "x.nc", cwd="/"), str(path), *words)
+
+
+def test_user_model_wrong_shape_inside_a_sweep_worker(tmp_path) -> None:
+    path = _user_scenario(tmp_path, "umod:later")
+    res = cli("sweep", str(path), "--out", "sw", "--workers", "1", "--no-progress", cwd="/tmp")
+    refused(res, str(path), "agents.model", "returned shape")
+
+
+def test_user_module_found_beside_the_scenario_and_in_cwd(tmp_path) -> None:
+    """No PYTHONPATH entry for the folder: the scenario's folder is searched, then cwd."""
+    path = _user_scenario(tmp_path, "umod:ok")
+    res = cli("simulate", str(path), "--out", str(tmp_path / "a.nc"), "--no-progress", cwd="/")
+    assert res.returncode == 0, res.stderr
+    other = tmp_path / "elsewhere"
+    other.mkdir()
+    (tmp_path / "umod.py").rename(other / "umod.py")
+    res = cli("simulate", str(path), "--out", "b.nc", "--no-progress", cwd=other)
+    assert res.returncode == 0, res.stderr
+
+
+def test_nan_user_model_hint_is_not_max_state(tmp_path) -> None:
+    path = _user_scenario(tmp_path, "umod:nan")
+    res = cli("simulate", str(path), "--out", "n.nc", "--no-progress", cwd=tmp_path)
+    assert res.returncode == 0, res.stderr
+    assert "NaN or inf" in res.stdout and "raise simulation.max_state" not in res.stdout
+
+
+@pytest.mark.parametrize("sigma", ["1e-8", "1e100"])
+def test_analyze_json_is_strict(tmp_path, sigma) -> None:
+    res = cli("analyze", "paper-uniform", "--json", "--sigma", sigma, cwd=tmp_path)
+    if res.returncode == 2:
+        refused(res)
+        return
+    assert res.returncode == 0, res.stderr
+
+    def no_constants(name: str) -> None:
+        raise AssertionError(f"{name} in strict JSON")
+
+    json.loads(res.stdout, parse_constant=no_constants)
+
+
+@pytest.mark.parametrize(
+    ("address", "words"),
+    [("tcp://127.0.0.1", ["--scheduler", "no port"]), ("inproc://nothing", ["--scheduler"])],
+)
+def test_scheduler_addresses_fail_fast(tmp_path, address, words) -> None:
+    res = cli("sweep", "paper-uniform", "--set", "simulation.t_end=1", "--out", "sw",
+              "--scheduler", address, cwd=tmp_path, timeout=15)  # fmt: skip
+    refused(res, *words)
+    assert not (tmp_path / "sw").exists()
+
+
+@pytest.mark.parametrize("meta", ["[1, 2]", '{"identity": 3}', '{"identity": {}}', '"x"'])
+def test_sweep_json_of_the_wrong_shape(tmp_path, meta) -> None:
+    from edgeagree.sweep import run_sweep
+
+    (tmp_path / "sw").mkdir()
+    (tmp_path / "sw" / "sweep.json").write_text(meta)
+    with pytest.raises(ConfigError, match=r"is not a sweep's sweep\.json"):
+        run_sweep("paper-uniform", [], 1, tmp_path / "sw", resume=True, scheduler="synchronous")
+
+
+def test_reproduce_refuses_the_current_folder(tmp_path) -> None:
+    res = cli("reproduce", "--out", ".", "--force", "--quick", cwd=tmp_path, timeout=60)
+    refused(res, "--out", "current folder")
+
+
+# ============================================================================ sweep folders
+def _sweep(tmp: Path, *extra: str) -> subprocess.CompletedProcess[str]:
+    return cli("sweep", "paper-uniform", "--set", "simulation.t_end=1", "--scheduler",
+               "synchronous", "--no-plots", "--no-progress", *extra, cwd=tmp)  # fmt: skip
+
+
+def test_sweep_refuses_a_foreign_folder_unless_force(tmp_path) -> None:
+    (tmp_path / "data").mkdir()
+    (tmp_path / "data" / "runs.csv").write_text("someone's data\n")
+    refused(_sweep(tmp_path, "--out", "data"), "--out", "runs.csv", "--force")
+    assert (tmp_path / "data" / "runs.csv").read_text() == "someone's data\n"
+    assert _sweep(tmp_path, "--out", "data", "--force").returncode == 0
+    assert (tmp_path / "data" / "sweep.json").is_file()
+    refused(_sweep(tmp_path, "--out", ""), "--out", "folder name")
+
+
+def test_sweep_new_or_empty_folder_accepted(tmp_path) -> None:
+    from edgeagree.sweep import SweepStore
+
+    SweepStore(tmp_path / "new").check({}, resume=False)
+    (tmp_path / "empty").mkdir()
+    SweepStore(tmp_path / "empty").check({}, resume=False)
+    with pytest.raises(ConfigError, match="folder name"):
+        SweepStore("  ")
+
+
+def test_second_resume_exits_at_once_naming_the_holder(tmp_path) -> None:
+    """A sweep holds the folder's filelock; a second one exits 2 naming pid and host."""
+    import filelock
+
+    from edgeagree.sweep import SweepStore
+
+    assert _sweep(tmp_path, "--out", "sw").returncode == 0
+    store = SweepStore(tmp_path / "sw")
+    with store.lock():
+        res = _sweep(tmp_path, "--out", "sw", "--resume")
+        err = refused(res, "--out", "in use by another sweep", f"pid {os.getpid()}")
+        assert "host" in err
+    assert filelock.FileLock(store.lock_path, timeout=0).acquire()  # released afterwards
+
+
+# ============================================================================ silently wrong
+def test_edge_list_labels_beyond_int64_stay_exact(tmp_path) -> None:
+    (tmp_path / "e.csv").write_text(
+        "99999999999999999999,1\n1,2\n2,99999999999999999999\n-9223372036854775808,1\n"
+    )
+    from edgeagree.graph import Digraph
+
+    g = Digraph.from_csv(tmp_path / "e.csv")
+    assert g.nodes == (-9223372036854775808, 1, 2, 99999999999999999999)
+    assert g.edges[0] == (99999999999999999999, 1)
+    assert g.num_nodes == 4 and all(u != v for u, v in g.edges)
+
+
+def test_nan_csv_weight_is_not_called_missing(tmp_path) -> None:
+    from edgeagree.graph import Digraph
+
+    (tmp_path / "e.csv").write_text("1,2,0.5\n2,3,nan\n3,1,1\n")
+    with pytest.raises(ConfigError, match="data row 2: weight 'nan' is not a finite number"):
+        Digraph.from_csv(tmp_path / "e.csv")
+
+
+def test_binary_edge_list_reported_against_the_csv(tmp_path) -> None:
+    from edgeagree.scenario import load_scenario
+
+    (tmp_path / "e.csv").write_bytes(b"1,2\n\xff\xfe\x00\x01,3\n")
+    path = tmp_path / "s.toml"
+    path.write_text('[graph]\nedge_list = "e.csv"\n')
+    with pytest.raises(ConfigError) as info:
+        load_scenario(path)
+    assert f"{tmp_path / 'e.csv'}: not a text edge list" in str(info.value)
+
+
+def test_sample_period_error_names_the_file(tmp_path) -> None:
+    from edgeagree.simulation import simulate
+
+    path = scenario(tmp_path, "[simulation]\nt_end = 1\ndt = 0.01\nsample_period = 0.015\n")
+    with pytest.raises(ConfigError) as info:
+        simulate(path)
+    assert str(info.value).startswith(f"{path}: simulation.sample_period")
+
+
+def test_bad_counts_refused_before_the_folder(tmp_path) -> None:
+    from edgeagree.sweep import run_sweep
+
+    out = tmp_path / "sw"
+    for kwargs, word in (({"chunk_size": 2.5}, "chunk_size"), ({"tail": 5}, "tail"),
+                         ({"save_trajectories": -1}, "save_trajectories")):  # fmt: skip
+        with pytest.raises(ConfigError, match=word):
+            run_sweep("paper-uniform", [], 1, out, scheduler="synchronous", **kwargs)
+        assert not out.exists()
+
+
+def test_save_trajectories_negative_from_the_cli(tmp_path) -> None:
+    refused(_sweep(tmp_path, "--out", "sw", "--save-trajectories", "-1"), "--save-trajectories")
+    refused(_sweep(tmp_path, "--out", "sw", "--workers", "1", "--scheduler", "x"), "--workers")
+
+
+def test_check_lemmas_rtol() -> None:
+    from edgeagree.edgespace import check_lemmas
+    from edgeagree.graph import Digraph
+
+    with pytest.raises(ConfigError, match="rtol: expected a positive finite number, got -1"):
+        check_lemmas(Digraph.from_edges([(1, 2), (2, 1)]), rtol=-1)
+
+
+# ============================================================================ Python API types
+def _graph():
+    from edgeagree.graph import Digraph
+
+    return Digraph.from_edges([(1, 2), (2, 3), (3, 1)])
+
+
+@pytest.mark.parametrize(
+    ("call", "param", "got"),
+    [
+        (lambda: __import__("edgeagree.graph").graph.incidence("foo"), "g", "str"),
+        (lambda: __import__("edgeagree.graph").graph.laplacian(None), "g", "NoneType"),
+        (lambda: __import__("edgeagree.graph").graph.Digraph.from_adjacency("abc"), "A", "str"),
+        (lambda: __import__("edgeagree.scenario").scenario.scenario_from_dict("abc"), "data",
+         "str"),
+        (lambda: __import__("edgeagree.sweep").sweep.plan_sweep(
+            "paper-uniform", [("quantizer.delta", "abc")], 1), "quantizer.delta", "str"),
+        (lambda: __import__("edgeagree.sweep").sweep.run_sweep(
+            "paper-uniform", 123, 1, "never-written"), "grid", "int"),
+    ],
+)  # fmt: skip
+def test_wrong_kinds_of_object(call, param, got) -> None:
+    with pytest.raises(ArgumentTypeError) as info:
+        call()
+    assert isinstance(info.value, TypeError) and isinstance(info.value, ConfigError)
+    assert info.value.field == param and f"got {got}" in str(info.value)
+    assert "expected" in str(info.value)
+    assert not Path("never-written").exists()
+
+
+def test_simulate_system_model_type() -> None:
+    from edgeagree.quantizers import make_quantizer
+    from edgeagree.simulation import simulate_system
+
+    x = np.zeros((3, 3))
+    with pytest.raises(ArgumentTypeError, match="model: expected an AgentModel, got str"):
+        simulate_system(_graph(), "chua", make_quantizer("none", 1.0), x, x, t_end=1, dt=0.1)
+
+
+def test_networkx_digraph_is_converted_and_graph_refused() -> None:
+    from edgeagree.graph import laplacian
+
+    G = nx.DiGraph([(1, 2), (2, 3), (3, 1)])
+    assert np.array_equal(laplacian(G), laplacian(_graph()))
+    with pytest.raises(ArgumentTypeError, match="orient it first"):
+        laplacian(nx.Graph([(1, 2)]))

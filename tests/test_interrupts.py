@@ -1,0 +1,211 @@
+"""Issue 12: nothing lost on interruption, and Ctrl-C stops a run within about a second.
+
+Each test runs the real command in a subprocess and sends a real signal at a moment the
+subprocess reports itself: a write has started (the temporary file holds bytes and is being
+fsynced), or the integration is under way. No fixed sleeps decide when the signal goes.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+from pathlib import Path
+
+import pytest
+
+SRC = str(Path(__file__).resolve().parents[1] / "src")
+
+#: Runs ``edgeagree.cli.main(argv)`` with ``os.fsync`` patched: the first fsync of a temporary
+#: file (``.tmp-<name>``, the one [atomic_write][edgeagree._files.atomic_write] renames into
+#: place afterwards) whose name contains ``$BLOCK_ON`` prints ``WRITING`` and blocks until a
+#: signal arrives.
+BLOCKING_WRITE = textwrap.dedent(
+    """
+    import os, sys, time
+    _fsync = os.fsync
+
+    def fsync(fd):
+        name = os.readlink(f"/proc/self/fd/{fd}")
+        base = os.path.basename(name)
+        if base.startswith(".tmp-" + os.environ["BLOCK_ON"]) and os.path.getsize(name) > 0:
+            print("WRITING", name, flush=True)
+            while True:
+                time.sleep(0.01)
+        return _fsync(fd)
+
+    os.fsync = fsync
+    from edgeagree.cli import main
+    sys.exit(main(sys.argv[1:]))
+    """
+)
+
+#: Prints ``RUNNING`` when the first compiled kernel call returns (the integration is under
+#: way), then runs ``edgeagree.cli.main(argv)``, or ``simulate(...)`` of the Python API with no
+#: progress callback when the first argument is ``api``.
+REPORT_RUNNING = textwrap.dedent(
+    """
+    import sys
+    from edgeagree import kernels
+
+    def reporting(kernel):
+        def call(*args, **kwargs):
+            out = kernel(*args, **kwargs)
+            print("RUNNING", flush=True)
+            return out
+        return call
+
+    kernels.integrate_csr = reporting(kernels.integrate_csr)
+    kernels.integrate_batch = reporting(kernels.integrate_batch)
+    if sys.argv[1] == "api":
+        from edgeagree.simulation import simulate
+        try:
+            simulate("paper-uniform", t_end=1e8, save_every=1000000)
+        except KeyboardInterrupt:
+            print("interrupted", file=sys.stderr)
+            sys.exit(130)
+        sys.exit(0)
+    from edgeagree.cli import main
+    sys.exit(main(sys.argv[1:]))
+    """
+)
+
+
+def _env() -> dict[str, str]:
+    return {**os.environ, "PYTHONPATH": SRC, "COLUMNS": "200"}
+
+
+def _start(script: str, *argv: str, cwd: Path, block_on: str = "") -> subprocess.Popen[str]:
+    return subprocess.Popen(
+        [sys.executable, "-c", script, *argv],
+        cwd=cwd,
+        env={**_env(), "BLOCK_ON": block_on},
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+
+
+def _wait_for(proc: subprocess.Popen[str], word: str, timeout: float = 120.0) -> str:
+    """The first stdout line starting with ``word`` (the subprocess is then at that point)."""
+    deadline = time.monotonic() + timeout
+    assert proc.stdout is not None
+    while time.monotonic() < deadline:
+        line = proc.stdout.readline()
+        if line.startswith(word):
+            return line
+        if not line and proc.poll() is not None:
+            break
+    proc.kill()
+    raise AssertionError(f"never saw {word!r}; stderr: {proc.communicate()[1][-2000:]}")
+
+
+def _simulate(tmp: Path, out: str, *extra: str) -> None:
+    subprocess.run(
+        [sys.executable, "-m", "edgeagree.cli", "simulate", "paper-uniform", "--out", out,
+         "--t-end", "5", "--no-progress", *extra],
+        cwd=tmp, env=_env(), check=True, capture_output=True,
+    )  # fmt: skip
+
+
+@pytest.mark.parametrize(("sig", "code"), [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
+def test_interrupted_simulate_force_keeps_the_old_file(tmp_path, sig, code) -> None:
+    """`simulate --force` over a good result, signalled while the new netCDF is written: the
+    old file is intact (same bytes) and no temporary file is left."""
+    _simulate(tmp_path, "run.nc")
+    before = (tmp_path / "run.nc").read_bytes()
+    proc = _start(
+        BLOCKING_WRITE, "simulate", "paper-uniform", "--out", "run.nc", "--t-end", "7",
+        "--force", "--no-progress", cwd=tmp_path, block_on="run.nc",
+    )  # fmt: skip
+    line = _wait_for(proc, "WRITING")
+    assert ".tmp-run.nc" in line
+    proc.send_signal(sig)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == code, err
+    assert "Traceback" not in err
+    assert (tmp_path / "run.nc").read_bytes() == before
+    assert [p.name for p in tmp_path.iterdir()] == ["run.nc"]
+
+
+def test_interrupted_first_write_leaves_nothing(tmp_path) -> None:
+    """Without --force and no old file: an interrupted write leaves no file that would block
+    the rerun, and the rerun succeeds."""
+    proc = _start(
+        BLOCKING_WRITE, "simulate", "paper-uniform", "--out", "new.nc", "--t-end", "5",
+        "--no-progress", cwd=tmp_path, block_on="new.nc",
+    )  # fmt: skip
+    _wait_for(proc, "WRITING")
+    proc.send_signal(signal.SIGTERM)
+    proc.communicate(timeout=60)
+    assert list(tmp_path.iterdir()) == []
+    _simulate(tmp_path, "new.nc")
+    assert (tmp_path / "new.nc").stat().st_size > 1000
+
+
+SWEEP = ["sweep", "paper-uniform", "--grid", "quantizer.delta=0.5,1", "--set",
+         "simulation.t_end=2", "--scheduler", "synchronous", "--no-plots", "--no-progress",
+         "--out", "sw"]  # fmt: skip
+
+
+@pytest.mark.parametrize("name", ["sweep.json", "runs.parquet", "summary.csv", "results.nc"])
+def test_interrupted_sweep_writes_leave_no_temporary_file(tmp_path, name) -> None:
+    """A sweep signalled while writing ``name``: no temporary file is left, no half file is
+    there, and the sweep is then completed (``--resume``, or a fresh start when even
+    ``sweep.json`` was not written)."""
+    proc = _start(BLOCKING_WRITE, *SWEEP, cwd=tmp_path, block_on=name)
+    _wait_for(proc, "WRITING")
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130, err
+    files = (
+        sorted(p.name for p in (tmp_path / "sw").rglob("*")) if (tmp_path / "sw").exists() else []
+    )
+    assert not [n for n in files if n.startswith(".tmp-")], files
+    assert name not in files
+    again = [*SWEEP, "--resume"] if "sweep.json" in files else SWEEP
+    done = subprocess.run(
+        [sys.executable, "-m", "edgeagree.cli", *again],
+        cwd=tmp_path, env=_env(), capture_output=True, text=True, timeout=300,
+    )  # fmt: skip
+    assert done.returncode == 0, done.stderr
+    assert (tmp_path / "sw" / name).is_file()
+
+
+def test_interrupted_sweep_keeps_old_results(tmp_path) -> None:
+    """`sweep --resume` over a finished sweep, signalled while rewriting ``runs.csv``: the
+    old ``runs.csv`` keeps its bytes."""
+    subprocess.run([sys.executable, "-m", "edgeagree.cli", *SWEEP], cwd=tmp_path, env=_env(),
+                   check=True, capture_output=True)  # fmt: skip
+    before = (tmp_path / "sw" / "runs.csv").read_bytes()
+    proc = _start(BLOCKING_WRITE, *SWEEP, "--resume", cwd=tmp_path, block_on="runs.csv")
+    _wait_for(proc, "WRITING")
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 143, err
+    assert (tmp_path / "sw" / "runs.csv").read_bytes() == before
+    assert not list((tmp_path / "sw").rglob(".tmp-*"))
+
+
+CLI_LONG = ["simulate", "paper-uniform", "--out", "long.nc", "--t-end", "1e8",
+            "--save-every", "1000000"]  # fmt: skip
+
+
+@pytest.mark.parametrize("argv", [CLI_LONG, [*CLI_LONG, "--no-progress"], ["api"]])
+def test_ctrl_c_stops_a_long_run_within_a_second(tmp_path, argv) -> None:
+    """A 10^10-step run (hours) is stopped by a real SIGINT within about a second, with a
+    progress bar, without one, and from the Python API without a progress callback: the
+    kernel runs in time slices of ~0.25 s."""
+    proc = _start(REPORT_RUNNING, *argv, cwd=tmp_path)
+    _wait_for(proc, "RUNNING")
+    sent = time.monotonic()
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=30)
+    elapsed = time.monotonic() - sent
+    assert proc.returncode == 130, err
+    assert "interrupted" in err and "Traceback" not in err
+    assert elapsed < 2.0, f"took {elapsed:.2f} s to stop"
+    assert list(tmp_path.iterdir()) == []
