@@ -93,6 +93,7 @@ nav:
       - Fixed steps on a discontinuous field: howto/fixed-step.md
       - Reproducible runs: howto/reproducible.md
       - Resume a killed sweep: howto/resume-sweep.md
+      - What is refused, and the size limits: howto/refusals.md
   - API reference:
       - api/index.md
       - errors: api/errors.md

@@ -415,3 +415,18 @@ def test_networkx_digraph_is_converted_and_graph_refused() -> None:
     assert np.array_equal(laplacian(G), laplacian(_graph()))
     with pytest.raises(ArgumentTypeError, match="orient it first"):
         laplacian(nx.Graph([(1, 2)]))
+
+
+def test_refusals_page_runs() -> None:
+    """The Python block of docs/howto/refusals.md runs and prints what the page says."""
+    import re
+
+    page = (Path(__file__).resolve().parents[1] / "docs" / "howto" / "refusals.md").read_text()
+    code = "\n".join(re.findall(r"```python\n(.*?)```", page, re.S))
+    res = subprocess.run([sys.executable, "-c", code], env=_env(), capture_output=True,
+                         text=True, timeout=120)  # fmt: skip
+    assert res.returncode == 0, res.stderr
+    assert res.stdout.split("\n")[:4] == [
+        "refused: True", "allowed with a higher limit: 100000000000.0",
+        "strings are not numbers: True", "True",
+    ]  # fmt: skip
