@@ -200,7 +200,8 @@ def test_user_model_refusals(tmp_path, model, words) -> None:
 
 def test_user_model_wrong_shape_inside_a_sweep_worker(tmp_path) -> None:
     path = _user_scenario(tmp_path, "umod:later")
-    res = cli("sweep", str(path), "--out", "sw", "--workers", "1", "--no-progress", cwd="/tmp")
+    out = str(tmp_path / "sw")
+    res = cli("sweep", str(path), "--out", out, "--workers", "1", "--no-progress", cwd="/")
     refused(res, str(path), "agents.model", "returned shape")
 
 

@@ -239,7 +239,12 @@ def reproduce_cmd(
     if table1_t_end is not None:
         overrides["table1_t_end"] = table1_t_end
     cfg = ReproduceConfig.quick(**overrides) if quick else ReproduceConfig(**overrides)
-    check_output_folder(out, force)  # before the progress bar opens: one line, no blank one
+    from .errors import ConfigError
+
+    try:  # before the progress bar opens (one line, no blank one) and before any computation
+        check_output_folder(out, force)
+    except ConfigError as exc:
+        raise ConfigError(exc.message, field="--out" if exc.field == "out" else exc.field) from None
     columns = (TextColumn("{task.description:<12}"), BarColumn(), TimeElapsedColumn())
     with Progress(*columns, console=_console(err=True), transient=False) as bar:
         tasks: dict[str, Any] = {}

@@ -213,9 +213,11 @@ def _local_client(workers: int, processes: bool) -> Iterator[tuple[Any, int]]:
     # the kernel is parallel over runs (numba prange): share the cores between the workers
     # instead of running workers x cores threads
     extra = {"env": {"NUMBA_NUM_THREADS": str(numba_threads(workers))}} if processes else {}
+    # CRITICAL: a chunk's error is raised again in the driver and printed there in one line;
+    # the worker's own ERROR log ("Compute Failed") would add its traceback to stderr
     cluster = LocalCluster(
         n_workers=int(workers), threads_per_worker=1, processes=processes,
-        dashboard_address=dashboard, silence_logs=logging.ERROR, **extra,
+        dashboard_address=dashboard, silence_logs=logging.CRITICAL, **extra,
     )  # fmt: skip
     client = Client(cluster, set_as_default=False)
     try:
