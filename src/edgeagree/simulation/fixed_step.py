@@ -32,7 +32,7 @@ from ..quantizers import QUANTIZER_CODES
 from .engine import ENGINES, Engine, Progress, RawRun
 from .problem import Gains, Problem
 
-__all__ = ["CSR_MIN_NODES", "SLICE_SECONDS", "FixedStepEngine"]
+__all__ = ["CSR_MIN_NODES", "FixedStepEngine"]
 
 Array = NDArray[np.float64]
 

@@ -19,7 +19,6 @@ from ..errors import ArgumentTypeError, ConfigError
 from ..scenario import Scenario, field_value
 
 __all__ = [
-    "MAX_AXIS_VALUES",
     "GridAxis",
     "GridSpec",
     "find_axis",
