@@ -431,3 +431,13 @@ def test_refusals_page_runs() -> None:
         "refused: True", "allowed with a higher limit: 100000000000.0",
         "strings are not numbers: True", "True",
     ]  # fmt: skip
+
+
+def test_analyze_size_limit_names_the_file(tmp_path) -> None:
+    """The analysis' size limit (N - 1 > THEORY_MAX) is refused naming the scenario file."""
+    n = 1600
+    (tmp_path / "ring.csv").write_text("".join(f"{i},{(i + 1) % n}\n" for i in range(n)))
+    path = tmp_path / "ring.toml"
+    path.write_text('[graph]\nedge_list = "ring.csv"\n[simulation]\nt_end = 1\n')
+    res = cli("analyze", str(path), cwd=tmp_path, timeout=120)
+    refused(res, f"{path}: graph", "over the limit of 1500")

@@ -213,3 +213,19 @@ def test_ctrl_c_stops_a_long_run_within_a_second(tmp_path, argv) -> None:
     assert "interrupted" in seen and "Traceback" not in seen + err
     assert elapsed < 2.0, f"took {elapsed:.2f} s to stop"
     assert list(tmp_path.iterdir()) == []
+
+
+def test_interrupted_figure_write_leaves_no_temporary_file(tmp_path) -> None:
+    """A sweep's figure (PNG) being written when SIGTERM arrives: no temporary file, no
+    half figure."""
+    argv = [a for a in SWEEP if a != "--no-plots"]
+    proc = _start(BLOCKING_WRITE, *argv, cwd=tmp_path, block_on="plot_")
+    line = _wait_for(proc, "WRITING")
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 143, err
+    assert "terminated" in err and "Traceback" not in err
+    figure = Path(line.split()[1]).name.split("-")[1]
+    assert not list((tmp_path / "sw").glob(".tmp-*"))
+    assert not (tmp_path / "sw" / figure).exists()
+    assert (tmp_path / "sw" / "results.nc").is_file()  # the results came before the figures
