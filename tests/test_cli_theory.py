@@ -164,7 +164,7 @@ def test_huge_logarithmic_step_names_quantizer_delta(capsys, tmp_path, command):
     path = tmp_path / "coarse.toml"
     path.write_text(text.replace("delta = 0.01", "delta = 1500.0"))
     code, _, err = run(capsys, command, str(path))
-    assert code == 2 and err.startswith("edgeagree: error: quantizer.delta:")
+    assert code == 2 and err.startswith(f"edgeagree: error: {path}: quantizer.delta:")
     assert "delta_u = 1500" in err and "delta_l: expected" not in err
 
 
