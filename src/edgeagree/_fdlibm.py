@@ -36,7 +36,7 @@ TINY = 2.2250738585072014e-308
 
 # ln and exp of the logarithmic map as fixed sequences of IEEE operations (fdlibm's e_log.c and
 # e_exp.c: reduction to [sqrt(2)/2, sqrt(2)) resp. [-ln2/2, ln2/2] and the same polynomials, both
-# below 1 ulp), written out here and in edgeagree.kernel in the same order, so that this map and
+# below 1 ulp), written out here and in edgeagree.kernels in the same order, so that this map and
 # the compiled kernel agree bit for bit, at cell boundaries too (no libm whose last bit may differ
 # between numpy's SIMD loops and the C library), and the kernel's loop over runs vectorises.
 LN2_HI, LN2_LO = 6.93147180369123816490e-01, 1.90821492927058770002e-10

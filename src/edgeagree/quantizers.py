@@ -47,7 +47,7 @@ Floating point (tested in ``tests/properties/test_quantizer_bounds.py``):
   cell boundary, is the same in both, and they agree bit for bit everywhere.
 
 The numba kernel evaluates the same formulas from :attr:`Quantizer.code` (see
-``edgeagree.kernel``).
+``edgeagree.kernels``).
 """
 
 from __future__ import annotations
