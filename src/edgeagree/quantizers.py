@@ -24,6 +24,20 @@ Kinds (``QUANTIZERS``):
     kept as :attr:`Quantizer.paper_delta_l`; it is an upper bound of the true one only for
     ``delta_u <= 2 ln(golden ratio) ~ 0.962`` (and is not tight: for ``delta_u = 0.01`` it is
     ``0.00995`` against the exact ``0.00501``).
+``"hysteretic"``
+    A stateful uniform quantizer (after Ceragioli, De Persis and Frasca, Automatica 2011):
+    the levels of the mid-rise map, ``l_k = (k + 1/2) delta``, and each measured scalar keeps
+    its level ``k`` until it leaves the band ``(l_k - w, l_k + w)``, ``w = delta (1/2 + eta)``,
+    ``0 < eta <= 1/2`` (``quantizer.eta``, default 0.25). The first measurement takes the
+    mid-rise cell ``k = floor(a / delta)``; a value that leaves the band moves ``k`` to the
+    nearest level whose band holds it (upwards ``k = floor(a / delta - eta)``, downwards
+    ``k = ceil(a / delta + eta) - 1``), the closed form of stepping band by band. A switch
+    back needs the value to travel ``2 eta delta``: no surface has both neighbouring fields
+    pointing into it, hence no sliding mode and no chattering. ``abs_bound = delta (1/2 +
+    eta)``, attained at the band edges; ``rel_bound = inf``. Being stateful it is applied with
+    [Quantizer.initial_state][edgeagree.quantizers.Quantizer.initial_state] and
+    [Quantizer.update][edgeagree.quantizers.Quantizer.update]; calling it is the memoryless
+    first measurement.
 ``"none"``
     Exact measurements, ``q(a) = a``.
 
@@ -85,6 +99,7 @@ from ._fdlibm import (
 from .errors import ConfigError, UnknownChoiceError
 
 __all__ = [
+    "DEFAULT_ETA",
     "GRID_LIMIT",
     "QUANTIZERS",
     "QUANTIZER_CODES",
@@ -98,7 +113,16 @@ GRID_LIMIT = 2.0**52
 _FMAX = float(np.finfo(np.float64).max)
 
 #: Integer codes used by the compiled kernel.
-QUANTIZER_CODES: dict[str, int] = {"none": 0, "uniform": 1, "midtread": 2, "logarithmic": 3}
+QUANTIZER_CODES: dict[str, int] = {
+    "none": 0,
+    "uniform": 1,
+    "midtread": 2,
+    "logarithmic": 3,
+    "hysteretic": 4,
+}
+
+#: The default hysteresis parameter ``eta`` of the hysteretic quantizer.
+DEFAULT_ETA = 0.25
 
 
 def _q_none(a: NDArray[np.float64], delta: float) -> NDArray[np.float64]:
@@ -163,6 +187,7 @@ _IMPL: dict[str, Callable[[NDArray[np.float64], float], NDArray[np.float64]]] = 
     "uniform": _q_uniform,
     "midtread": _q_midtread,
     "logarithmic": _q_logarithmic,
+    "hysteretic": _q_uniform,  # the first measurement: the mid-rise cell
 }
 
 
@@ -186,6 +211,9 @@ class Quantizer:
         For ``"logarithmic"``: the paper's ``delta_l = 1 - exp(-delta_u)`` (Sec. 4.2).
     code : int
         The integer code of ``kind`` in the compiled kernel.
+    eta : float
+        For ``"hysteretic"``: the hysteresis parameter (band half-width ``delta (1/2 + eta)``);
+        ``0`` otherwise.
 
     Examples
     --------
@@ -202,6 +230,46 @@ class Quantizer:
     rel_bound: float
     paper_delta_l: float | None
     code: int
+    eta: float = 0.0
+
+    @property
+    def stateful(self) -> bool:
+        """True for quantizers with memory (``"hysteretic"``)."""
+        return self.kind == "hysteretic"
+
+    def initial_state(self, a: ArrayLike) -> NDArray[np.int64]:
+        """Hysteretic only: the level indices ``floor(a / delta)`` of first measurements."""
+        return np.floor(np.asarray(a, dtype=np.float64) / self.delta).astype(np.int64)
+
+    def update(self, a: ArrayLike, k: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
+        """Hysteretic only: one measurement ``a`` with states ``k``: ``(levels, new states)``.
+
+        Examples
+        --------
+        >>> q = make_quantizer("hysteretic", 1.0)
+        >>> lev, k = q.update([1.3, 0.9, -0.3, 7.2], [0, 0, 0, 0])
+        >>> lev.tolist(), k.tolist()
+        ([1.5, 0.5, -0.5, 6.5], [1, 0, -1, 6])
+        """
+        av = np.asarray(a, dtype=np.float64)
+        kk = np.array(k, dtype=np.int64, copy=True)
+        d, eta = self.delta, self.eta
+        w = d * (0.5 + eta)
+        on_grid = np.abs(av) < GRID_LIMIT * d  # False for NaN and inf too
+        with np.errstate(invalid="ignore"):
+            lev = (kk + 0.5) * d
+            up, down = on_grid & (av >= lev + w), on_grid & (av <= lev - w)
+            # the closed form, then the rule's own comparisons decide the ties of rounding:
+            # the lowest level above k (the highest below) whose band holds a
+            c = np.where(up, np.floor(av / d - eta), np.where(down, np.ceil(av / d + eta) - 1, kk))
+            c = c.astype(np.int64)
+            for _ in range(2):
+                c = np.where(up & (av >= (c + 0.5) * d + w), c + 1, c)
+                c = np.where(up & (c - 1 >= kk) & (av < (c - 0.5) * d + w), c - 1, c)
+                c = np.where(down & (av <= (c + 0.5) * d - w), c - 1, c)
+                c = np.where(down & (c + 1 <= kk) & (av > (c + 1.5) * d - w), c + 1, c)
+            kk = c
+        return np.where(on_grid, (kk + 0.5) * d, av), kk
 
     def __call__(self, a: ArrayLike) -> NDArray[np.float64]:
         """Quantize ``a`` componentwise.
@@ -224,13 +292,15 @@ class Quantizer:
         return np.minimum(self.abs_bound, rel)
 
 
-def _bounds(kind: str, delta: float) -> tuple[float, float, float | None]:
+def _bounds(kind: str, delta: float, eta: float) -> tuple[float, float, float | None]:
     if kind == "none":
         return 0.0, 0.0, None
     if kind == "uniform":
         return delta / 2.0, math.inf, None
     if kind == "midtread":
         return delta / 2.0, 1.0, None
+    if kind == "hysteretic":
+        return delta * (0.5 + eta), math.inf, None
     rel = math.inf if delta / 2.0 > 709.0 else math.expm1(delta / 2.0)
     return math.inf, rel, -math.expm1(-delta)
 
@@ -240,6 +310,7 @@ QUANTIZERS: dict[str, str] = {
     "uniform": "mid-rise delta*(floor(a/delta)+1/2), Eq. (qus)",
     "midtread": "delta*round(a/delta), odd",
     "logarithmic": "sign(a)*exp(q_u(ln|a|)), Sec. 4.2",
+    "hysteretic": "mid-rise levels kept until the value leaves a band (stateful)",
     "none": "exact measurements",
 }
 
@@ -260,15 +331,18 @@ def _check_delta(delta: Any) -> float:
     return d
 
 
-def make_quantizer(kind: str, delta: float) -> Quantizer:
+def make_quantizer(kind: str, delta: float, eta: float | None = None) -> Quantizer:
     """Return the quantizer ``kind`` with step ``delta``.
 
     Parameters
     ----------
-    kind : {"uniform", "midtread", "logarithmic", "none"}
+    kind : {"uniform", "midtread", "logarithmic", "hysteretic", "none"}
     delta : float
         Positive finite step. For ``"logarithmic"`` it is ``delta_u`` of the mid-rise map in the
         log domain (Sec. 4.2). Ignored (any value accepted) for ``"none"``.
+    eta : float, optional
+        ``"hysteretic"`` only: the hysteresis parameter in ``(0, 1/2]`` (default
+        ``DEFAULT_ETA = 0.25``); refused for the other kinds.
 
     Raises
     ------
@@ -289,5 +363,24 @@ def make_quantizer(kind: str, delta: float) -> Quantizer:
             field="quantizer.kind",
         )
     d = float(delta) if kind == "none" else _check_delta(delta)
-    abs_b, rel_b, paper = _bounds(kind, d)
-    return Quantizer(kind, d, abs_b, rel_b, paper, QUANTIZER_CODES[kind])
+    e = _check_eta(kind, eta)
+    abs_b, rel_b, paper = _bounds(kind, d, e)
+    return Quantizer(kind, d, abs_b, rel_b, paper, QUANTIZER_CODES[kind], e)
+
+
+def _check_eta(kind: str, eta: Any) -> float:
+    if kind != "hysteretic":
+        if eta is not None:
+            raise ConfigError(
+                f"eta is the hysteresis of the 'hysteretic' quantizer, not of {kind!r}; remove "
+                "it or set quantizer.kind = 'hysteretic'",
+                field="quantizer.eta",
+            )
+        return 0.0
+    e = DEFAULT_ETA if eta is None else eta
+    if isinstance(e, bool) or not isinstance(e, int | float) or not 0.0 < float(e) <= 0.5:
+        raise ConfigError(
+            f"expected a hysteresis parameter in (0, 1/2], got {eta!r}; 0.25 is a common choice",
+            field="quantizer.eta",
+        )
+    return float(e)

@@ -18,7 +18,7 @@ A scenario is a TOML file shared by the command line and the Python API::
     sigma = 1.64                   # alpha = sigma^2, beta = sigma^3 unless given
 
     [quantizer]
-    kind = "uniform"               # "uniform" | "midtread" | "logarithmic" | "none"
+    kind = "uniform"               # "uniform" | "midtread" | "logarithmic" | "hysteretic" | "none"
     delta = 1.0
 
     [initial]
@@ -191,11 +191,13 @@ class QuantizerConfig(_Section):
     """``[quantizer]``: the quantizer kind and its step ``delta``.
 
     For ``logarithmic``, ``delta`` is the step ``delta_u`` of the uniform quantizer applied
-    to ``ln|x|`` (Sec. 4.2 of the paper).
+    to ``ln|x|`` (Sec. 4.2 of the paper). ``eta`` is the hysteresis of ``hysteretic`` (in
+    ``(0, 1/2]``, default 0.25) and is refused for the other kinds.
     """
 
     kind: str = "uniform"
     delta: PosFloat = 1.0
+    eta: PosFloat | None = None
 
 
 class InitialConfig(_Section):
@@ -298,7 +300,8 @@ class Scenario(_Section):
         _wrap(
             "agents", lambda: resolve_model(self.agents.model, self.agents.params, self.agents.dim)
         )
-        _wrap("quantizer", lambda: make_quantizer(self.quantizer.kind, self.quantizer.delta))
+        q = self.quantizer
+        _wrap("quantizer", lambda: make_quantizer(q.kind, q.delta, q.eta))
         if self.simulation.method not in METHODS:
             raise ValueError(
                 f"simulation.method: expected one of {sorted(METHODS)}, got "
@@ -340,7 +343,7 @@ class Scenario(_Section):
 
     def make_quantizer(self) -> Quantizer:
         """The quantizer (see [make_quantizer][edgeagree.quantizers.make_quantizer])."""
-        return make_quantizer(self.quantizer.kind, self.quantizer.delta)
+        return make_quantizer(self.quantizer.kind, self.quantizer.delta, self.quantizer.eta)
 
     # ------------------------------------------------------------------ copies and export
     def with_overrides(self, overrides: Mapping[str, Any]) -> Scenario:

@@ -51,7 +51,7 @@ arithmetic.
 
 from __future__ import annotations
 
-from .batch import couple_block, integrate_batch
+from .batch import couple_block, couple_hysteretic, integrate_batch
 from .csr import (
     aligned_zeros,
     csr_by_head,
@@ -69,6 +69,7 @@ __all__ = [
     "agent_stop_code",
     "aligned_zeros",
     "couple_block",
+    "couple_hysteretic",
     "csr_by_head",
     "csr_chunks",
     "csr_step",

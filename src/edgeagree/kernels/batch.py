@@ -14,6 +14,7 @@ from .scalar import q_log, q_midtread, q_uniform, stop_code
 
 __all__ = [
     "couple_block",
+    "couple_hysteretic",
     "integrate_batch",
 ]
 
@@ -378,3 +379,56 @@ def integrate_batch(
         )
         X0[:, :, b0:b1] = X
         V0[:, :, b0:b1] = V
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _hyst(a, k, d, eta):
+    """One hysteretic measurement: ``(level, new state)`` (``quantizers.Quantizer.update``)."""
+    if not abs(a) < 4503599627370496.0 * d:  # beyond the grid, NaN, inf: the value itself
+        return a, k
+    lev = (k + 0.5) * d
+    w = d * (0.5 + eta)
+    if a >= lev + w:  # the lowest level above k whose band holds a (ties as the rule)
+        c = np.int64(np.floor(a / d - eta))
+        for _ in range(2):
+            if a >= (c + 0.5) * d + w:
+                c += 1
+            if c - 1 >= k and a < (c - 0.5) * d + w:
+                c -= 1
+        k = c
+    elif a <= lev - w:  # the highest level below k whose band holds a
+        c = np.int64(np.ceil(a / d + eta)) - 1
+        for _ in range(2):
+            if a <= (c + 0.5) * d - w:
+                c -= 1
+            if c + 1 <= k and a > (c + 1.5) * d - w:
+                c += 1
+        k = c
+    return (k + 0.5) * d, k
+
+
+@njit(cache=True, error_model="numpy")
+def couple_hysteretic(X, V, KV, tails, heads, w, al, be, de, et, SX, SV, init):
+    """Add the hysteretic coupling of every run to ``KV`` (layout ``(N, dim, B)``).
+
+    ``SX``, ``SV`` ``(L, dim, B)`` int64 hold each channel's level index and are updated in
+    place (the quantizer's memory); ``init`` first sets them to the mid-rise cells
+    ``floor(a / delta)`` of the current measurements; ``et`` ``(B,)`` the runs' hysteresis
+    parameters. The same operations as
+    [Quantizer.update][edgeagree.quantizers.Quantizer.update].
+    """
+    L = tails.size
+    dim, B = X.shape[1], X.shape[2]
+    for e in range(L):
+        j, i = tails[e], heads[e]
+        for c in range(dim):
+            for b in range(B):
+                d = de[b]
+                ax = X[j, c, b] - X[i, c, b]
+                av = V[j, c, b] - V[i, c, b]
+                if init:
+                    SX[e, c, b] = np.int64(np.floor(ax / d)) if abs(ax) < 4.5e15 * d else 0
+                    SV[e, c, b] = np.int64(np.floor(av / d)) if abs(av) < 4.5e15 * d else 0
+                qx, SX[e, c, b] = _hyst(ax, SX[e, c, b], d, et[b])
+                qv, SV[e, c, b] = _hyst(av, SV[e, c, b], d, et[b])
+                KV[i, c, b] += w[e] * (al[b] * qx + be[b] * qv)

@@ -134,7 +134,7 @@ def q_none(a, d):
 @njit(cache=True, error_model="numpy", inline="always")
 def qz(qcode, a, d):
     """The quantizer of code ``qcode`` (``QUANTIZER_CODES``) of step ``d`` at ``a``."""
-    if qcode == 1:
+    if qcode == 1 or qcode == 4:  # 4, hysteretic: the memoryless first measurement
         return q_uniform(a, d)
     if qcode == 2:
         return q_midtread(a, d)

@@ -54,7 +54,10 @@ class FixedStepEngine(Engine):
         al = np.ascontiguousarray(gains.alpha)
         be = np.ascontiguousarray(gains.beta)
         de = np.ascontiguousarray(gains.delta)
-        xs, vs, status, stop_step, stop_agent, _ = _integrate(problem, X, V, al, be, de, progress)
+        et = np.array([q.eta for q in gains.quantizers])
+        xs, vs, status, stop_step, stop_agent, _ = _integrate(
+            problem, X, V, al, be, de, progress, et
+        )
         steps = problem.save_steps()
         last = np.array(
             [
@@ -91,6 +94,7 @@ def _integrate(
     be: Array,
     de: Array,
     progress: Callable[[float], None] | None,
+    et: Array | None = None,
 ) -> tuple[Array, Array, NDArray[np.int64], NDArray[np.int64], NDArray[np.int64], int]:
     """Run the kernels. ``X``, ``V`` are (B, N, dim). Returns saved (S, B, N, dim) and status."""
     B, N, dim = X.shape
@@ -99,8 +103,9 @@ def _integrate(
     stop_step = np.full(B, -1, dtype=np.int64)
     stop_agent = np.full(B, -1, dtype=np.int64)
     g, qcode, tab = p.graph, QUANTIZER_CODES[p.kind], _tableau(p)
-    if not p.model.compiled:
-        return _integrate_numpy(p, X, V, al, be, de, S, status, stop_step, stop_agent)
+    if not p.model.compiled or p.kind == "hysteretic":
+        et = np.zeros(B) if et is None else et
+        return _integrate_numpy(p, X, V, al, be, de, S, status, stop_step, stop_agent, et)
     if B == 1 and p.sample_steps == 0 and _is_subdiagonal(tab):
         return _integrate_csr(p, X, V, al, be, de, S, status, stop_step, stop_agent, progress)
     out_x = np.full((S, N, dim, B), np.nan)
@@ -221,6 +226,28 @@ def _integrate_csr(
     return out_x[:, None], out_v[:, None], status, stop_step, stop_agent, S
 
 
+def _coupling(
+    p: Problem, shape: tuple[int, ...], al: Array, be: Array, de: Array, et: Array, qcode: int
+) -> Callable[[Array, Array, Array], None]:
+    """``couple(x, v, kv)``: add the quantized coupling to ``kv`` (state ``(N, dim, B)``)."""
+    g = p.graph
+    if p.kind != "hysteretic":
+        return lambda xs, vs, kv: kernels.couple_block(
+            xs, vs, kv, g.tails, g.heads, g.weights, al, be, de, qcode
+        )
+    SX = np.zeros((g.num_edges, shape[1], shape[2]), dtype=np.int64)
+    SV = np.zeros_like(SX)
+    first = [True]
+
+    def couple(xs: Array, vs: Array, kv: Array) -> None:
+        kernels.couple_hysteretic(
+            xs, vs, kv, g.tails, g.heads, g.weights, al, be, de, et, SX, SV, first[0]
+        )
+        first[0] = False
+
+    return couple
+
+
 def _integrate_numpy(
     p: Problem,
     X: Array,
@@ -232,9 +259,13 @@ def _integrate_numpy(
     status: NDArray[np.int64],
     stop_step: NDArray[np.int64],
     stop_agent: NDArray[np.int64],
+    et: Array,
 ) -> tuple[Array, Array, NDArray[np.int64], NDArray[np.int64], NDArray[np.int64], int]:
-    """User models: numpy ``f`` once per stage, compiled coupling (layout (N, dim, B))."""
-    g, tab, dt, qcode = p.graph, _tableau(p), p.dt, QUANTIZER_CODES[p.kind]
+    """User models and the hysteretic quantizer: numpy ``f`` once per stage, compiled coupling
+    (layout (N, dim, B)). The hysteretic quantizer's memory is updated at every evaluation of
+    the coupling (every stage, or every sample in sampled-data mode), the measurements of a
+    digital implementation that measures at the stage times."""
+    tab, dt, qcode = _tableau(p), p.dt, QUANTIZER_CODES[p.kind]
     x = np.moveaxis(X, 0, -1).copy(order="C")
     v = np.moveaxis(V, 0, -1).copy(order="C")
     B = x.shape[2]
@@ -242,11 +273,13 @@ def _integrate_numpy(
     out_x[0], out_v[0] = X, V
     alive = np.ones(B, dtype=bool)
 
+    couple = _coupling(p, x.shape, al, be, de, et, qcode)
+
     def rhs(t: float, xs: Array, vs: Array) -> Array:
         if p.sample_steps:
             return f_of(t, xs, vs) + held
         kv = f_of(t, xs, vs)
-        kernels.couple_block(xs, vs, kv, g.tails, g.heads, g.weights, al, be, de, qcode)
+        couple(xs, vs, kv)
         return kv
 
     def f_of(t: float, xs: Array, vs: Array) -> Array:
@@ -259,7 +292,7 @@ def _integrate_numpy(
         t = step * dt
         if p.sample_steps and step % p.sample_steps == 0:
             held = np.zeros_like(v)
-            kernels.couple_block(x, v, held, g.tails, g.heads, g.weights, al, be, de, qcode)
+            couple(x, v, held)
         kx: list[Array] = []
         kv: list[Array] = []
         for i in range(tab.stages):

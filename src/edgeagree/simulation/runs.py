@@ -307,7 +307,7 @@ def _quantizers(sc: Scenario, delta: ArrayLike | None, B: int) -> list[Quantizer
     if delta is None:
         return [sc.make_quantizer()] * B
     steps_ = per_run("quantizer.delta", delta, B)
-    return [make_quantizer(sc.quantizer.kind, float(d)) for d in steps_]
+    return [make_quantizer(sc.quantizer.kind, float(d), sc.quantizer.eta) for d in steps_]
 
 
 def simulate_batch(
