@@ -69,10 +69,13 @@ constraints (scaling $a_k, b_k$ up until
 $\\xi_1^2 \\tau_k/a_k + \\xi_2^2 \\tau_k/b_k \\le 1$ holds exactly, clipping negative
 multipliers to 0), rebuilds $\\mathcal L_T$, $\\mathcal L_{T1}$, $C$ and $M$ from
 $\\hat L_e$, $\\hat L_O$, $R$ in numpy and requires
-$\\lambda_{\\max}(M) \\le -\\mathrm{tol}$ and $\\lambda_{\\min}(P) \\ge \\mathrm{tol}_P$ with
-$\\mathrm{tol} = 64\\, d\\, \\epsilon\\, \\max(1, \\|M\\|_2)$ ($d$ the size of $M$, $\\epsilon$
-the machine epsilon: a bound on the rounding of forming $M$ and of a backward-stable symmetric
-eigensolver). Bisections return only values whose certificates passed it.
+$\\lambda_{\\max}(D M D) \\le -\\mathrm{tol}$ and $\\lambda_{\\min}(P) \\ge \\mathrm{tol}_P$ with
+$\\mathrm{tol} = (d + 4)\\epsilon \\|D |M| D\\|_2 + 64\\, d\\, \\epsilon\\, \\|D M D\\|_2$ ($d$ the
+size of $M$, at least its longest inner product, $\\epsilon$ the machine epsilon, $|M|$ the
+same sums of absolute values: a bound on the rounding of forming $M$ and of a backward-stable
+symmetric eigensolver), computed on the Jacobi-scaled (congruent) $D M D$,
+$D = \\mathrm{diag}(|M_{ii}|^{-1/2})$, so that the margin is relative. Bisections return only
+values whose certificates passed it.
 
 Cost: one SDP with a PSD cone of size $3m + N_h$ ($N_h \\le N$ head nodes) per bisection step;
 Clarabel's cost grows like the sixth power of that size, so graphs above
@@ -129,6 +132,8 @@ SOLVERS: dict[str, dict[str, Any]] = {
 #: Margin the SDP asks for, ``M <= -EPS_SOLVER I`` with ``P >= I``, so that a solution survives
 #: the solver's own tolerance and the a-posteriori check.
 EPS_SOLVER = 1e-6
+
+_EPS = float(np.finfo(np.float64).eps)
 
 Array = NDArray[np.float64]
 Kind = Literal["logarithmic", "uniform"]
@@ -313,6 +318,7 @@ def lmi_matrix(
     a: Array,
     b: Array,
     lam: Array,
+    absolute: bool = False,
 ) -> Array:
     """The full S-procedure matrix ``M`` of the module docstring, in plain numpy.
 
@@ -329,6 +335,9 @@ def lmi_matrix(
         Lipschitz multipliers (empty arrays when ``xi = (0, 0)``).
     lam : (2L,) ndarray
         Channel multipliers.
+    absolute : bool
+        Build the same sums from the absolute values of every factor (``|P| |L_T| + ...``,
+        ``+diag(tau)``): the entrywise scale of the rounding error of forming ``M``.
 
     Returns
     -------
@@ -336,9 +345,12 @@ def lmi_matrix(
         Symmetric. Rebuilt from ``L_hat_e``, ``L_hat_O``, ``R``, independently of the solver.
     """
     LT, LT1, C = _tree_matrices(space, alpha, beta)
+    f: Callable[[Array], Array] = np.abs if absolute else np.asarray
+    sign = 1.0 if absolute else -1.0
+    LT, LT1, C, P = f(LT), f(LT1), f(C), f(P)
     m = space.n_tree
     k = tau.size
-    top = P @ LT + LT.T @ P + two_r * P + delta_sq * (C.T * lam) @ C
+    top = P @ LT + LT.T @ P + abs(two_r) * P + delta_sq * (C.T * lam) @ C
     if k:
         top = top + np.diag(np.concatenate([a, b]))
     BF = np.vstack([np.zeros((m, k)), np.eye(m)[:, :k]])
@@ -346,8 +358,8 @@ def lmi_matrix(
     M = np.block(
         [
             [top, P @ BF, P @ LT1],
-            [BF.T @ P, -np.diag(tau), np.zeros((k, nl))],
-            [LT1.T @ P, np.zeros((nl, k)), -np.diag(lam)],
+            [BF.T @ P, sign * np.diag(tau), np.zeros((k, nl))],
+            [LT1.T @ P, np.zeros((nl, k)), sign * np.diag(lam)],
         ]
     )
     return 0.5 * (M + M.T)
@@ -361,9 +373,11 @@ class CertificateCheck:
     ----------
     passed : bool
     margin : float
-        ``-lambda_max(M)`` (positive when ``M < 0``).
+        ``-lambda_max(D M D)`` with ``D = diag(|M_ii|^{-1/2})`` (congruent to ``M``, unit
+        diagonal): positive when ``M < 0``, relative to the scale of each row.
     tol : float
-        The margin required, ``64 d eps max(1, ||M||_2)``.
+        The margin required: a bound on the rounding of forming ``M`` and of the eigensolver
+        (see ``_scaled_margin``).
     lambda_min_P : float
     reason : str
         Why it failed (empty when it passed).
@@ -425,20 +439,40 @@ def check_certificate(
     if not (np.isfinite(P).all() and all(np.isfinite(v).all() for v in mult)):
         return CertificateCheck(False, -math.inf, math.inf, math.nan, "not finite"), mult
     p_min = float(np.linalg.eigvalsh(P)[0])
-    M = lmi_matrix(space, alpha, beta, P, two_r=two_r, delta_sq=delta_sq, tau=tau, a=a, b=b,
-                   lam=lam)  # fmt: skip
-    w = np.linalg.eigvalsh(M)
-    norm = float(max(abs(w[0]), abs(w[-1]), 1.0))
-    tol = 64.0 * M.shape[0] * float(np.finfo(np.float64).eps) * norm
-    tol_p = 64.0 * P.shape[0] * float(np.finfo(np.float64).eps) * max(1.0, float(np.abs(P).max()))
-    margin = -float(w[-1])
+    tol_p = 64.0 * P.shape[0] * _EPS * max(1.0, float(np.abs(P).max()))
+    M, M_abs = (
+        lmi_matrix(space, alpha, beta, P, two_r=two_r, delta_sq=delta_sq, tau=tau, a=a, b=b,
+                   lam=lam, absolute=absolute)
+        for absolute in (False, True)
+    )  # fmt: skip
+    margin, tol = _scaled_margin(M, M_abs)
     if p_min < tol_p:
         why = f"P is not positive definite (lambda_min {p_min:.3g} < {tol_p:.3g})"
         return CertificateCheck(False, margin, tol, p_min, why), mult
     if margin < tol:
-        why = f"lambda_max(M) = {-margin:.3g} is not below -{tol:.3g}"
+        why = f"lambda_max(D M D) = {-margin:.3g} is not below -{tol:.3g}"
         return CertificateCheck(False, margin, tol, p_min, why), mult
     return CertificateCheck(True, margin, tol, p_min), mult
+
+
+def _scaled_margin(M: Array, M_abs: Array) -> tuple[float, float]:
+    """``-lambda_max(D M D)`` and the tolerance it must exceed, ``D = diag(|M_ii|^{-1/2})``.
+
+    ``D M D`` is congruent to ``M`` (same inertia) and has a unit diagonal, so the margin is
+    relative. The tolerance bounds (i) the rounding of forming ``M``, at most
+    ``(d + 4) eps (D M_abs D)`` entrywise (``d``, the size of ``M``, is at least the longest
+    inner product), hence in spectral norm at most ``(d + 4) eps ||D M_abs D||_2``, and (ii)
+    the backward error of the symmetric eigensolver, ``64 d eps ||D M D||_2``.
+    """
+    dg = np.abs(np.diag(M))
+    s = 1.0 / np.sqrt(np.where(dg > 0.0, dg, 1.0))
+    Ms, As = M * s[:, None] * s[None, :], M_abs * s[:, None] * s[None, :]
+    w = np.linalg.eigvalsh(Ms)
+    d = M.shape[0]
+    norm = float(max(abs(w[0]), abs(w[-1]), 1.0))
+    norm_abs = float(np.linalg.eigvalsh(As)[-1])  # Perron root = spectral norm (As >= 0)
+    tol = (d + 4) * _EPS * norm_abs + 64.0 * d * _EPS * norm
+    return -float(w[-1]), tol
 
 
 # ============================================================ results

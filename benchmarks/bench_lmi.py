@@ -1,0 +1,95 @@
+"""Benchmark: solve time of the LMI certificates of ``edgeagree.lmi`` against the graph size.
+
+For random quasi-strongly connected digraphs (``edgeagree.audit.random_qsc_digraph``: a random
+arborescence on ``N`` nodes plus ``N // 2`` extra edges, weights in ``[0.05, 2]``, seed 0),
+``xi = (0, 0.02)``, ``sigma = 1.64``, it times
+
+* one SDP (``feasible_log`` at ``delta_l = 0.05``, ``r = 0.01``) with its numpy check, and the
+  same solve's check alone (the baseline of the ratio: plain numpy on the full matrix);
+* (not with ``--quick``) the full bisection ``max_rate(delta_l = 0.05)``.
+
+and prints the size of the PSD block the solver sees (``3(N-1) + head nodes``) beside that of
+the un-aggregated LMI (``3(N-1) + 2L``).
+
+Run::
+
+    python benchmarks/bench_lmi.py --quick          # N = 5, 10, 15, one SDP each
+    python benchmarks/bench_lmi.py                  # N = 5, 10, 20, 30 with the bisection
+    python benchmarks/bench_lmi.py --nodes 5 10 20 30 50
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import numpy as np
+
+from edgeagree import lmi
+from edgeagree.audit import random_qsc_digraph
+from edgeagree.edgespace import decompose
+
+XI = (0.0, 0.02)
+
+
+def case(N: int) -> tuple[lmi.LmiSystem, int]:
+    g, tree = random_qsc_digraph(np.random.default_rng(0), N, N // 2)
+    es = decompose(g, tree_edges=tree)
+    return lmi.lmi_system(es, XI, sigma=1.64), g.num_edges
+
+
+def run(N: int, full: bool) -> None:
+    old = lmi.LMI_MAX_NODES
+    lmi.LMI_MAX_NODES = max(old, N)  # the benchmark measures past the refusal limit on purpose
+    try:
+        sysm, L = case(N)
+    finally:
+        lmi.LMI_MAX_NODES = old
+    heads = sysm.B_s.shape[1]
+    t0 = time.perf_counter()
+    cert = lmi.feasible_log(sysm, 0.05, 0.01)
+    t_one = time.perf_counter() - t0
+    status = cert if isinstance(cert, str) else f"{cert.status}, check {cert.certified}"
+    t_chk = float("nan")
+    if not isinstance(cert, str):
+        t1 = time.perf_counter()
+        lmi.check_certificate(
+            sysm.space,
+            sysm.alpha,
+            sysm.beta,
+            sysm.xi,
+            cert.P,
+            two_r=0.02,
+            delta_sq=0.05**2,
+            tau=cert.tau,
+            a=cert.a,
+            b=cert.b,
+            lam=cert.lam,
+        )
+        t_chk = time.perf_counter() - t1
+    line = (
+        f"N={N:3d} L={L:3d} PSD block {3 * (N - 1) + heads:4d} (un-aggregated "
+        f"{3 * (N - 1) + 2 * L:4d}): one SDP {t_one:7.2f} s [{status}], numpy check "
+        f"{t_chk:.4f} s, ratio {t_one / t_chk:8.0f}"
+    )
+    if full:
+        t2 = time.perf_counter()
+        res = lmi.max_rate(sysm.space, XI, 0.05, sigma=1.64, rtol=1e-2)
+        line += (
+            f"; max_rate {res.value} in {time.perf_counter() - t2:.1f} s ({len(res.log)} checks)"
+        )
+    print(line, flush=True)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--quick", action="store_true", help="N = 5, 10, 15, one SDP each")
+    ap.add_argument("--nodes", type=int, nargs="*", default=None)
+    args = ap.parse_args()
+    nodes = args.nodes or ([5, 10, 15] if args.quick else [5, 10, 20, 30])
+    for N in nodes:
+        run(N, full=not args.quick)
+
+
+if __name__ == "__main__":
+    main()
