@@ -134,7 +134,7 @@ def test_check_rejects_a_perturbed_certificate(paper_rate):
     rng = np.random.default_rng(1)
     S = rng.normal(size=cert.P.shape)
     bad = _recheck(cert, P=cert.P + 0.05 * (S + S.T))
-    assert not bad.passed and "lambda_max(M)" in bad.reason and bad.margin < 0
+    assert not bad.passed and "lambda_max(D M D)" in bad.reason and bad.margin < 0
     assert not _recheck(cert, rate=1.2 * cert.rate).passed
     assert not _recheck(cert, lam=0.5 * cert.lam).passed
     assert not _recheck(cert, tau=np.zeros_like(cert.tau)).passed

@@ -126,7 +126,7 @@ LMI_MAX_NODES = 30
 #: The SDP solvers tried, in order, each with its options.
 SOLVERS: dict[str, dict[str, Any]] = {
     "CLARABEL": {"max_iter": 300},
-    "SCS": {"eps_abs": 1e-9, "eps_rel": 1e-9, "max_iters": 50_000},
+    "SCS": {"eps_abs": 1e-8, "eps_rel": 1e-8, "max_iters": 10_000},
 }
 
 #: Margin the SDP asks for, ``M <= -EPS_SOLVER I`` with ``P >= I``, so that a solution survives
@@ -937,8 +937,9 @@ def max_rate(
 
     def try_at(r: float) -> tuple[LmiCertificate | None, list[dict[str, Any]]]:
         r = max(r, 1e-9 * hi)
+        t1 = time.perf_counter()
         res = feasible_log(sysm, d, r)
-        entries = [_log_entry(r, res)]
+        entries = [_log_entry(r, res) | {"time": time.perf_counter() - t1}]
         if isinstance(res, str) or not res.certified:
             return None, entries
         rp = _polished_rate(res)
@@ -1002,8 +1003,9 @@ def max_delta_l(
     t0 = time.perf_counter()
 
     def try_at(dl: float) -> tuple[LmiCertificate | None, list[dict[str, Any]]]:
+        t1 = time.perf_counter()
         res = feasible_log(sysm, dl, r)
-        entries = [_log_entry(dl, res)]
+        entries = [_log_entry(dl, res) | {"time": time.perf_counter() - t1}]
         if isinstance(res, str) or not res.certified:
             return None, entries
         dp = _polished_delta(res, sysm.space)
@@ -1068,12 +1070,14 @@ def uniform_bound(
     found: dict[float, LmiCertificate] = {}
 
     def bound_at(a: float) -> float:
+        t1 = time.perf_counter()
         sol = _sdp(sysm, a, 0.0, "lambda")
         if isinstance(sol, str):
-            log.append({"value": a, "status": sol, "passed": False})
+            log.append({"value": a, "status": sol, "passed": False,
+                        "time": time.perf_counter() - t1})  # fmt: skip
             return math.inf
         cert = _certificate(sysm, sol, "uniform", a, du, int(n))
-        log.append(_log_entry(a, cert) | {"bound": cert.ultimate_bound})
+        log.append(_log_entry(a, cert) | {"bound": cert.ultimate_bound, "time": sol.time})
         if not cert.certified or cert.ultimate_bound is None:
             return math.inf
         found[a] = cert
