@@ -83,6 +83,7 @@ nav:
       - Conventions: conventions.md
       - Theorem 1, computed: theory.md
       - Errata: errata.md
+      - Tight LMI certificates: lmi.md
   - Engine guides:
       - Simulation engine: simulation.md
       - Sweeps: sweeps.md
@@ -105,6 +106,7 @@ nav:
       - metrics: api/metrics.md
       - theory: api/theory.md
       - design: api/design.md
+      - lmi: api/lmi.md
       - audit: api/audit.md
       - sweep: api/sweep.md
       - sweepplot: api/sweepplot.md
