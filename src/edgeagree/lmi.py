@@ -333,8 +333,8 @@ def lmi_matrix(
         ``delta_l^2`` (0 for the uniform quantizer).
     tau, a, b : (m,) ndarray
         Lipschitz multipliers (empty arrays when ``xi = (0, 0)``).
-    lam : (2L,) ndarray
-        Channel multipliers.
+    lam : (2L,) or (0,) ndarray
+        Channel multipliers; empty for exact measurements (``delta_l = 0``: no channel rows).
     absolute : bool
         Build the same sums from the absolute values of every factor (``|P| |L_T| + ...``,
         ``+diag(tau)``): the entrywise scale of the rounding error of forming ``M``.
@@ -348,6 +348,8 @@ def lmi_matrix(
     f: Callable[[Array], Array] = np.abs if absolute else np.asarray
     sign = 1.0 if absolute else -1.0
     LT, LT1, C, P = f(LT), f(LT1), f(C), f(P)
+    if lam.size == 0:  # exact measurements: no channel rows
+        LT1, C = LT1[:, :0], C[:0]
     m = space.n_tree
     k = tau.size
     top = P @ LT + LT.T @ P + abs(two_r) * P + delta_sq * (C.T * lam) @ C
@@ -655,55 +657,81 @@ class _Solved:
 
 
 def _sdp(
-    sysm: LmiSystem, two_r: float, delta_sq: float, objective: Literal["cond", "lambda"]
+    sysm: LmiSystem, two_r: float, delta: float | None, objective: Literal["cond", "lambda"]
 ) -> _Solved | str:
-    """Solve the aggregated SDP once; the status string when no solution came back."""
+    """Solve the aggregated SDP once; the status string when no solution came back.
+
+    ``delta`` is ``delta_l`` (logarithmic) or ``None`` (uniform: no sector term). At
+    ``delta = 0`` the channels carry no error and their rows are dropped (else the multipliers
+    would be unbounded, ``lambda -> inf`` costing nothing, and the solution inaccurate).
+    """
     import cvxpy as cp
 
-    m, nc, ng = sysm.m, sysm.channels, sysm.B_s.shape[1]
+    m = sysm.m
     P = cp.Variable((2 * m, 2 * m), symmetric=True)
-    lam = cp.Variable(nc, nonneg=True)
-    nu = cp.Variable(ng, nonneg=True)
-    t = cp.Variable(nc, nonneg=True)
-    nu_ch = nu[sysm.group]
-    cons = [
-        cp.SOC(lam + t, cp.vstack([2.0 * nu_ch, lam - t]), axis=0),
-        _group_matrix(sysm) @ t <= nu,
-        P >> np.eye(2 * m),
-    ]
+    cons: list[Any] = [P >> np.eye(2 * m)]
     tau, a, b, lip_cons = _lipschitz_vars(sysm)
     cons += lip_cons
-    C, LT = sysm.C, sysm.L_T
-    top = P @ LT + LT.T @ P + two_r * P + delta_sq * (C.T @ cp.diag(lam) @ C)
-    k = 0 if tau is None else m
+    LT = sysm.L_T
+    top = P @ LT + LT.T @ P + two_r * P
+    blocks: list[tuple[Any, Any]] = []
     if tau is not None:
         top = top + cp.diag(cp.hstack([a, b]))
-    rows = [[top, P @ sysm.B_s]]
-    lower = [[sysm.B_s.T @ P, -cp.diag(nu)]]
-    if tau is not None:
-        BF = np.vstack([np.zeros((m, m)), np.eye(m)])
-        rows = [[top, P @ BF, P @ sysm.B_s]]
-        lower = [[BF.T @ P, -cp.diag(tau), np.zeros((m, ng))],
-                 [sysm.B_s.T @ P, np.zeros((ng, m)), -cp.diag(nu)]]  # fmt: skip
-    M = cp.bmat(rows + lower)
-    d = 2 * m + k + ng
-    cons.append(0.5 * (M + M.T) << -EPS_SOLVER * np.eye(d))
+        blocks.append((P @ np.vstack([np.zeros((m, m)), np.eye(m)]), -cp.diag(tau)))
+    lam = None
+    if delta is None or delta > 0.0:
+        lam, nu, ch_cons = _channel_vars(sysm)
+        cons += ch_cons
+        blocks.append((P @ sysm.B_s, -cp.diag(nu)))
+        if delta is not None:
+            top = top + delta**2 * (sysm.C.T @ cp.diag(lam) @ sysm.C)
+    M = _assemble(top, blocks)
+    cons.append(0.5 * (M + M.T) << -EPS_SOLVER * np.eye(M.shape[0]))
     if objective == "cond":
         s = cp.Variable()
         cons.append(P << s * np.eye(2 * m))
         goal = cp.Minimize(s)
     else:
+        assert lam is not None
         goal = cp.Minimize(cp.sum(lam))
-    prob = cp.Problem(goal, cons)
-    status = _run_solvers(prob)
+    status = _run_solvers(cp.Problem(goal, cons))
     if P.value is None:
         return status[1]
     z = np.zeros(0)
+    lam_v = z if lam is None else np.asarray(lam.value, dtype=np.float64)
     return _Solved(
         np.asarray(P.value), z if tau is None else np.asarray(tau.value),
         z if tau is None else np.asarray(_val(a, m)), z if tau is None else np.asarray(_val(b, m)),
-        np.asarray(lam.value), status[0], status[1], status[2],
+        lam_v, status[0], status[1], status[2],
     )  # fmt: skip
+
+
+def _channel_vars(sysm: LmiSystem) -> tuple[Any, Any, list[Any]]:
+    """Per-channel ``lam`` and per-head ``nu`` with ``sum g^2 nu^2 / lam <= nu`` (SOC form)."""
+    import cvxpy as cp
+
+    nc, ng = sysm.channels, sysm.B_s.shape[1]
+    lam = cp.Variable(nc, nonneg=True)
+    nu = cp.Variable(ng, nonneg=True)
+    t = cp.Variable(nc, nonneg=True)
+    cons = [
+        cp.SOC(lam + t, cp.vstack([2.0 * nu[sysm.group], lam - t]), axis=0),  # t >= nu^2/lam
+        _group_matrix(sysm) @ t <= nu,
+    ]
+    return lam, nu, cons
+
+
+def _assemble(top: Any, blocks: list[tuple[Any, Any]]) -> Any:
+    """``[[top, B_1, B_2], [B_1^T, D_1, 0], [B_2^T, 0, D_2]]`` as a cvxpy expression."""
+    import cvxpy as cp
+
+    rows = [[top] + [c for c, _ in blocks]]
+    for i, (ci, di) in enumerate(blocks):
+        row = [ci.T]
+        for j, (cj, _) in enumerate(blocks):
+            row.append(di if i == j else np.zeros((ci.shape[1], cj.shape[1])))
+        rows.append(row)
+    return cp.bmat(rows)
 
 
 def _group_matrix(sysm: LmiSystem) -> Array:
@@ -731,13 +759,16 @@ def _lipschitz_vars(sysm: LmiSystem) -> tuple[Any, Any, Any, list[Any]]:
         return tau, np.zeros(m), x2**2 * tau, []
     if x2 == 0.0:
         return tau, x1**2 * tau, np.zeros(m), []
-    a, b = cp.Variable(m, nonneg=True), cp.Variable(m, nonneg=True)
+    # scaled a_hat = a / xi_1^2, b_hat = b / xi_2^2: tau^2/a_hat + tau^2/b_hat <= tau, all of
+    # the order of tau however small one of the xi is
+    ah, bh = cp.Variable(m, nonneg=True), cp.Variable(m, nonneg=True)
     t1, t2 = cp.Variable(m, nonneg=True), cp.Variable(m, nonneg=True)
     cons = [
-        cp.SOC(a + t1, cp.vstack([2.0 * tau, a - t1]), axis=0),  # t1 >= tau^2 / a
-        cp.SOC(b + t2, cp.vstack([2.0 * tau, b - t2]), axis=0),
-        x1**2 * t1 + x2**2 * t2 <= tau,
+        cp.SOC(ah + t1, cp.vstack([2.0 * tau, ah - t1]), axis=0),  # t1 >= tau^2 / a_hat
+        cp.SOC(bh + t2, cp.vstack([2.0 * tau, bh - t2]), axis=0),
+        t1 + t2 <= tau,
     ]
+    a, b = x1**2 * ah, x2**2 * bh
     return tau, a, b, cons
 
 
@@ -793,7 +824,7 @@ def feasible_log(sysm: LmiSystem, delta_l: float, rate: float) -> LmiCertificate
     Returns the certificate (look at ``certified``) or the solver status when no solution
     came back (e.g. ``"infeasible"``).
     """
-    sol = _sdp(sysm, 2.0 * rate, delta_l**2, "cond")
+    sol = _sdp(sysm, 2.0 * rate, delta_l, "cond")
     if isinstance(sol, str):
         return sol
     return _certificate(sysm, sol, "logarithmic", 2.0 * rate, delta_l)
@@ -831,7 +862,7 @@ def _polished_rate(cert: LmiCertificate) -> float | None:
 def _polished_delta(cert: LmiCertificate, es: EdgeSpace) -> float | None:
     """The largest ``delta_l`` for this certificate's ``P`` and multipliers."""
     negS = _schur(cert)
-    if negS is None:
+    if negS is None or cert.lam.size == 0:  # a delta_l = 0 certificate has no channel rows
         return None
     _, _, C = _tree_matrices(es, cert.alpha, cert.beta)
     G = (C.T * cert.lam) @ C
@@ -1071,7 +1102,7 @@ def uniform_bound(
 
     def bound_at(a: float) -> float:
         t1 = time.perf_counter()
-        sol = _sdp(sysm, a, 0.0, "lambda")
+        sol = _sdp(sysm, a, None, "lambda")
         if isinstance(sol, str):
             log.append({"value": a, "status": sol, "passed": False,
                         "time": time.perf_counter() - t1})  # fmt: skip
