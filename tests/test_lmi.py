@@ -316,3 +316,20 @@ def test_too_large_graph_is_refused():
     g = Digraph.from_edges([(k, k + 1) for k in range(N - 1)])
     with pytest.raises(TooLargeError, match=rf"N = {N} agents.*LMI_MAX_NODES = {N - 1}"):
         lmi.lmi_system(g, (0.0, 0.0))
+
+
+@pytest.mark.slow
+def test_scenario_summary_side_by_side():
+    d = lmi.scenario_summary("paper-logarithmic")
+    json.dumps(d, allow_nan=False)
+    # docs/errata.md, summary table (printed with the published xi, corrected with the computed)
+    assert d["printed"]["delta_l_max"] == pytest.approx(0.030065, abs=1e-6)
+    assert d["corrected"]["delta_l_max"] == pytest.approx(0.020239, abs=1e-6)
+    assert d["printed"]["uniform_bound"] == pytest.approx(91.09, abs=0.01)
+    assert d["corrected"]["uniform_bound"] == pytest.approx(490.75, abs=0.01)
+    assert d["corrected"]["convergence_time"] == pytest.approx(500.5, abs=0.1)
+    lmi_ = d["lmi"]
+    assert lmi_["delta_l_max"] > 10 * d["corrected"]["delta_l_max"]
+    assert lmi_["rate"] > 20 * d["corrected"]["rate"]
+    assert lmi_["uniform_bound"] < d["printed"]["uniform_bound"] / 5
+    assert lmi_["convergence_time"] < d["corrected"]["convergence_time"] / 10

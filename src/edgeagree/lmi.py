@@ -117,6 +117,7 @@ __all__ = [
     "log_step",
     "max_delta_l",
     "max_rate",
+    "scenario_summary",
     "uniform_bound",
 ]
 
@@ -1224,3 +1225,57 @@ def design_lmi_gains(
     best = max(ok, key=lambda r: r.value or -math.inf)
     q = "delta_l_max" if objective == "delta_l" else "rate"
     return LmiResult(q, best.value, best.certificate, "", log, time.perf_counter() - t0)
+
+
+# ------------------------------------------------------------ side by side with Theorem 1
+def scenario_summary(
+    sc: Any, *, delta_l: float = 0.01, delta_u: float = 1.0, radius: float = 0.01
+) -> dict[str, Any]:
+    """The printed, corrected and LMI figures of a scenario side by side (JSON-ready).
+
+    Parameters
+    ----------
+    sc : Scenario or str
+        A scenario or a built-in name (``"paper-logarithmic"``); its gain ``sigma``, agent
+        dimension and initial state are used, with the Lipschitz constants of
+        [`scenario_xi`](edgeagree.theory.scenario_xi) (the LMI uses the corrected ones).
+    delta_l : float
+        Relative bound for the rates.
+    delta_u : float
+        Uniform step for the ultimate bounds.
+    radius : float
+        Radius of the convergence times.
+
+    Returns
+    -------
+    dict
+        ``{"printed": {...}, "corrected": {...}, "lmi": {...}, "xi": ..., "sigma": ...}`` with
+        ``delta_l_max``, ``rate``, ``convergence_time`` and ``uniform_bound`` in each.
+    """
+    from .scenario import load_scenario
+    from .theory import analyze_scenario, scenario_xi, z0_norm_of
+
+    sc = load_scenario(sc) if isinstance(sc, str) else sc
+    es = sc.edge_space()
+    xi = scenario_xi(sc).corrected
+    sigma, n = float(sc.protocol.sigma), int(sc.agents.dim)
+    log = analyze_scenario(sc, delta_l=delta_l, radius=radius)
+    uni = analyze_scenario(sc, {"quantizer.kind": "uniform", "quantizer.delta": delta_u})
+    x0, v0 = sc.initial_state()
+    z0 = z0_norm_of(es, x0, v0)
+    out: dict[str, Any] = {"xi": list(xi), "sigma": sigma, "n": n, "z0_norm": z0}
+    for variant in ("printed", "corrected"):
+        c, u = getattr(log, variant), getattr(uni, variant)
+        out[variant] = {"delta_l_max": c.delta_l_max, "rate": c.decay_rate,
+                        "convergence_time": c.convergence_time,
+                        "uniform_bound": u.uniform_radius}  # fmt: skip
+    dmax = max_delta_l(es, xi, sigma=sigma)
+    rate = max_rate(es, xi, delta_l, sigma=sigma)
+    ub = uniform_bound(es, xi, delta_u, n=n, sigma=sigma)
+    cert = rate.certificate
+    out["lmi"] = {
+        "delta_l_max": dmax.value, "rate": rate.value,
+        "convergence_time": None if cert is None else cert.convergence_time(radius, z0),
+        "uniform_bound": ub.value, "gain": None if cert is None else cert.gain,
+    }  # fmt: skip
+    return dict(_jsonable(out))
