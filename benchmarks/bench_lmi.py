@@ -14,8 +14,8 @@ the un-aggregated LMI (``3(N-1) + 2L``).
 Run::
 
     python benchmarks/bench_lmi.py --quick          # N = 5, 10, 15, one SDP each
-    python benchmarks/bench_lmi.py                  # N = 5, 10, 20, 30 with the bisection
-    python benchmarks/bench_lmi.py --nodes 5 10 20 30 50
+    python benchmarks/bench_lmi.py                  # N = 5, 10, 15 with the bisection
+    python benchmarks/bench_lmi.py --quick --nodes 5 10 15 20
 """
 
 from __future__ import annotations
@@ -86,7 +86,8 @@ def main() -> None:
     ap.add_argument("--quick", action="store_true", help="N = 5, 10, 15, one SDP each")
     ap.add_argument("--nodes", type=int, nargs="*", default=None)
     args = ap.parse_args()
-    nodes = args.nodes or ([5, 10, 15] if args.quick else [5, 10, 20, 30])
+    nodes = args.nodes or [5, 10, 15]
+    lmi.feasible_log(case(4)[0], 0.05, 0.01)  # warm-up: imports and first compilation
     for N in nodes:
         run(N, full=not args.quick)
 

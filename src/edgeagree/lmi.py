@@ -121,8 +121,10 @@ __all__ = [
     "uniform_bound",
 ]
 
-#: Largest number of agents ``N`` accepted. See ``docs/lmi.md`` for the measured solve times.
-LMI_MAX_NODES = 30
+#: Largest number of agents ``N`` accepted: one SDP takes about 4 s at N = 10 and 36 s at
+#: N = 15 (2 shared cores, Clarabel), growing like the sixth power of the PSD block; a
+#: bisection needs 12-20 of them. See ``docs/lmi.md`` for the measured solve times.
+LMI_MAX_NODES = 16
 
 #: The SDP solvers tried, in order, each with its options.
 SOLVERS: dict[str, dict[str, Any]] = {
@@ -264,11 +266,14 @@ def lmi_system(
 def _check_size(es: EdgeSpace) -> None:
     N = es.graph.num_nodes
     if N > LMI_MAX_NODES:
+        size = 3 * es.n_tree + int(np.unique(es.graph.heads).size)
+        est = 36.0 * (size / 56.0) ** 6
         raise TooLargeError(
-            f"graph: the LMI has a PSD block of size 3(N-1) + (head nodes) = "
-            f"{3 * es.n_tree + N} or so for N = {N} agents, over the limit of "
-            f"N <= LMI_MAX_NODES = {LMI_MAX_NODES} (the interior-point solve grows like the "
-            "sixth power of that size; see docs/lmi.md); certify a smaller graph, or use "
+            f"graph: the LMI for N = {N} agents has a PSD block of size 3(N-1) + (head nodes) "
+            f"= {size}, over the limit of N <= LMI_MAX_NODES = {LMI_MAX_NODES}: the "
+            "interior-point solve grows like the sixth power of that size (one SDP took 36 s at "
+            f"size 56, N = 15, on 2 shared cores; this one would take about {est:.0f} s, and a "
+            "bisection 12-20 of them; see docs/lmi.md); certify a smaller graph, or use "
             "edgeagree.theory.analyze (closed form, O(N^3))"
         )
     if es.n_tree == 0:
