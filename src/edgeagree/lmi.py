@@ -433,6 +433,24 @@ def check_certificate(
 ) -> tuple[CertificateCheck, tuple[Array, Array, Array, Array]]:
     """Check a certificate in numpy, independently of the solver that produced it.
 
+    Parameters
+    ----------
+    space : EdgeSpace
+        The decomposition; ``L_T``, ``L_T1`` and ``C`` are rebuilt from its ``L_hat_e``,
+        ``L_hat_O`` and ``R``.
+    alpha, beta : float
+        The gains.
+    xi : (float, float)
+        The Lipschitz constants the multipliers must respect.
+    P : (2m, 2m) array_like
+        The Lyapunov matrix (symmetrised).
+    two_r, delta_sq : float
+        ``2 r`` (or the uniform decay ``a``) and ``delta_l^2`` (0 for the uniform quantizer).
+    tau, a, b : (m,) array_like
+        Lipschitz multipliers (empty when ``xi = (0, 0)``).
+    lam : (2L,) array_like
+        Channel multipliers (empty for exact measurements).
+
     Returns
     -------
     (CertificateCheck, (tau, a, b, lam))
