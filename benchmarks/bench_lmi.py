@@ -6,7 +6,8 @@ arborescence on ``N`` nodes plus ``N // 2`` extra edges, weights in ``[0.05, 2]`
 
 * one SDP (``feasible_log`` at ``delta_l = 0.05``, ``r = 0.01``) with its numpy check, and the
   same solve's check alone (the baseline of the ratio: plain numpy on the full matrix);
-* (not with ``--quick``) the full bisection ``max_rate(delta_l = 0.05)``.
+* (not with ``--quick``) the full bisection ``max_rate(delta_l = 0.05)``;
+* (with ``--ab``) the same SDP without the head-node aggregation (one row per channel).
 
 and prints the size of the PSD block the solver sees (``3(N-1) + head nodes``) beside that of
 the un-aggregated LMI (``3(N-1) + 2L``).
@@ -21,6 +22,7 @@ Run::
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import time
 
 import numpy as np
@@ -38,7 +40,15 @@ def case(N: int) -> tuple[lmi.LmiSystem, int]:
     return lmi.lmi_system(es, XI, sigma=1.64), g.num_edges
 
 
-def run(N: int, full: bool) -> None:
+def unaggregated(sysm: lmi.LmiSystem) -> lmi.LmiSystem:
+    """The same LMI with one row per scalar channel (the solver's head-node aggregation off)."""
+    nc = sysm.channels
+    return dataclasses.replace(
+        sysm, group=np.arange(nc), B_s=sysm.L_T1 / sysm.gain, gain=np.ones(nc)
+    )
+
+
+def run(N: int, full: bool, ab: bool) -> None:
     old = lmi.LMI_MAX_NODES
     lmi.LMI_MAX_NODES = max(old, N)  # the benchmark measures past the refusal limit on purpose
     try:
@@ -72,6 +82,11 @@ def run(N: int, full: bool) -> None:
         f"{3 * (N - 1) + 2 * L:4d}): one SDP {t_one:7.2f} s [{status}], numpy check "
         f"{t_chk:.4f} s, ratio {t_one / t_chk:8.0f}"
     )
+    if ab:
+        t3 = time.perf_counter()
+        un = lmi.feasible_log(unaggregated(sysm), 0.05, 0.01)
+        ok = un if isinstance(un, str) else f"check {un.certified}"
+        line += f"; un-aggregated SDP {time.perf_counter() - t3:.2f} s [{ok}]"
     if full:
         t2 = time.perf_counter()
         res = lmi.max_rate(sysm.space, XI, 0.05, sigma=1.64, rtol=1e-2)
@@ -85,11 +100,12 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--quick", action="store_true", help="N = 5, 10, 15, one SDP each")
     ap.add_argument("--nodes", type=int, nargs="*", default=None)
+    ap.add_argument("--ab", action="store_true", help="also time the un-aggregated LMI")
     args = ap.parse_args()
     nodes = args.nodes or [5, 10, 15]
     lmi.feasible_log(case(4)[0], 0.05, 0.01)  # warm-up: imports and first compilation
     for N in nodes:
-        run(N, full=not args.quick)
+        run(N, full=not args.quick, ab=args.ab)
 
 
 if __name__ == "__main__":
