@@ -43,9 +43,7 @@ def case(N: int) -> tuple[lmi.LmiSystem, int]:
 def unaggregated(sysm: lmi.LmiSystem) -> lmi.LmiSystem:
     """The same LMI with one row per scalar channel (the solver's head-node aggregation off)."""
     nc = sysm.channels
-    return dataclasses.replace(
-        sysm, group=np.arange(nc), B_s=sysm.L_T1 / sysm.gain, gain=np.ones(nc)
-    )
+    return dataclasses.replace(sysm, group=np.arange(nc), B_s=sysm.L_T1, gain=np.ones(nc))
 
 
 def run(N: int, full: bool, ab: bool) -> None:

@@ -78,7 +78,7 @@ $D = \\mathrm{diag}(|M_{ii}|^{-1/2})$, so that the margin is relative. Bisection
 values whose certificates passed it.
 
 Cost: one SDP with a PSD cone of size $3m + N_h$ ($N_h \\le N$ head nodes) per bisection step;
-Clarabel's cost grows like the sixth power of that size, so graphs above
+Clarabel's cost grows like the fifth power of that size (measured), so graphs above
 [`LMI_MAX_NODES`](edgeagree.lmi.LMI_MAX_NODES) nodes are refused with
 [`TooLargeError`](edgeagree.errors.TooLargeError) (measured times in `docs/lmi.md`).
 """
@@ -122,7 +122,7 @@ __all__ = [
 ]
 
 #: Largest number of agents ``N`` accepted: one SDP takes about 4 s at N = 10 and 36 s at
-#: N = 15 (2 shared cores, Clarabel), growing like the sixth power of the PSD block; a
+#: N = 15, 136 s at N = 20 (2 shared cores, Clarabel), about the fifth power of the PSD block; a
 #: bisection needs 12-20 of them. See ``docs/lmi.md`` for the measured solve times.
 LMI_MAX_NODES = 16
 
@@ -267,11 +267,11 @@ def _check_size(es: EdgeSpace) -> None:
     N = es.graph.num_nodes
     if N > LMI_MAX_NODES:
         size = 3 * es.n_tree + int(np.unique(es.graph.heads).size)
-        est = 36.0 * (size / 56.0) ** 6
+        est = 36.0 * (size / 56.0) ** 5
         raise TooLargeError(
             f"graph: the LMI for N = {N} agents has a PSD block of size 3(N-1) + (head nodes) "
             f"= {size}, over the limit of N <= LMI_MAX_NODES = {LMI_MAX_NODES}: the "
-            "interior-point solve grows like the sixth power of that size (one SDP took 36 s at "
+            "interior-point solve grows like the fifth power of that size (one SDP took 36 s at "
             f"size 56, N = 15, on 2 shared cores; this one would take about {est:.0f} s, and a "
             "bisection 12-20 of them; see docs/lmi.md); certify a smaller graph, or use "
             "edgeagree.theory.analyze (closed form, O(N^3))"
