@@ -292,6 +292,17 @@ def test_design_improves_on_the_paper_gain(paper, paper_delta):
     assert len(res.log) == 3
 
 
+@pytest.mark.slow
+def test_design_on_an_alpha_beta_grid(paper):
+    _, es, xi = paper
+    res = lmi.design_lmi_gains(es, xi, sigmas=[SIGMA], betas=[2.0, SIGMA**3], rtol=1e-2)
+    cert = res.certificate
+    assert cert is not None and cert.certified
+    assert cert.alpha == pytest.approx(SIGMA**2) and cert.beta in (2.0, pytest.approx(SIGMA**3))
+    assert [e["beta"] for e in res.log] == [2.0, pytest.approx(SIGMA**3)]
+    assert res.value == max(e["value"] for e in res.log if e["value"] is not None)
+
+
 # ------------------------------------------------------------ validation
 def test_bad_inputs_are_refused_with_the_field_named(paper):
     _, es, xi = paper

@@ -1220,6 +1220,7 @@ def design_lmi_gains(
     es = decompose(space) if isinstance(space, Digraph) else space
     t0 = time.perf_counter()
     results: list[LmiResult] = []
+    gains: list[tuple[float, float]] = []
 
     def evaluate(alpha: float, beta: float) -> float:
         if objective == "delta_l":
@@ -1228,6 +1229,7 @@ def design_lmi_gains(
             assert delta_l is not None
             res = max_rate(es, xi, delta_l, alpha=alpha, beta=beta, rtol=rtol)
         results.append(res)
+        gains.append((alpha, beta))
         return -math.inf if res.value is None else res.value
 
     if betas is not None:
@@ -1240,8 +1242,8 @@ def design_lmi_gains(
         if sigmas is None and np.isfinite(vals).any():
             _golden(lambda s: -evaluate(s**2, s**3), grid, [-v for v in vals])
     ok = [r for r in results if r.value is not None]
-    log = tuple({"alpha": r.certificate.alpha, "beta": r.certificate.beta, "value": r.value}
-                if r.certificate else {"value": None} for r in results)  # fmt: skip
+    log = tuple({"alpha": a, "beta": b, "value": r.value, "reason": r.reason}
+                for (a, b), r in zip(gains, results, strict=True))  # fmt: skip
     if not ok:
         return LmiResult(objective, None, None, "no gain certified anything", log,
                          time.perf_counter() - t0)  # fmt: skip
