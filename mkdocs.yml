@@ -83,6 +83,7 @@ nav:
       - Conventions: conventions.md
       - Theorem 1, computed: theory.md
       - Errata: errata.md
+      - Tight LMI certificates: lmi.md
   - Architecture: architecture.md
   - Engine guides:
       - Simulation engine: simulation.md

@@ -391,6 +391,11 @@ def _print_analysis(d: dict[str, Any]) -> None:
     "--radius", type=float, default=1e-2, show_default=True,
     help="Radius r of the convergence-time estimate.",
 )  # fmt: skip
+@click.option(
+    "--method", type=click.Choice(["paper", "lmi"]), default="paper", show_default=True,
+    help="paper: Theorem 1's closed forms, printed and corrected; lmi: the tightest quadratic "
+    "certificate by semidefinite programming, checked a posteriori in numpy.",
+)  # fmt: skip
 def analyze_cmd(
     scenario: str,
     as_json: bool,
@@ -398,27 +403,64 @@ def analyze_cmd(
     delta: float | None,
     delta_l: float | None,
     radius: float,
+    method: str,
 ) -> None:
     """Certify the scenario with Theorem 1: printed formulas and corrected ones.
 
     Reports sigma_min, the stability margin, the admissible delta_l (Eq. (lccond)), and for
     the scenario's quantizer the uniform radius (Eq. (uccond)) or the rate pi, the decay rate
     of Eq. (esm) and the convergence time. The printed Lyapunov equation has no positive
-    definite solution; the one the proof needs (+I) is solved and the output says so.
+    definite solution; the one the proof needs (+I) is solved and the output says so. With
+    --method lmi: the largest certified delta_l, the certified rate at delta_l and its
+    Lyapunov matrix P, or the certified ultimate bound of a uniform quantizer, each checked
+    after the solve (docs: Tight LMI certificates).
     """
-    from .theory import analyze_scenario
-
     overrides: dict[str, Any] = {}
     if sigma is not None:
         overrides["protocol.sigma"] = sigma
     if delta is not None:
         overrides["quantizer.delta"] = delta
+    if method == "lmi":
+        from .theory.lmi import analyze_lmi
+
+        lmi = analyze_lmi(_load(scenario), overrides, delta_l=delta_l, radius=radius)
+        _dump_json(lmi) if as_json else _print_lmi(lmi)
+        return
+    from .theory import analyze_scenario
+
     result = analyze_scenario(_load(scenario), overrides, delta_l=delta_l, radius=radius)
     d = result.to_dict()
     if as_json:
         _dump_json(d)
     else:
         _print_analysis(d)
+
+
+def _print_lmi(d: dict[str, Any]) -> None:
+    con = _console()
+    t = Table(title=f"LMI certificate ({d['quantizer']} quantizer), checked a posteriori")
+    t.add_column("figure")
+    t.add_column("value", justify="right")
+    cert = d.get("certificate") or {}
+    rows = [
+        ("xi (source)", f"{_fmt(d['xi'])} ({d['xi_source']})"),
+        ("alpha, beta", f"{_fmt(d['alpha'])}, {_fmt(d['beta'])}"),
+        ("largest certified delta_l", _fmt(d.get("delta_l_max"))),
+        ("delta_l of the rate", _fmt(d.get("delta_l"))),
+        ("certified rate of |z_T|", _fmt(d.get("rate"))),
+        ("gain sqrt(cond P)", _fmt(cert.get("gain"))),
+        ("convergence time", _fmt(d.get("convergence_time"))),
+        ("ultimate bound on |z_T|", _fmt(d.get("uniform_bound"))),
+        ("solver, status", f"{cert.get('solver', '-')}, {cert.get('status', '-')}"),
+        ("check margin (tolerance)", f"{_fmt(cert.get('check_margin'))} "
+                                     f"({_fmt(cert.get('check_tol'))})"),
+    ]  # fmt: skip
+    for k, v in rows:
+        if v not in ("-", "-, -", "- (-)"):
+            t.add_row(k, v)
+    con.print(t)
+    if not d.get("certified", False):
+        con.print(f"[red]nothing certified[/red]: {d.get('reason', '')}")
 
 
 def _fmt_interval(iv: list[float | None] | None) -> str:
@@ -460,14 +502,35 @@ def _print_design(out: dict[str, dict[str, Any]]) -> None:
     help="Relative quantization bound for the sigma maximising pi or the decay rate "
     "(default: the quantizer's).",
 )  # fmt: skip
-def design_cmd(scenario: str, as_json: bool, delta_l: float | None) -> None:
+@click.option(
+    "--method", type=click.Choice(["paper", "lmi"]), default="paper", show_default=True,
+    help="paper: Theorem 1's closed forms; lmi: the sigma maximising the LMI-certified "
+    "delta_l and the certified rate at delta_l.",
+)  # fmt: skip
+def design_cmd(scenario: str, as_json: bool, delta_l: float | None, method: str) -> None:
     """Choose sigma for the scenario: the smallest admissible one; with a logarithmic
     quantizer or --delta-l, the one with the largest pi (max_pi) and the one with the fastest
     certified decay of Eq. (esm) (max_rate, pi / lambda_max(P) printed, pi / (2 lambda_max(P))
     corrected); with a uniform quantizer the one minimising the radius (min_radius). Both the
     printed and the corrected formulas of Theorem 1 are used. An infeasible design says which
     condition fails, by how much, and the largest xi or delta_l that would work. An admissible
-    interval without upper end (xi = 0) is shown as (lo, inf), in JSON as [lo, null]."""
+    interval without upper end (xi = 0) is shown as (lo, inf), in JSON as [lo, null]. With
+    --method lmi: the sigma (alpha = sigma^2, beta = sigma^3) with the largest LMI-certified
+    delta_l, and the one with the fastest certified rate at delta_l."""
+    if method == "lmi":
+        from .theory.lmi import design_scenario_lmi
+
+        out_lmi = design_scenario_lmi(_load(scenario), delta_l=delta_l)
+        if as_json:
+            _dump_json(out_lmi)
+        else:
+            t = Table(title="Gain design by LMI certificates (alpha = sigma^2, beta = sigma^3)")
+            for col in ("objective", "best sigma", "certified value"):
+                t.add_column(col)
+            for obj, d in out_lmi["designs"].items():
+                t.add_row(obj, _fmt(d["sigma"]), _fmt(d["value"]))
+            _console().print(t)
+        return
     from .theory import design_scenario
 
     res = design_scenario(_load(scenario), delta_l=delta_l)
