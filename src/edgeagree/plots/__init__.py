@@ -12,6 +12,7 @@ the same bytes).
 from __future__ import annotations
 
 from .paper import (
+    plot_conservatism,
     plot_decay,
     plot_error_vs_delta,
     plot_graph,
@@ -25,6 +26,7 @@ __all__ = [
     "MAX_LINES",
     "bound_column",
     "metric_label",
+    "plot_conservatism",
     "plot_decay",
     "plot_error_vs_delta",
     "plot_graph",

@@ -32,6 +32,7 @@ from numpy.typing import ArrayLike
 from .._files import write_with
 
 __all__ = [
+    "plot_conservatism",
     "plot_decay",
     "plot_error_vs_delta",
     "plot_graph",
@@ -285,4 +286,35 @@ def plot_rates(
         ax.plot(d, np.asarray(values), marker="sD^"[k % 3], ls="--", label=label)
     ax.set_yscale("log")
     _finish(ax, "delta_l", "exponential rate of |z_T| [1/s]")
+    return fig
+
+
+def plot_conservatism(rows: Sequence[Mapping[str, Any]]) -> Figure:
+    """The conservatism map: each certificate's ``delta_l`` bound and rate beside the
+    simulations' (two panels, horizontal bars on log axes).
+
+    Parameters
+    ----------
+    rows : sequence of mapping
+        One per certificate, with ``certificate`` (its label), ``delta_l_max`` and ``rate``
+        (``None`` where it certifies nothing); the last row is the simulation's.
+    """
+    fig = Figure(figsize=(FULL_WIDTH, 2.8), layout="constrained")
+    names = [str(r["certificate"]) for r in rows]
+    y = np.arange(len(rows))[::-1]
+    colors = ["#9ecae1"] * (len(rows) - 1) + ["#31a354"]
+    for k, (key, label) in enumerate(
+        (("delta_l_max", r"largest admissible $\delta_l$"),
+         ("rate", r"rate of $|z_T|$ at $\delta_l = 0.01$ [1/s]"))
+    ):  # fmt: skip
+        ax = fig.add_subplot(1, 2, k + 1)
+        vals = np.array([np.nan if r[key] is None else float(r[key]) for r in rows])
+        ax.barh(y, np.where(np.isfinite(vals), vals, 0.0), color=colors)
+        for yi, v in zip(y, vals, strict=True):
+            ax.text(v if np.isfinite(v) else 0.0, yi, f" {v:.3g}" if np.isfinite(v) else " none",
+                    va="center", fontsize=7)  # fmt: skip
+        ax.set_xscale("log")
+        ax.set_yticks(y, names if k == 0 else [""] * len(names), fontsize=7)
+        ax.set_xlabel(label)
+        ax.grid(alpha=0.3, which="both", axis="x")
     return fig

@@ -72,6 +72,10 @@ class ReproduceConfig:
         error is set by the step.
     low, high : float
         Initial states uniform in ``[low, high)`` for every component.
+    boundary_runs, boundary_t_end : int, float
+        The conservatism map's empirical boundary: the largest ``delta_l`` for which every one
+        of ``boundary_runs`` random starts converges (``|z_T|`` below ``1e-3`` of its start
+        at ``boundary_t_end``), found by bisection.
     """
 
     runs: int = 100
@@ -91,16 +95,25 @@ class ReproduceConfig:
     high: float = 3.0
     save_every: int = 50
     figure_save_every: int = 10
+    boundary_runs: int = 100
+    boundary_t_end: float = 300.0
 
     def __post_init__(self) -> None:
-        for name in ("runs", "rate_runs", "refinement_runs", "save_every", "figure_save_every"):
+        for name in (
+            "runs",
+            "rate_runs",
+            "refinement_runs",
+            "save_every",
+            "figure_save_every",
+            "boundary_runs",
+        ):
             positive_int(name, getattr(self, name))
         if any(not (isinstance(f, int) and f >= 2) for f in self.refinement_factors):
             raise ConfigError(
                 f"expected integers >= 2, got {self.refinement_factors}", field="refinement_factors"
             )
         nonnegative_int("seed", self.seed)
-        for name in ("t_end", "table1_t_end", "dt"):
+        for name in ("t_end", "table1_t_end", "dt", "boundary_t_end"):
             positive_number(name, getattr(self, name))
         if self.t_end < 10 * self.dt:
             raise ConfigError(f"expected t_end >= 10 dt, got {self.t_end}", field="t_end")
@@ -142,6 +155,8 @@ class ReproduceConfig:
             "refinement_runs": 2,
             "refinement_factors": (2,),
             "delta_l_sweep": (0.005, 0.01, 0.03, 0.3),
+            "boundary_runs": 8,
+            "boundary_t_end": 100.0,
         }
         base.update(overrides)
         return cls(**base)

@@ -122,6 +122,7 @@ def write_outputs(folder: Path, summary: dict[str, Any], series: dict[str, Any])
 def write_figures(folder: Path, summary: dict[str, Any], series: dict[str, Any]) -> None:
     """Draw the figures of the reproduction into ``folder`` (PNG and PDF each)."""
     from ..plots import (
+        plot_conservatism,
         plot_decay,
         plot_error_vs_delta,
         plot_graph,
@@ -209,6 +210,8 @@ def write_figures(folder: Path, summary: dict[str, Any], series: dict[str, Any])
         ),
         folder / "rates_delta_l",
     )
+    if "conservatism" in summary:
+        save_figure(plot_conservatism(summary["conservatism"]["rows"]), folder / "conservatism")
 
 
 def write_table1(path: Path, summary: dict[str, Any]) -> None:

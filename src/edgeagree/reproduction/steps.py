@@ -43,12 +43,21 @@ from ..paper import (
 from ..scenario import Scenario, load_scenario
 from ..theory import analyze
 from .config import QUANTITIES, Progress, ReproduceConfig, config_dict
+from .conservatism import conservatism_map
 from .trends import table1_checks, trends
 
 __all__ = ["STEP_NAMES", "VARIANT_LABELS", "compute_summary", "run_seeds"]
 
 #: The steps reported to the ``progress`` callback, in order.
-STEP_NAMES = ("setup", "certificate", "table 1", "figures", "rate sweep", "report")
+STEP_NAMES = (
+    "setup",
+    "certificate",
+    "table 1",
+    "figures",
+    "rate sweep",
+    "conservatism",
+    "report",
+)
 
 
 # ============================================================================ helpers
@@ -426,6 +435,9 @@ def compute_summary(
     steps.tick("figures")(1.0)
     summary["rates"] = _rate_sweep(cfg, steps.tick("rate sweep"))
     summary["trends"] = trends(summary["table1"], summary["rates"])
+    summary["conservatism"] = conservatism_map(
+        cfg, summary["theory"], summary["rates"], steps.tick("conservatism")
+    )
     return to_jsonable(summary), {"fig2": _series(ds_u), "fig3": _series(ds_l)}
 
 

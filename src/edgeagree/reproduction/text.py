@@ -43,6 +43,8 @@ def build_report(s: dict[str, Any]) -> Document:
     _figures23(doc, s)
     _fig4(doc, s["fig4"])
     _trends(doc, s["trends"], s["rates"])
+    if "conservatism" in s:
+        _conservatism(doc, s["conservatism"])
     return doc
 
 
@@ -437,5 +439,43 @@ def _trends(doc: Document, tr: dict[str, Any], rates: dict[str, Any]) -> None:
             "delta_l for these steps. The measured rate exceeds the certified rate of the "
             "corrected formulas with the published xi by a factor of at least "
             f"{fmt(tr['measured_rate_over_certified_min'], 3)}."
+        ),
+    )
+
+
+# ------------------------------------------------------------------------------ 7. conservatism
+def _conservatism(doc: Document, cm: dict[str, Any]) -> None:
+    b, lmi = cm["boundary"], cm["lmi"]
+    sim = cm["rows"][-1]
+    cert = lmi.get("certificate") or {}
+    failing = (
+        "no start failed up to the largest value tried"
+        if b["failing"] is None
+        else (f"some start fails at delta_l = {fmt(b['failing'])}")
+    )
+    doc.add(
+        Heading("7. Conservatism map: certified against observed"),
+        Figure(
+            "conservatism.png",
+            "Largest admissible delta_l and the rate of |z_T| at delta_l = 0.01: each "
+            "certificate beside the simulations (green).",
+        ),
+        Table(
+            ["certificate", "largest delta_l", "rate at delta_l = 0.01 [1/s]"],
+            [[r["certificate"], fmt(r["delta_l_max"]), fmt(r["rate"])] for r in cm["rows"]],
+            caption="Logarithmic quantizer, sigma = 1.64; the LMI certificate passed the "
+            f"numpy check with margin {fmt(cert.get('check_margin'))} (solver "
+            f"{cert.get('solver', '-')}).",
+        ),
+        Paragraph(
+            f"The simulations converge from every one of {b['runs']} random starts up to "
+            f"delta_l = {fmt(sim['delta_l_max'])} ({b['criterion']}, T = {fmt(b['t_end'])} s; "
+            f"{failing}). The LMI certificate (a free Lyapunov matrix P and S-procedure "
+            "multipliers, edgeagree.theory.lmi) certifies "
+            f"{fmt(lmi.get('delta_l_max'))}, the corrected Theorem 1 "
+            f"{fmt(cm['rows'][2]['delta_l_max'])}; at delta_l = 0.01 it certifies the rate "
+            f"{fmt(lmi.get('rate'))} 1/s against {fmt(sim['rate'])} 1/s measured. What remains "
+            "between the LMI and the simulations is the price of a quadratic Lyapunov function "
+            "and of a sector bound that lets every channel take its worst error at every instant."
         ),
     )
