@@ -4,7 +4,9 @@ site_name: edgeagree
 site_description: >-
   Edge agreement of multi-agent systems with quantized measurements via the directed edge
   Laplacian: the paper's algebra, its stability certificate, fast simulations and sweeps.
-repo_name: edgeagree
+site_url: https://edgeagree.readthedocs.io/
+repo_url: https://github.com/edgeagree/edgeagree
+repo_name: edgeagree/edgeagree
 docs_dir: docs
 site_dir: site
 strict: true
@@ -43,8 +45,9 @@ markdown_extensions:
       base_path: ["."]
       check_paths: true
 
-extra_javascript:
-  - https://cdn.jsdelivr.net/npm/mathjax@3/es5/tex-mml-chtml.js
+# Math is converted to MathML at build time (hooks/mathml.py): no script, no CDN, offline.
+hooks:
+  - hooks/mathml.py
 
 plugins:
   - search
@@ -61,6 +64,9 @@ plugins:
             show_symbol_type_heading: true
             show_signature_annotations: true
             separate_signature: true
+            # signatures formatted by ruff (the docs extra), wrapped at the package's line length
+            line_length: 100
+            signature_crossrefs: true
             members_order: source
             filters: ["!^_"]
             show_if_no_docstring: true

@@ -1,9 +1,9 @@
 """Files: atomic writes, folder swaps, checksums and strict JSON, in one place.
 
 Every result file the package writes (netCDF, Parquet, CSV, JSON, figures) goes through
-:func:`atomic_write` or :func:`atomic_write_bytes`: the data is written to a temporary file in
+`atomic_write()` or `atomic_write_bytes()`: the data is written to a temporary file in
 the destination's folder, flushed and fsynced, then renamed over the destination with
-:func:`os.replace`. A reader, or a rerun after an interruption, sees the old file or the whole
+`os.replace()`. A reader, or a rerun after an interruption, sees the old file or the whole
 new one, never a half-written one. The temporary file is removed if the write fails or is
 interrupted by an exception (``KeyboardInterrupt`` included).
 """
@@ -141,5 +141,5 @@ def to_jsonable(obj: Any) -> Any:
 
 
 def dump_json(obj: Any, *, indent: int | None = 2, sort_keys: bool = False) -> str:
-    """Strict JSON text of ``obj`` (through :func:`to_jsonable`; never ``NaN``)."""
+    """Strict JSON text of ``obj`` (through `to_jsonable()`; never ``NaN``)."""
     return json.dumps(to_jsonable(obj), indent=indent, sort_keys=sort_keys, allow_nan=False)

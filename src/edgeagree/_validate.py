@@ -1,6 +1,7 @@
 """Named validators for the public API: each checks one kind of value and returns it.
 
-Every validator raises :class:`~edgeagree.errors.ConfigError` whose ``field`` is the parameter
+Every validator raises [`ConfigError`][edgeagree.errors.ConfigError] whose ``field`` is the
+parameter
 (or the dotted scenario field) it was given, and whose message says what was expected, what
 was found, and, where it is not obvious, what to do. Booleans are refused wherever a number is
 meant: Python would otherwise take ``dt=True`` as ``1.0`` without a word.

@@ -1,7 +1,7 @@
 """The ``edgeagree`` command line.
 
 Every subcommand reads a scenario (a TOML file or a built-in name such as ``paper-uniform``).
-Bad input never ends in a traceback: any :class:`~edgeagree.errors.EdgeAgreeError` (and an
+Bad input never ends in a traceback: any [`EdgeAgreeError`][edgeagree.errors.EdgeAgreeError] (and an
 unreadable or unwritable file) is printed as one line on stderr and the exit status is 2.
 """
 

@@ -11,13 +11,14 @@ For a quasi-strongly connected digraph with a directed spanning tree ``G_T`` and
 * the essential edge Laplacian ``L_hat_e = E_T^T E_odot^w R^T`` and ``L_hat_O = E_T^T E_odot^w``
   with ``S_e^{-1} L_e S_e = [[L_hat_e, E_T^T E_odot^w theta_e], [0, 0]]`` (Eq. (simtrans)).
 
-All matrices of :class:`EdgeSpace` are in the permuted edge order ``order``: column ``c`` of
+All matrices of [`EdgeSpace`][edgeagree.edgespace.EdgeSpace] are in the permuted edge order
+``order``: column ``c`` of
 ``L_hat_O`` belongs to the graph's edge ``order[c]``. ``T`` is computed exactly from tree
 paths (``T[k, c] = +1`` when tree edge ``k`` lies on the root path of the head of co-tree edge
 ``c`` only, ``-1`` when on that of its tail only), not by a floating-point solve.
 
 Dense objects here are inherently dense (``T``, ``S_e``, spectra); building them for a graph
-too large to hold them raises :class:`~edgeagree.errors.TooLargeError`.
+too large to hold them raises [`TooLargeError`][edgeagree.errors.TooLargeError].
 """
 
 from __future__ import annotations
@@ -64,7 +65,8 @@ Array = NDArray[np.float64]
 class EdgeSpace:
     """Spanning-tree decomposition of a quasi-strongly connected digraph.
 
-    Build it with :func:`decompose`. Every matrix attribute is computed on first access and
+    Build it with [`decompose()`][edgeagree.edgespace.decompose]. Every matrix attribute is computed
+    on first access and
     then cached; all are read-only.
 
     Attributes

@@ -1,6 +1,7 @@
 """Exceptions of edgeagree.
 
-Every error the library raises on purpose derives from :class:`EdgeAgreeError`, and each leaf
+Every error the library raises on purpose derives from
+[`EdgeAgreeError`][edgeagree.errors.EdgeAgreeError], and each leaf
 also derives from the builtin that fits it (``ValueError``, ``MemoryError``, ...), so that code
 written against the builtins keeps working. Messages name the parameter (or the dotted config
 field), the expected and the actual value, and what to do next. The command line prints them in

@@ -6,13 +6,15 @@ Conventions (those of the paper, used throughout edgeagree):
   (the head) measures ``x_j - x_i``; the adjacency entry is ``a_ij = w_k > 0``.
 * Incidence ``E`` (N x L): ``E[j, k] = +1`` at the tail, ``E[i, k] = -1`` at the head. So
   ``E^T x`` is the vector of edge states ``x_tail - x_head``. NetworkX's oriented incidence
-  matrix has the opposite sign (-1 at the tail); :func:`incidence_from_networkx_sign` converts.
+  matrix has the opposite sign (-1 at the tail);
+  [`incidence_from_networkx_sign()`][edgeagree.graph.incidence_from_networkx_sign] converts.
 * In-incidence ``E_odot`` (N x L): ``E_odot[i, k] = -1`` at the head, 0 elsewhere; weighted
   ``E_odot^w = E_odot W`` with ``W = diag(w)``.
 * Graph Laplacian ``L_G = E_odot^w E^T = Delta - A`` (in-degree Laplacian, ``Delta_ii =
   sum_j a_ij``) and edge Laplacian ``L_e = E^T E_odot^w`` (Eq. (1) of the paper).
 
-Every matrix is a pure function of an immutable :class:`Digraph`. Each comes dense
+Every matrix is a pure function of an immutable [`Digraph`][edgeagree.graph.Digraph]. Each comes
+dense
 (``numpy.ndarray``) or sparse (``scipy.sparse.csr_array``, ``sparse=True``); the sparse forms
 cost memory linear in the edges and are built in seconds for millions of edges.
 """
@@ -71,8 +73,10 @@ def read_only(a: NDArray[Any]) -> NDArray[Any]:
 class Digraph:
     """An immutable weighted digraph with edges ``e_k = (tail, head)``.
 
-    Build one with :meth:`from_edges`, :meth:`from_adjacency`, :meth:`from_networkx` or
-    :meth:`from_csv` rather than calling the constructor directly.
+    Build one with [`from_edges()`][edgeagree.graph.Digraph.from_edges],
+    [`from_adjacency()`][edgeagree.graph.Digraph.from_adjacency],
+    [`from_networkx()`][edgeagree.graph.Digraph.from_networkx] or
+    [`from_csv()`][edgeagree.graph.Digraph.from_csv] rather than calling the constructor directly.
 
     Attributes
     ----------
@@ -518,7 +522,9 @@ def laplacian(g: Digraph, sparse: bool = False) -> Matrix:
 
     Notes
     -----
-    .. math:: [L_G]_{ii} = \\sum_j a_{ij}, \\qquad [L_G]_{ij} = -a_{ij}
+    $$
+    [L_G]_{ii} = \\sum_j a_{ij}, \\qquad [L_G]_{ij} = -a_{ij}
+    $$
 
     so that ``L_G 1 = 0`` and ``(L_G x)_i = sum_j a_ij (x_i - x_j)``.
     """

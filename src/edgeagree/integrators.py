@@ -2,12 +2,13 @@
 
 A method with ``s`` stages advances ``y' = F(t, y)`` by
 
-.. math::
+$$
+k_i = F\\Big(t + c_i h,\\ y + h \\sum_{j<i} a_{ij} k_j\\Big), \\qquad
+y_{n+1} = y_n + h \\sum_i b_i k_i .
+$$
 
-    k_i = F\\Big(t + c_i h,\\ y + h \\sum_{j<i} a_{ij} k_j\\Big), \\qquad
-    y_{n+1} = y_n + h \\sum_i b_i k_i .
-
-:class:`ButcherTableau` checks its own invariants (row sums ``c_i = sum_j a_ij``,
+[`ButcherTableau`][edgeagree.integrators.ButcherTableau] checks its own invariants (row sums ``c_i =
+sum_j a_ij``,
 ``sum_i b_i = 1``, ``a`` strictly lower triangular for an explicit method). The compiled
 kernel receives ``a``, ``b``, ``c`` as arrays, so a new method is data, not code.
 

@@ -28,7 +28,8 @@ under a logarithmic quantizer. ``nan`` when fewer than two samples are left.
 A run is *diverged* if the simulator says so (status ``"diverged"``) or any sampled norm is
 not finite; all its other metrics are then ``nan``.
 
-The table of metrics a sweep records per run is :data:`METRICS`; :func:`run_metrics` computes
+The table of metrics a sweep records per run is [`METRICS`][edgeagree.metrics.METRICS];
+[`run_metrics()`][edgeagree.metrics.run_metrics] computes
 all of them for a batch of runs at once.
 """
 
@@ -120,7 +121,8 @@ def _validate_series(t: ArrayLike, y: ArrayLike, name: str) -> tuple[Array, Arra
 
 
 def validate_fraction(value: Any, name: str) -> float:
-    """Return ``value`` as a float in ``(0, 1]``, or raise :class:`ConfigError` naming it."""
+    """Return ``value`` as a float in ``(0,
+    1]``, or raise [`ConfigError`][edgeagree.errors.ConfigError] naming it."""
     v = float(value)
     if not 0.0 < v <= 1.0:
         raise ConfigError(
@@ -171,7 +173,8 @@ def steady_state_error(
     norm : (..., K) array_like of float
         ``|z(t_k)|`` (or ``|z_T(t_k)|``) of one run or a batch of runs.
     definition : {"tail_mean", "tail_max", "final"}
-        See the module docstring (:data:`STEADY_STATE_DEFINITIONS`).
+        See the module docstring
+        ([`STEADY_STATE_DEFINITIONS`][edgeagree.metrics.STEADY_STATE_DEFINITIONS]).
     tail : float
         Fraction of the horizon, in ``(0, 1]``, for the ``tail_*`` definitions.
 
@@ -232,9 +235,10 @@ def decay_rate(
     -----
     With ``w_k`` the 0/1 weights of the kept samples,
 
-    .. math::
-        r = -\\frac{\\sum_k w_k (t_k - \\bar t)(\\ln y_k - \\bar{\\ell})}
-                  {\\sum_k w_k (t_k - \\bar t)^2}.
+    $$
+    r = -\\frac{\\sum_k w_k (t_k - \\bar t)(\\ln y_k - \\bar{\\ell})}
+             {\\sum_k w_k (t_k - \\bar t)^2}.
+    $$
 
     Examples
     --------
@@ -305,7 +309,8 @@ def run_metrics(
     tail: float = DEFAULT_TAIL,
     window: Sequence[float] = DEFAULT_WINDOW,
 ) -> dict[str, NDArray[Any]]:
-    """Every metric of :data:`METRICS` plus ``diverged``, for a batch of runs.
+    """Every metric of [`METRICS`][edgeagree.metrics.METRICS] plus ``diverged``, for a batch of
+    runs.
 
     Parameters
     ----------
@@ -315,7 +320,9 @@ def run_metrics(
         ``|z(t_k)|`` and ``|z_T(t_k)|`` of each run.
     status : (B,) array_like of str, optional
         The simulator's per-run status.
-    tail, window : see :func:`steady_state_error` and :func:`decay_rate`.
+    tail, window : float, (2,) sequence of float
+        See [`steady_state_error()`][edgeagree.metrics.steady_state_error] and
+        [`decay_rate()`][edgeagree.metrics.decay_rate].
 
     Returns
     -------
@@ -353,14 +360,14 @@ def metrics_from_result(
     tail: float = DEFAULT_TAIL,
     window: Sequence[float] = DEFAULT_WINDOW,
 ) -> dict[str, NDArray[Any]]:
-    """:func:`run_metrics` of a simulation result (batched or single).
+    """[`run_metrics()`][edgeagree.metrics.run_metrics] of a simulation result (batched or single).
 
     Parameters
     ----------
     result : SimulationResult or xarray.Dataset or mapping
         Anything with a time coordinate ``t`` (or ``time``), variables ``z_norm`` and
         ``z_T_norm`` with time last (``(B, K)`` or ``(K,)``) and, optionally, ``status``.
-    tail, window : see :func:`run_metrics`.
+    tail, window : see [`run_metrics()`][edgeagree.metrics.run_metrics].
 
     Returns
     -------
@@ -378,7 +385,8 @@ def metrics_from_result(
 
 
 def _as_mapping(result: Any) -> Mapping[str, Any]:
-    """The arrays :func:`metrics_from_result` needs, from a SimulationResult (``.ds``), an
+    """The arrays [`metrics_from_result()`][edgeagree.metrics.metrics_from_result] needs, from a
+    SimulationResult (``.ds``), an
     ``xarray.Dataset`` or a plain mapping."""
     ds = getattr(result, "ds", result)
     keys = ("t", "time", "z_norm", "z_T_norm", "status")

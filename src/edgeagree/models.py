@@ -2,7 +2,8 @@
 
 Each agent obeys ``x_i' = v_i``, ``v_i' = f(x_i, v_i, t) + u_i`` (Eqs. (5)-(6)), with ``x_i``,
 ``v_i`` in ``R^n`` (``n = dim``). Assumption 1 asks for constants ``xi_1``, ``xi_2`` with
-``|f(x, v, t) - f(y, z, t)| <= xi_1 |x - y| + xi_2 |v - z|``; :meth:`AgentModel.lipschitz`
+``|f(x, v, t) - f(y, z, t)| <= xi_1 |x - y| + xi_2 |v - z|``;
+[`AgentModel.lipschitz()`][edgeagree.models.AgentModel.lipschitz]
 returns them with a flag that says whether they are exact.
 
 Registered models (``MODELS``):
@@ -25,8 +26,8 @@ Registered models (``MODELS``):
     kernel does not call it: user models run on the numpy path (the coupling is still
     compiled; ``f`` is evaluated by numpy once per stage).
 
-Built-in models carry an integer :attr:`~AgentModel.code` and a float64 parameter vector
-:attr:`~AgentModel.param_vector` that the numba kernel reads.
+Built-in models carry an integer `code` and a float64 parameter vector
+`param_vector` that the numba kernel reads.
 """
 
 from __future__ import annotations
@@ -89,7 +90,8 @@ class LipschitzInfo:
 
 @dataclass(frozen=True, eq=False)
 class AgentModel:
-    """An agent model ``f(x, v, t)``; build one with :func:`resolve_model`.
+    """An agent model ``f(x, v, t)``; build one with
+    [`resolve_model()`][edgeagree.models.resolve_model].
 
     Attributes
     ----------
@@ -188,11 +190,11 @@ def chua_lipschitz(
     ``f`` does not depend on ``x`` (``xi_1 = 0``) and is continuous and piecewise linear in
     ``v`` with Jacobian
 
-    .. math::
-
-        J_s = \\begin{pmatrix} -\\zeta (1 + s) & \\zeta & 0 \\\\
-              \\tau & -\\tau & \\tau \\\\ 0 & -\\chi & 0 \\end{pmatrix},
-        \\quad s = a \\ (|v_1| < 1), \\quad s = b \\ (|v_1| > 1),
+    $$
+    J_s = \\begin{pmatrix} -\\zeta (1 + s) & \\zeta & 0 \\\\
+          \\tau & -\\tau & \\tau \\\\ 0 & -\\chi & 0 \\end{pmatrix},
+    \\quad s = a \\ (|v_1| < 1), \\quad s = b \\ (|v_1| > 1),
+    $$
 
     so the smallest ``xi_2`` is ``max_s ||J_s||_2`` (integrate the Jacobian along the segment;
     the bound is attained inside either piece).

@@ -2,7 +2,8 @@
 
 A quantizer ``q : R -> R`` acts componentwise on a vector (``Q(nu) = [q(nu_1), ...]``). The
 paper assumes either an absolute bound ``|q_u(a) - a| <= delta_u`` (uniform) or a relative bound
-``|q_l(a) - a| <= delta_l |a|`` (logarithmic). Each :class:`Quantizer` carries its *exact*
+``|q_l(a) - a| <= delta_l |a|`` (logarithmic). Each [`Quantizer`][edgeagree.quantizers.Quantizer]
+carries its *exact*
 bounds as data (``abs_bound``, ``rel_bound``) so that the theory can use them.
 
 Kinds (``QUANTIZERS``):
@@ -21,7 +22,7 @@ Kinds (``QUANTIZERS``):
     ``ln |a|`` lies within ``delta / 2`` of the cell centre, ``q_l(a) / a`` lies in
     ``(exp(-delta/2), exp(delta/2)]`` and the exact relative bound is
     ``rel_bound = exp(delta / 2) - 1``. The paper's relation ``delta_l = 1 - exp(-delta_u)`` is
-    kept as :attr:`Quantizer.paper_delta_l`; it is an upper bound of the true one only for
+    kept as `Quantizer.paper_delta_l`; it is an upper bound of the true one only for
     ``delta_u <= 2 ln(golden ratio) ~ 0.962`` (and is not tight: for ``delta_u = 0.01`` it is
     ``0.00995`` against the exact ``0.00501``).
 ``"none"``
@@ -46,7 +47,7 @@ Floating point (tested in ``tests/properties/test_quantizer_bounds.py``):
   kernel. So the cell that ``a`` falls in, which depends on the last bit of ``ln |a|`` near a
   cell boundary, is the same in both, and they agree bit for bit everywhere.
 
-The numba kernel evaluates the same formulas from :attr:`Quantizer.code` (see
+The numba kernel evaluates the same formulas from `Quantizer.code` (see
 ``edgeagree.kernel``).
 """
 
@@ -170,7 +171,7 @@ _IMPL: dict[str, Callable[[NDArray[np.float64], float], NDArray[np.float64]]] = 
 class Quantizer:
     """A componentwise quantizer with its exact error bounds.
 
-    Build one with :func:`make_quantizer`.
+    Build one with [`make_quantizer()`][edgeagree.quantizers.make_quantizer].
 
     Attributes
     ----------

@@ -33,12 +33,14 @@ A scenario is a TOML file shared by the command line and the Python API::
 
 Validation is strict and happens once, here: unknown keys, NaN or infinite numbers,
 non-positive weights or steps, shapes that do not match the graph, self-loops, duplicate edges,
-unknown node labels and malformed TOML each raise :class:`~edgeagree.errors.ConfigError` naming
+unknown node labels and malformed TOML each raise [`ConfigError`][edgeagree.errors.ConfigError]
+naming
 the file, the dotted field, what is expected and what was found. Inside the library a
-:class:`Scenario` is trusted.
+[`Scenario`][edgeagree.scenario.Scenario] is trusted.
 
 The paper's scenarios ship with the package: ``load_scenario("paper-uniform")`` and
-``load_scenario("paper-logarithmic")`` (see :data:`BUILTIN_SCENARIOS`).
+``load_scenario("paper-logarithmic")`` (see
+[`BUILTIN_SCENARIOS`][edgeagree.scenario.BUILTIN_SCENARIOS]).
 """
 
 from __future__ import annotations
@@ -153,7 +155,7 @@ class GraphConfig(_Section):
         return self
 
     def digraph(self) -> Digraph:
-        """Build the :class:`Digraph` this section describes."""
+        """Build the [`Digraph`][edgeagree.graph.Digraph] this section describes."""
         if self.edge_list is not None:
             return Digraph.from_csv(self.edge_list)
         assert self.edges is not None
@@ -244,7 +246,8 @@ class SimulationConfig(_Section):
 
 
 class Scenario(_Section):
-    """A validated scenario. Build it with :func:`load_scenario` or :func:`scenario_from_dict`.
+    """A validated scenario. Build it with [`load_scenario()`][edgeagree.scenario.load_scenario] or
+    [`scenario_from_dict()`][edgeagree.scenario.scenario_from_dict].
 
     Examples
     --------
@@ -307,7 +310,7 @@ class Scenario(_Section):
 
     # ------------------------------------------------------------------ derived objects
     def digraph(self) -> Digraph:
-        """The scenario's :class:`Digraph` (built once, at validation)."""
+        """The scenario's [`Digraph`][edgeagree.graph.Digraph] (built once, at validation)."""
         assert self._digraph is not None
         return self._digraph
 
@@ -328,7 +331,8 @@ class Scenario(_Section):
         Parameters
         ----------
         seed : int, optional
-            The seed of the draw (default: ``initial.seed``); see :func:`initial_states` for
+            The seed of the draw (default: ``initial.seed``); see
+            [`initial_states()`][edgeagree.scenario.initial_states] for
             the one rule every command uses.
         """
         x, v = initial_states(self, [self.initial.seed if seed is None else seed])
@@ -444,7 +448,7 @@ def field_value(scenario: Scenario, path: str, what: str = "field") -> Any:
 def scenario_from_dict(
     data: Mapping[str, Any], source: str | None = None, base_dir: str | Path | None = None
 ) -> Scenario:
-    """Validate plain data (the TOML structure) into a :class:`Scenario`.
+    """Validate plain data (the TOML structure) into a [`Scenario`][edgeagree.scenario.Scenario].
 
     Parameters
     ----------
@@ -554,7 +558,7 @@ def load_scenario(path_or_name: str | PathLike[str]) -> Scenario:
     Parameters
     ----------
     path_or_name : str or path
-        A TOML file, or one of :data:`BUILTIN_SCENARIOS`.
+        A TOML file, or one of [`BUILTIN_SCENARIOS`][edgeagree.scenario.BUILTIN_SCENARIOS].
 
     Raises
     ------

@@ -55,7 +55,7 @@ def _model_block(mcode, mp, X, V, KV):
 
 @njit(cache=True, error_model="numpy")
 def _couple_uniform(X, V, KV, tails, heads, w, al, be, de):
-    """:func:`couple_block` for the uniform quantizer (its own function: compiled inside the
+    """`couple_block()` for the uniform quantizer (its own function: compiled inside the
     one for every quantizer it ran about 10 % slower)."""
     dim, nb = X.shape[1], X.shape[2]
     for k in range(tails.size):
@@ -70,7 +70,7 @@ def _couple_uniform(X, V, KV, tails, heads, w, al, be, de):
 
 @njit(cache=True, error_model="numpy")
 def _couple_log(X, V, KV, tails, heads, w, al, be, de, qx, qv):
-    """:func:`couple_block` for the logarithmic quantizer, ``qx``, ``qv`` ``(nb,)`` scratch:
+    """`couple_block()` for the logarithmic quantizer, ``qx``, ``qv`` ``(nb,)`` scratch:
     one loop per quantized difference (two ``ln``/``exp`` in one loop body spilled registers;
     this is 20 % faster), then the sum."""
     dim, nb = X.shape[1], X.shape[2]
@@ -88,7 +88,7 @@ def _couple_log(X, V, KV, tails, heads, w, al, be, de, qx, qv):
 
 @njit(cache=True, error_model="numpy")
 def _couple_other(X, V, KV, tails, heads, w, al, be, de, qcode):
-    """:func:`couple_block` for the mid-tread quantizer (``qcode`` 2) and exact measurements."""
+    """`couple_block()` for the mid-tread quantizer (``qcode`` 2) and exact measurements."""
     dim, nb = X.shape[1], X.shape[2]
     for k in range(tails.size):
         j, i, wk = tails[k], heads[k], w[k]
@@ -106,7 +106,7 @@ def _couple_other(X, V, KV, tails, heads, w, al, be, de, qcode):
 
 @njit(cache=True, error_model="numpy", inline="always")
 def _couple_any(X, V, KV, tails, heads, w, al, be, de, qcode, qx, qv):
-    """:func:`couple_block` with the scratch of the logarithmic one supplied (the hot loop)."""
+    """`couple_block()` with the scratch of the logarithmic one supplied (the hot loop)."""
     if qcode == 1:
         _couple_uniform(X, V, KV, tails, heads, w, al, be, de)
     elif qcode == 3:

@@ -52,7 +52,7 @@ def _f_node(mcode, mp, Y, o, r, dim, dp):
 @njit(cache=True, error_model="numpy", inline="always")
 def padded_dim(dim):
     """Slots per half-row of the interleaved state: ``dim`` padded so ``2 dp`` fills vectors
-    (compiled so that :func:`_dims` folds it into a constant; callable from Python too)."""
+    (compiled so that `_dims()` folds it into a constant; callable from Python too)."""
     return dim if dim <= 2 else (dim + 3) // 4 * 4
 
 
@@ -124,7 +124,7 @@ def _csr_terms(qcode, Ys, tails, heads, w, q0, q1, al, be, de, G, dim, dp, D):
 
 @njit(cache=True, error_model="numpy", inline="always")
 def _csr_scatter(K, heads, q0, q1, kb, G, dim, dp, D):
-    """Add the terms of :func:`_csr_terms` onto their heads' slopes
+    """Add the terms of `_csr_terms()` onto their heads' slopes
     ``K[heads[p] D - kb + dp + c]`` (which hold ``f``) in edge order: a scatter, no per-node
     loop of variable length to mispredict, and ``k_v = f + term_1 + term_2 + ...`` in
     increasing edge index, as in every other kernel."""
@@ -144,8 +144,8 @@ def _csr_chunk(
 
     All state arrays are flat ``(N D,)`` views of ``(N, D)`` rows ``[x, 0.., v, 0..]``. Passes
     over the chunk (its edge and node data stay in cache between them): the protocol terms of
-    its in-edges (:func:`_csr_terms`); the slopes ``K = [v, f]`` of its nodes and the terms
-    added onto them (:func:`_csr_scatter`); the stage update over its rows, flat:
+    its in-edges (`_csr_terms()`); the slopes ``K = [v, f]`` of its nodes and the terms
+    added onto them (`_csr_scatter()`); the stage update over its rows, flat:
     ``Yn = Y + ha k`` and ``ACC (+)= bi k``, at the last stage ``Y = Y + h (ACC + bi k)`` in
     place; eight entries at a time with non-temporal stores where the arrays are line-aligned
     (the rows are written once and read back only at the next stage, from memory anyway).
@@ -201,7 +201,7 @@ def _csr_serial(
 ):  # fmt: skip
     """The whole horizon of one small-graph run in one serial compiled loop.
 
-    The same arithmetic as :func:`_csr_chunk`, organised for small graphs: the slopes of all
+    The same arithmetic as `_csr_chunk()`, organised for small graphs: the slopes of all
     nodes in one flat array ``K`` (``K = [v_s, f + coupling]`` per node), the edges in CSR order
     (so each head's sum runs in edge order) and every update one flat loop over ``N 2 dp``.
     """
@@ -297,10 +297,10 @@ def csr_step(Y2, dim_tag, B1, B2, ACC, indptr, tails, heads, w, al, be, de, qcod
              bw, dt, thr, chunks, nt):  # fmt: skip
     """One step of a large-graph run, every stage split over threads by node ranges.
 
-    ``Y2`` ``(N, 2 dp)`` (see :func:`pack_state`) is updated in place; ``B1``, ``B2``, ``ACC``
-    are flat zero-initialised scratch of its size (line-aligned, see :func:`aligned_zeros`, for
+    ``Y2`` ``(N, 2 dp)`` (see `pack_state()`) is updated in place; ``B1``, ``B2``, ``ACC``
+    are flat zero-initialised scratch of its size (line-aligned, see `aligned_zeros()`, for
     the non-temporal stores; other arrays take the scalar path); ``dim_tag`` is a tuple of
-    ``dim`` floats (:func:`dim_tag`), whose length fixes ``dim`` at compile time; ``chunks``
+    ``dim`` floats (`dim_tag()`), whose length fixes ``dim`` at compile time; ``chunks``
     ``(C + 1,)`` node-range bounds (about equal edge counts, small enough that a chunk's edge
     data stay in cache). Returns the lowest diverged node or ``-1``.
     """
@@ -415,7 +415,7 @@ def integrate_csr(
     s_idx=1,
     save_initial=True,
 ):
-    """Integrate one run, in place; in-edges sorted by head (CSR, see :func:`csr_by_head`).
+    """Integrate one run, in place; in-edges sorted by head (CSR, see `csr_by_head()`).
 
     ``X``, ``V`` are ``(N, dim)``; ``indptr`` ``(N+1,)``, ``tails``, ``heads`` and ``w`` the
     in-edges in head order; ``A`` must have only a sub-diagonal. ``out_x``/``out_v`` are

@@ -162,7 +162,7 @@ def stop_code(x, v, thr):
 
 @njit(cache=True, error_model="numpy")
 def agent_stop_code(x, v, thr):
-    """:func:`stop_code` of one agent: the highest over its entries ``x``, ``v`` ``(dim,)``."""
+    """`stop_code()` of one agent: the highest over its entries ``x``, ``v`` ``(dim,)``."""
     code = 0
     for c in range(x.size):
         code = max(code, stop_code(x[c], v[c], thr))

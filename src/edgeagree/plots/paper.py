@@ -2,16 +2,21 @@
 
 Every function takes data that was computed elsewhere and returns a ``matplotlib.figure.Figure``
 drawn with the object-oriented API (no global ``pyplot`` state), sized for a journal column
-(3.4 in) or a full width (7 in). :func:`save_figure` writes PNG and PDF side by side.
+(3.4 in) or a full width (7 in). [`save_figure()`][edgeagree.plots.paper.save_figure] writes PNG and
+PDF side by side.
 
 The figures of the paper's Sec. 4:
 
-* :func:`plot_graph` - the digraph with its spanning tree (solid) and co-tree (dashed); it
-  replaces the paper's missing Fig. 1.
-* :func:`plot_states` - the four panels of Figs. 2 and 3: ``x(m,:)``, ``v(m,:)``, ``x_e``, ``v_e``.
-* :func:`plot_decay` - Fig. 4: ``|z_T(t)|`` on a log axis with trajectory estimates.
-* :func:`plot_error_vs_delta` - Table 1 as a figure, with the theorem's radius bound.
-* :func:`plot_rates` - measured exponential rate against the certified one, over ``delta_l``.
+* [`plot_graph()`][edgeagree.plots.paper.plot_graph] - the digraph with its spanning tree (solid)
+  and co-tree (dashed); it replaces the paper's missing Fig. 1.
+* [`plot_states()`][edgeagree.plots.paper.plot_states] - the four panels of Figs. 2 and 3:
+  ``x(m,:)``, ``v(m,:)``, ``x_e``, ``v_e``.
+* [`plot_decay()`][edgeagree.plots.paper.plot_decay] - Fig. 4: ``|z_T(t)|`` on a log axis with
+  trajectory estimates.
+* [`plot_error_vs_delta()`][edgeagree.plots.paper.plot_error_vs_delta] - Table 1 as a figure, with
+  the theorem's radius bound.
+* [`plot_rates()`][edgeagree.plots.paper.plot_rates] - measured exponential rate against the
+  certified one, over ``delta_l``.
 """
 
 from __future__ import annotations

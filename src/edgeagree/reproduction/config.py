@@ -30,7 +30,8 @@ Progress = Callable[[str, float], None]
 
 @dataclass(frozen=True)
 class ReproduceConfig:
-    """Settings of a reproduction; [quick][edgeagree.reproduction.ReproduceConfig.quick] gives
+    """Settings of a reproduction; [quick][edgeagree.reproduction.config.ReproduceConfig.quick]
+    gives
     the reduced one for tests and CI.
 
     Attributes

@@ -59,7 +59,8 @@ def reproduce(
         Output folder; must not exist unless ``force``.
     config : ReproduceConfig, optional
         Defaults to the full reproduction;
-        [ReproduceConfig.quick][edgeagree.reproduction.ReproduceConfig.quick] for a short one.
+        [ReproduceConfig.quick][edgeagree.reproduction.config.ReproduceConfig.quick] for a short
+        one.
     force : bool
         Replace an existing ``out`` (only once the new one is complete).
     progress : callable (step: str, fraction: float), optional

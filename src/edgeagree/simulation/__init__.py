@@ -3,7 +3,7 @@
 The package's modules: [problem][edgeagree.simulation.problem] (what an engine integrates,
 validated), [engine][edgeagree.simulation.engine] (the engine interface and the dispatcher by
 ``simulation.method``), [fixed_step][edgeagree.simulation.fixed_step] (explicit Runge-Kutta on
-the compiled kernels), [events][edgeagree.simulation.events] (the event-driven Filippov
+the compiled kernels), `events` (the event-driven Filippov
 engine), [result][edgeagree.simulation.result] (the dataset), [runs][edgeagree.simulation.runs]
 (the entry points) and [refinement][edgeagree.simulation.refinement] (step-halving checks).
 

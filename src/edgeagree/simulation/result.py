@@ -62,7 +62,8 @@ class SimulationResult:
 
 
 def load_result(path: str | PathLike[str]) -> SimulationResult:
-    """Read a result written by :meth:`SimulationResult.to_netcdf`."""
+    """Read a result written by
+    [`SimulationResult.to_netcdf()`][edgeagree.simulation.result.SimulationResult.to_netcdf]."""
     with xr.open_dataset(path, engine="h5netcdf") as ds:
         return SimulationResult(ds.load())
 

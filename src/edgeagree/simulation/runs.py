@@ -71,7 +71,7 @@ def simulate_system(
     ----------
     graph : Digraph
     model : AgentModel
-        From :func:`edgeagree.models.resolve_model`.
+        From [`edgeagree.models.resolve_model()`][edgeagree.models.resolve_model].
     quantizer : Quantizer or (B,) sequence of Quantizer
         From [make_quantizer][edgeagree.quantizers.make_quantizer]; one per run where the
         steps differ (all of one kind).
@@ -91,7 +91,7 @@ def simulate_system(
     sample_period : float, optional
         Zero-order-hold period ``h`` (a multiple of ``dt``); ``None`` measures at every stage.
     edge_space : EdgeSpace, optional
-        Spanning tree for ``z_T`` (default: :func:`~edgeagree.edgespace.decompose`).
+        Spanning tree for ``z_T`` (default: [`decompose()`][edgeagree.edgespace.decompose]).
     threshold : float
         Divergence bound on every entry of ``x_i`` and ``v_i`` (see the module docstring).
     attrs : mapping, optional
@@ -112,10 +112,10 @@ def simulate_system(
 
     Notes
     -----
-    .. math::
-
-        \\dot v_i = f(x_i, v_i, t) + \\alpha \\sum_j a_{ij} Q(x_j - x_i)
-                  + \\beta \\sum_j a_{ij} Q(v_j - v_i).
+    $$
+    \\dot v_i = f(x_i, v_i, t) + \\alpha \\sum_j a_{ij} Q(x_j - x_i)
+              + \\beta \\sum_j a_{ij} Q(v_j - v_i).
+    $$
 
     A fixed step on this discontinuous field: see the module docstring.
 
@@ -219,7 +219,7 @@ def simulate(
     Parameters
     ----------
     scenario : Scenario or str
-        A :class:`~edgeagree.scenario.Scenario`, a path, or a built-in name such as
+        A [`Scenario`][edgeagree.scenario.Scenario], a path, or a built-in name such as
         ``"paper-uniform"``.
     delta, sigma, t_end, dt, seed, save_every : optional
         Override ``quantizer.delta``, ``protocol.sigma`` (and drop explicit ``alpha``/``beta``
@@ -229,7 +229,7 @@ def simulate(
         Divergence bound on every node state entry (default: the scenario's
         ``simulation.max_state``).
     progress : callable, optional
-        See :func:`simulate_system`.
+        See [`simulate_system()`][edgeagree.simulation.runs.simulate_system].
 
     Returns
     -------
@@ -346,7 +346,7 @@ def simulate_batch(
     threshold : float, optional
         Divergence bound (default: the scenario's ``simulation.max_state``).
     progress : callable, optional
-        See :func:`simulate_system`.
+        See [`simulate_system()`][edgeagree.simulation.runs.simulate_system].
 
     Returns
     -------

@@ -1,7 +1,7 @@
 """The output folder of a sweep: what is swept, the stored chunks and their checksums.
 
 In the folder: ``sweep.json`` (what is swept), ``chunks/<key>.parquet`` (the metrics of one
-chunk, written atomically with [atomic_write_bytes][edgeagree._files.atomic_write_bytes]),
+chunk, written atomically with `_files.atomic_write_bytes`),
 and ``manifest.jsonl``, one JSON line per stored chunk with its SHA-256, appended and
 fsync'ed after the rename. A resumed sweep keeps every chunk whose file is present and
 matches its checksum. At the end, [write_results][edgeagree.sweep.write_results] writes the
@@ -34,7 +34,7 @@ class SweepStore:
     Parameters
     ----------
     out : path
-        The folder (created by [init][edgeagree.sweep.SweepStore.init]).
+        The folder (created by [init][edgeagree.sweep.store.SweepStore.init]).
     """
 
     def __init__(self, out: str | Path):

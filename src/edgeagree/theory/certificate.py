@@ -253,7 +253,8 @@ class Certificate:
 
     @property
     def convergence_time(self) -> float | None:
-        """[convergence_time_for][edgeagree.theory.Certificate.convergence_time_for] at the stored
+        """[convergence_time_for][edgeagree.theory.certificate.Certificate.convergence_time_for] at
+        the stored
         ``radius`` and ``z0_norm``."""
         if self.radius is None or self.z0_norm is None:
             return None

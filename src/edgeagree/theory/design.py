@@ -21,7 +21,7 @@ admissible interval has no upper end and is reported as ``(sigma_min, inf)``. Ev
 below scans a log-spaced grid first and only then refines (``brentq`` on a sign change of the
 margin, bounded scalar minimisation around the best grid point); where the objective's best
 point is the grid's last one, the grid is extended tenfold (up to
-[SIGMA_CAP][edgeagree.theory.design.SIGMA_CAP]).
+`SIGMA_CAP`).
 
 Objectives (``OBJECTIVES``): ``"smallest_sigma"``, ``"max_pi"`` (largest ``pi``, given
 ``delta_l``), ``"max_rate"`` (fastest certified decay of Eq. (esm), given ``delta_l``; its
@@ -158,7 +158,7 @@ class GainDesign:
     admissible_interval : (float, float) or None
         The range of admissible gains found by the scan (its first connected piece); the
         upper end is ``inf`` when there is none (``xi = 0``; ``None`` in
-        [to_dict][edgeagree.theory.GainDesign.to_dict]).
+        [to_dict][edgeagree.theory.design.GainDesign.to_dict]).
     best_sigma : float
         Where the failing quantity came closest to holding (infeasible designs).
     failing : str or None
@@ -211,7 +211,7 @@ def _refine_max(f: Callable[[Array], Array], grid: Array) -> tuple[float, float]
     """Maximise ``f`` on the grid, then by bounded minimisation around the best point.
 
     Where the best grid point is the last one, the grid is extended tenfold (up to
-    [SIGMA_CAP][edgeagree.theory.design.SIGMA_CAP]) until the maximum lies inside it.
+    `SIGMA_CAP`) until the maximum lies inside it.
     """
     vals = f(grid)
     while int(np.nanargmax(np.where(np.isfinite(vals), vals, -np.inf))) == grid.size - 1:
