@@ -242,11 +242,11 @@ def test_output_files_agree(sc: Any, tmp_path: Path) -> None:
             "scenario": 1,
             "quantizer_delta": 3,
             "protocol_sigma": 2,
-            "seed": 5,
+            "seed_index": 5,
         }
         assert ds["quantizer_delta"].attrs["field"] == "quantizer.delta"
         sel = {"scenario": "paper-uniform", "quantizer_delta": 1.0, "protocol_sigma": 2.0}
-        v = float(ds["ss_z_final"].sel({**sel, "seed": 3}))
+        v = float(ds["ss_z_final"].sel({**sel, "seed_index": 3}))
     expected = res.runs.query("quantizer_delta == 1 and protocol_sigma == 2 and seed_index == 3")
     assert v == expected["ss_z_final"].item()
     assert len(pd.read_csv(out / "summary.csv")) == 6

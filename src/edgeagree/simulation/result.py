@@ -17,6 +17,7 @@ import numpy as np
 import xarray as xr
 from numpy.typing import NDArray
 
+from .._cf import add_cf_attrs
 from .._files import write_with
 from ..edgespace import EdgeSpace
 from ..kernels import STOP_REASONS
@@ -112,12 +113,20 @@ def build_dataset(
     data = {
         "x": ((T, R, "agent", "component"), xs, {"long_name": "position x_i", "units": "1"}),
         "v": ((T, R, "agent", "component"), vs, {"long_name": "velocity v_i", "units": "1/s"}),
-        "x_e": ((T, R, "edge", "component"), x_e, {"long_name": "edge state x_tail - x_head"}),
-        "v_e": ((T, R, "edge", "component"), v_e, {"long_name": "edge state v_tail - v_head"}),
+        "x_e": (
+            (T, R, "edge", "component"),
+            x_e,
+            {"long_name": "edge state x_tail - x_head", "units": "1"},
+        ),
+        "v_e": (
+            (T, R, "edge", "component"),
+            v_e,
+            {"long_name": "edge state v_tail - v_head", "units": "1/s"},
+        ),
         "z_T": (
             (T, R, "part", "tree_edge", "component"),
             z_T,
-            {"long_name": "spanning-tree states [x_T; v_T]"},
+            {"long_name": "spanning-tree states [x_T; v_T]", "units": "1"},
         ),
         "z_norm": (
             (T, R),
@@ -130,15 +139,21 @@ def build_dataset(
         "disagreement": ((T, R), nrm(dis, (2, 3)), {"long_name": "|[x - 1 xbar; v - 1 vbar]|"}),
     }
     per_run: dict[str, tuple[Any, Mapping[str, Any]]] = {
-        "status": (_status_names(status, engine), {}),
-        "stop_reason": (_stop_reasons(status, p.threshold, engine), {}),
-        "stop_time": (raw.stop_time, {"units": "s"}),
-        "stop_agent": (np.array([str(g.nodes[a]) if a >= 0 else "" for a in stop_agent]), {}),
-        "last_index": (last, {}),
-        "alpha": (gains.alpha, {"long_name": "position coupling gain alpha"}),
-        "beta": (gains.beta, {"long_name": "velocity coupling gain beta"}),
-        "delta": (gains.delta, {"long_name": "quantizer step delta"}),
-        "sigma": (gains.sigma, {"long_name": "sigma (alpha = sigma^2, beta = sigma^3)"}),
+        "status": (_status_names(status, engine), {"long_name": "run status"}),
+        "stop_reason": (_stop_reasons(status, p.threshold, engine), {"long_name": "stop reason"}),
+        "stop_time": (raw.stop_time, {"long_name": "time the run stopped", "units": "s"}),
+        "stop_agent": (
+            np.array([str(g.nodes[a]) if a >= 0 else "" for a in stop_agent]),
+            {"long_name": "agent that stopped the run"},
+        ),
+        "last_index": (last, {"long_name": "index of the last saved time", "units": "1"}),
+        "alpha": (gains.alpha, {"long_name": "position coupling gain alpha", "units": "s-2"}),
+        "beta": (gains.beta, {"long_name": "velocity coupling gain beta", "units": "s-1"}),
+        "delta": (gains.delta, {"long_name": "quantizer step delta", "units": "1"}),
+        "sigma": (
+            gains.sigma,
+            {"long_name": "sigma (alpha = sigma^2, beta = sigma^3)", "units": "s-1"},
+        ),
         "quantizer_abs_bound": (
             np.array([q.abs_bound for q in gains.quantizers]),
             {"long_name": "sup |q(a) - a| of the run's quantizer"},
@@ -160,19 +175,23 @@ def build_dataset(
     ds = xr.Dataset(
         variables,
         coords={
-            "time": ("time", time, {"units": "s"}),
-            "agent": ("agent", [str(n) for n in g.nodes]),
-            "component": ("component", np.arange(xs.shape[3])),
-            "edge": ("edge", np.arange(g.num_edges)),
-            "edge_tail": ("edge", [str(g.nodes[j]) for j in g.tails]),
-            "edge_head": ("edge", [str(g.nodes[i]) for i in g.heads]),
-            "edge_weight": ("edge", np.asarray(g.weights)),
-            "tree_edge": ("tree_edge", np.asarray(tree)),
-            "part": ("part", ["x", "v"]),
+            "time": ("time", time, {"long_name": "time", "units": "s"}),
+            "agent": ("agent", [str(n) for n in g.nodes], {"long_name": "agent (node label)"}),
+            "component": ("component", np.arange(xs.shape[3]), {"long_name": "state component"}),
+            "edge": ("edge", np.arange(g.num_edges), {"long_name": "edge position in the graph"}),
+            "edge_tail": ("edge", [str(g.nodes[j]) for j in g.tails], {"long_name": "tail j"}),
+            "edge_head": ("edge", [str(g.nodes[i]) for i in g.heads], {"long_name": "head i"}),
+            "edge_weight": ("edge", np.asarray(g.weights), {"long_name": "edge weight w_k"}),
+            "tree_edge": ("tree_edge", np.asarray(tree), {"long_name": "spanning-tree edge"}),
+            "part": ("part", ["x", "v"], {"long_name": "part of z_T (x_T or v_T)"}),
         },
         attrs={**attrs, **_problem_attrs(p, engine)},
     )
-    return ds
+    title = (
+        f"edgeagree simulation: {p.model.name} agents on a {g.num_nodes}-node, "
+        f"{g.num_edges}-edge digraph, {p.kind} quantizer"
+    )
+    return add_cf_attrs(ds, title, f"edgeagree simulation, engine {engine.name} ({p.method})")
 
 
 def _status_names(status: NDArray[np.int64], engine: Engine) -> NDArray[np.str_]:

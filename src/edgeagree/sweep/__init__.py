@@ -28,7 +28,7 @@ The package reads in the order the data flows:
    existing cluster with ``scheduler="tcp://host:port"``, or ``scheduler="synchronous"`` (no
    Dask: the chunks one after another in this process, for debugging and baselines).
 6. [results][edgeagree.sweep.results] - ``runs.parquet`` / ``runs.csv`` (one row per run),
-   ``results.nc`` (xarray over ``scenario x axes x seed``), ``summary.csv`` (per point: the
+   ``results.nc`` (xarray over ``scenario x axes x seed_index``), ``summary.csv`` (per point: the
    statistics of [describe][edgeagree.metrics.describe], fraction diverged, the Theorem 1
    bound).
 7. [run][edgeagree.sweep.run] - [run_sweep][edgeagree.sweep.run_sweep], all of the above.

@@ -4,7 +4,7 @@
 ``summary`` one row per (scenario, point) with the statistics of
 [describe][edgeagree.metrics.describe] (mean, sample std, quantiles) of each metric over the
 runs that did not diverge, the fraction diverged and the Theorem 1 radii; the dataset holds
-the metrics over ``scenario x axes x seed``.
+the metrics over ``scenario x axes x seed_index``.
 """
 
 from __future__ import annotations
@@ -17,6 +17,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from .._cf import add_cf_attrs
 from .._files import dump_json
 from ..errors import EdgeAgreeError, UnknownChoiceError
 from ..metrics import METRICS, QUANTILES, describe
@@ -56,7 +57,7 @@ class SweepResult:
         ([describe][edgeagree.metrics.describe]: ``std`` with ``ddof = 1``), and the Theorem 1
         bounds ``bound_zT``, ``bound_z`` (printed) and ``*_corrected``.
     dataset : xarray.Dataset
-        The metrics over ``(scenario, <axes>, seed)``.
+        The metrics over ``(scenario, <axes>, seed_index)``.
     chunks_total, chunks_computed, chunks_reused : int
     seconds : float
         Wall time of the computing phase.
@@ -180,22 +181,29 @@ def theorem_bounds(sc: Scenario) -> dict[str, float]:
 
 
 def to_dataset(runs: pd.DataFrame, plan: SweepPlan) -> Any:
-    """The per-run metrics as an ``xarray.Dataset`` over ``(scenario, <axes>, seed)``.
+    """The per-run metrics as a CF-1.10 ``xarray.Dataset`` over ``(scenario, <axes>, seed_index)``.
 
-    The coordinate ``seed`` is the seed index ``s``; the variable ``initial_seed`` holds the
-    integer each run gave to [initial_states][edgeagree.scenario.initial_states].
+    Names and types are those of the run table (``runs.parquet``): the dimension
+    ``seed_index`` is the seed index ``s``, the variable ``seed`` the integer each run gave to
+    [initial_states][edgeagree.scenario.initial_states], ``diverged`` a bool (netCDF stores it
+    as an ``int8`` that xarray reads back as bool). Every variable has ``long_name`` and
+    ``units``.
     """
     dims = ["scenario", *[a.dim for a in plan.axes], "seed_index"]
     cols = [*METRICS, "diverged", "status", "run_id", "seed"]
-    table = runs.set_index(dims)[cols].rename(columns={"seed": "initial_seed"})
-    ds = table.to_xarray().rename({"seed_index": "seed"})
-    ds["diverged"] = ds["diverged"].astype("int8")
-    ds["diverged"].attrs["meaning"] = "1: the run diverged (its metrics are NaN)"
-    ds["initial_seed"].attrs["meaning"] = "the seed of the run's initial state (initial_states)"
+    ds = runs.set_index(dims)[cols].to_xarray()
+    ds["diverged"] = ds["diverged"].astype(bool)
+    ds["diverged"].attrs["long_name"] = "the run diverged (its metrics are NaN)"
+    ds["seed"].attrs.update(long_name="seed of the run's initial state (initial_states)")
+    ds["seed_index"].attrs["long_name"] = "seed index s of the run at its grid point"
+    ds["scenario"].attrs["long_name"] = "scenario"
+    ds["status"].attrs["long_name"] = "run status"
+    ds["run_id"].attrs["long_name"] = "run identity (SHA-256 of point, seed index, streams)"
     for m, desc in METRICS.items():
-        ds[m].attrs["description"] = desc
+        ds[m].attrs.update(long_name=desc, units="1")
     for a in plan.axes:
-        ds[a.dim].attrs["field"] = a.field
+        ds[a.dim].attrs.update(long_name=f"grid axis {a.field}", field=a.field)
     ds.attrs["sweep"] = dump_json(plan.identity(), indent=None, sort_keys=True)
-    ds.attrs["conventions"] = "edgeagree sweep; z = [x_e; v_e], z_T of Eq. (STsubsys)"
-    return ds
+    ds.attrs["comment"] = "z = [x_e; v_e], z_T of Eq. (STsubsys)"
+    title = f"edgeagree sweep: {len(runs)} runs over {', '.join(dims)}"
+    return add_cf_attrs(ds, title, "edgeagree sweep (run_sweep)")
