@@ -34,7 +34,7 @@ def test_decay_and_error_figures(tmp_path: Path) -> None:
     fig = plot_decay(t, np.exp(-t), {"published": 2 * np.exp(-0.5 * t)})
     ax = fig.axes[0]
     assert ax.get_yscale() == "log"
-    assert [ln.get_label() for ln in ax.lines] == ["simulated |z_T(t)|", "published"]
+    assert [ln.get_label() for ln in ax.lines] == ["simulated $|z_T(t)|$", "published"]
     d = np.array([0.01, 0.1, 1.0])
     fig2 = plot_error_vs_delta(d, d / 2, d / 3, d, {"paper": [0.005, 0.05, 0.62]})
     assert fig2.axes[0].get_xscale() == "log"

@@ -33,6 +33,7 @@ import scipy.linalg as sla
 from numpy.typing import NDArray
 from scipy.optimize import linear_sum_assignment
 
+from ._html import html_table
 from .errors import ConfigError, TooLargeError
 from .graph import (
     Digraph,
@@ -65,9 +66,8 @@ Array = NDArray[np.float64]
 class EdgeSpace:
     """Spanning-tree decomposition of a quasi-strongly connected digraph.
 
-    Build it with [`decompose()`][edgeagree.edgespace.decompose]. Every matrix attribute is computed
-    on first access and
-    then cached; all are read-only.
+    Build it with [`decompose()`][edgeagree.edgespace.decompose]. Every matrix attribute is
+    computed on first access and then cached; all are read-only.
 
     Attributes
     ----------
@@ -88,6 +88,18 @@ class EdgeSpace:
     tree_edges: NDArray[np.int64]
     cotree_edges: NDArray[np.int64]
     _parent_edge: NDArray[np.int64] = field(repr=False)
+
+    def _repr_html_(self) -> str:
+        g = self.graph
+        label = self.edge_label
+        rows = [
+            ("nodes, edges", f"{g.num_nodes}, {g.num_edges}"),
+            ("root", self.root),
+            ("tree edges", self.n_tree),
+            ("co-tree edges", self.n_cotree),
+            ("tree (tail, head)", ", ".join(str(label(c)) for c in range(min(self.n_tree, 8)))),
+        ]
+        return html_table("EdgeSpace", rows)
 
     @property
     def order(self) -> NDArray[np.int64]:

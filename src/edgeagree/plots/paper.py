@@ -25,10 +25,6 @@ from collections.abc import Hashable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-import matplotlib
-
-matplotlib.use("Agg")  # headless: figures go to files
-
 import networkx as nx
 import numpy as np
 from matplotlib.figure import Figure
@@ -46,6 +42,20 @@ __all__ = [
 ]
 
 COMPONENT_STYLES = ("-", "--", ":")
+#: Axis and legend labels in matplotlib mathtext (the paper's symbols).
+LABELS: dict[str, str] = {
+    "x": r"$x_i(m, t)$",
+    "v": r"$v_i(m, t)$",
+    "x_e": r"$x_e(t)$",
+    "v_e": r"$v_e(t)$",
+    "z": r"$|z(t)|$",
+    "z_T": r"$|z_T(t)|$",
+    "simulated": r"simulated $|z_T(t)|$",
+    "t": r"$t$ [s]",
+    "delta_u": r"quantization step $\delta_u$",
+    "delta_l": r"$\delta_l$",
+    "rate": r"exponential rate of $|z_T|$ [1/s]",
+}
 FULL_WIDTH = 7.0
 COLUMN_WIDTH = 3.4
 
@@ -68,19 +78,34 @@ def save_figure(fig: Figure, stem: str | Path, dpi: int = 200) -> list[Path]:
     return [png, pdf]
 
 
+def _graph_parts(
+    graph: Any,
+) -> tuple[list[Hashable], list[tuple[Hashable, Hashable]], Any, Any, Any]:
+    """Nodes, edges, weights, tree edges and root of a ``Digraph`` or an ``EdgeSpace``."""
+    from ..edgespace import EdgeSpace, decompose
+
+    es = graph if isinstance(graph, EdgeSpace) else decompose(graph)
+    g = es.graph
+    edges = [(g.nodes[j], g.nodes[i]) for j, i in zip(g.tails, g.heads, strict=True)]
+    return list(g.nodes), edges, g.weights, es.tree_edges, es.root
+
+
 def plot_graph(
-    nodes: Sequence[Hashable],
-    edges: Sequence[tuple[Hashable, Hashable]],
-    weights: ArrayLike,
-    tree_edges: Sequence[int],
-    root: Hashable,
+    nodes: Any,
+    edges: Sequence[tuple[Hashable, Hashable]] | None = None,
+    weights: ArrayLike | None = None,
+    tree_edges: Sequence[int] | None = None,
+    root: Hashable = None,
 ) -> Figure:
     """Draw a digraph, its directed spanning tree solid and its co-tree dashed.
 
     Parameters
     ----------
-    nodes : sequence of hashable
-        Node labels.
+    nodes : Digraph, EdgeSpace or sequence of hashable
+        A [Digraph][edgeagree.graph.Digraph] (its spanning tree from
+        [decompose][edgeagree.edgespace.decompose]) or an
+        [EdgeSpace][edgeagree.edgespace.EdgeSpace] alone; or the node labels, with the
+        other arguments.
     edges : sequence of (tail, head)
         Edges in graph order; edge ``k`` is labelled ``e{k+1}`` with its weight.
     weights : (L,) array_like of float
@@ -89,6 +114,9 @@ def plot_graph(
     root : hashable
         Drawn with a thicker outline.
     """
+    if edges is None:
+        nodes, edges, weights, tree_edges, root = _graph_parts(nodes)
+    assert weights is not None and tree_edges is not None  # given with the node labels
     w = np.asarray(weights, dtype=float)
     G = nx.DiGraph()
     G.add_nodes_from(nodes)
@@ -128,7 +156,7 @@ def plot_graph(
     return fig
 
 
-def _lines(ax, t: np.ndarray, data: np.ndarray) -> None:  # type: ignore[no-untyped-def]
+def draw_lines(ax: Any, t: np.ndarray, data: np.ndarray) -> None:
     """Plot ``data[time, member, component]``: colour by member, line style by component."""
     for m in range(data.shape[1]):
         for c in range(data.shape[2]):
@@ -141,7 +169,7 @@ def _lines(ax, t: np.ndarray, data: np.ndarray) -> None:  # type: ignore[no-unty
             )
 
 
-def _key(ax, members: int, prefix: str, components: int) -> None:  # type: ignore[no-untyped-def]
+def legend_key(ax: Any, members: int, prefix: str, components: int) -> None:
     """A legend outside the axes: one colour per member, one line style per component."""
     from matplotlib.lines import Line2D
 
@@ -150,25 +178,27 @@ def _key(ax, members: int, prefix: str, components: int) -> None:  # type: ignor
     handles += [
         Line2D([], [], color="black", lw=1.0, ls=COMPONENT_STYLES[c % 3]) for c in range(components)
     ]
-    labels += [f"m = {c + 1}" for c in range(components)]
+    labels += [f"$m = {c + 1}$" for c in range(components)]
     ax.legend(
         handles, labels, fontsize=6, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False
     )
 
 
 def plot_states(
-    t: ArrayLike,
-    x: ArrayLike,
-    v: ArrayLike,
-    x_e: ArrayLike,
-    v_e: ArrayLike,
+    t: Any,
+    x: ArrayLike | None = None,
+    v: ArrayLike | None = None,
+    x_e: ArrayLike | None = None,
+    v_e: ArrayLike | None = None,
     title: str = "",
 ) -> Figure:
     """The four panels of Figs. 2 and 3 of the paper.
 
     Parameters
     ----------
-    t : (T,) array_like
+    t : (T,) array_like, or SimulationResult
+        The saved times; or a [SimulationResult][edgeagree.simulation.result.SimulationResult]
+        (its first run), with no other array.
     x, v : (T, N, n) array_like
         Node positions and velocities; component ``m`` is drawn solid, dashed, dotted for
         ``m = 1, 2, 3`` (the paper's ``x(m,:)``), colour by agent.
@@ -177,20 +207,24 @@ def plot_states(
     title : str
         Figure title.
     """
+    if x is None:
+        ds = getattr(t, "ds", t)
+        ds = ds.isel(run=0) if "run" in ds.dims else ds
+        t, x, v, x_e, v_e = (ds[k].values for k in ("time", "x", "v", "x_e", "v_e"))
     t = np.asarray(t)
     fig = Figure(figsize=(FULL_WIDTH, 5.2), layout="constrained")
     axes = fig.subplots(2, 2, sharex=True)
-    panels = [(x, "x_i(m, t)"), (v, "v_i(m, t)"), (x_e, "x_e(t)"), (v_e, "v_e(t)")]
+    panels = [(x, LABELS["x"]), (v, LABELS["v"]), (x_e, LABELS["x_e"]), (v_e, LABELS["v_e"])]
     for ax, (data, label), tag in zip(axes.flat, panels, "abcd", strict=True):
-        _lines(ax, t, np.asarray(data))
+        draw_lines(ax, t, np.asarray(data))
         ax.set_ylabel(label)
         ax.set_title(f"({tag}) {label}", fontsize=9)
         ax.grid(alpha=0.3)
     x_arr, xe_arr = np.asarray(x), np.asarray(x_e)
-    _key(axes[0, 1], x_arr.shape[1], "agent ", x_arr.shape[2])
-    _key(axes[1, 1], xe_arr.shape[1], "e", xe_arr.shape[2])
+    legend_key(axes[0, 1], x_arr.shape[1], "agent ", x_arr.shape[2])
+    legend_key(axes[1, 1], xe_arr.shape[1], "e", xe_arr.shape[2])
     for ax in axes[1]:
-        ax.set_xlabel("t [s]")
+        ax.set_xlabel(LABELS["t"])
     if title:
         fig.suptitle(title, fontsize=10)
     return fig
@@ -228,10 +262,10 @@ def plot_decay(
     """
     t = np.asarray(t)
     fig, ax = _single_axes()
-    ax.semilogy(t, np.asarray(z_T_norm), color="black", lw=1.3, label="simulated |z_T(t)|")
+    ax.semilogy(t, np.asarray(z_T_norm), color="black", lw=1.3, label=LABELS["simulated"])
     for k, (label, curve) in enumerate(estimates.items()):
         ax.semilogy(t, np.asarray(curve), lw=1.1, ls=("--", "-.", ":")[k % 3], label=label)
-    _finish(ax, "t [s]", "|z_T(t)|")
+    _finish(ax, LABELS["t"], LABELS["z_T"])
     if title:
         ax.set_title(title, fontsize=9)
     return fig
@@ -265,7 +299,7 @@ def plot_error_vs_delta(
     markers = "sD^v<>"
     for k, (label, values) in enumerate(references.items()):
         ax.loglog(d, np.asarray(values), marker=markers[k % 6], ls="--", lw=1, label=label)
-    _finish(ax, "quantization step delta_u", ylabel)
+    _finish(ax, LABELS["delta_u"], ylabel)
     return fig
 
 
@@ -289,5 +323,5 @@ def plot_rates(
     for k, (label, values) in enumerate(certified.items()):
         ax.plot(d, np.asarray(values), marker="sD^"[k % 3], ls="--", label=label)
     ax.set_yscale("log")
-    _finish(ax, "delta_l", "exponential rate of |z_T| [1/s]")
+    _finish(ax, LABELS["delta_l"], LABELS["rate"])
     return fig

@@ -15,7 +15,8 @@ One figure per scenario and per combination of the other axes' values (at most
 [MAX_LINES][edgeagree.plots.sweep.MAX_LINES] lines per figure: the other axes beyond the first
 are fixed at each of their values in turn). Each line is the median over seeds; the light
 band spans the 5-95 % quantiles and the darker one the 25-75 % quantiles. The y label is the
-metric in words (``METRIC_LABELS``); the x axis is logarithmic when its values are positive
+metric in words, its symbols in matplotlib mathtext (``METRIC_LABELS``); the x axis is logarithmic
+when its values are positive
 and span more than a decade (e.g. ``quantizer.delta = 0.01 ... 3``). Files:
 ``plot_<metric>_vs_<axis>[_<scenario>].png`` and ``.pdf`` in the output folder, written
 atomically and without dates in their metadata (the same summary gives the same bytes).
@@ -42,16 +43,16 @@ MAX_LINES = 8
 
 #: Axis labels of the metrics of [METRICS][edgeagree.metrics.METRICS].
 METRIC_LABELS: dict[str, str] = {
-    "ss_z_tail_mean": "steady-state |z| (mean over the tail)",
-    "ss_z_tail_max": "steady-state |z| (max over the tail)",
-    "ss_z_final": "steady-state |z| (last sample)",
-    "ss_zT_tail_mean": "steady-state |z_T| (mean over the tail)",
-    "ss_zT_tail_max": "steady-state |z_T| (max over the tail)",
-    "ss_zT_final": "steady-state |z_T| (last sample)",
-    "final_z": "|z| at the last sample",
-    "final_zT": "|z_T| at the last sample",
-    "max_z": "largest |z| over the run",
-    "decay_rate_zT": "decay rate of |z_T| (1/s)",
+    "ss_z_tail_mean": "steady-state $|z|$ (mean over the tail)",
+    "ss_z_tail_max": "steady-state $|z|$ (max over the tail)",
+    "ss_z_final": "steady-state $|z|$ (last sample)",
+    "ss_zT_tail_mean": "steady-state $|z_T|$ (mean over the tail)",
+    "ss_zT_tail_max": "steady-state $|z_T|$ (max over the tail)",
+    "ss_zT_final": "steady-state $|z_T|$ (last sample)",
+    "final_z": "$|z|$ at the last sample",
+    "final_zT": "$|z_T|$ at the last sample",
+    "max_z": "largest $|z|$ over the run",
+    "decay_rate_zT": "decay rate of $|z_T|$ (1/s)",
 }
 
 #: Legend labels of the two radii of Theorem 1 (1).
@@ -63,7 +64,7 @@ def metric_label(metric: str) -> str:
     """A readable axis label for ``metric`` (its name if unknown).
 
     >>> metric_label("ss_z_tail_mean")
-    'steady-state |z| (mean over the tail)'
+    'steady-state $|z|$ (mean over the tail)'
     """
     return METRIC_LABELS.get(metric, metric)
 

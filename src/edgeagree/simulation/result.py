@@ -19,6 +19,7 @@ from numpy.typing import NDArray
 
 from .._cf import add_cf_attrs
 from .._files import write_with
+from .._html import html_table
 from ..edgespace import EdgeSpace
 from ..kernels import STOP_REASONS
 from .engine import Engine, RawRun
@@ -55,6 +56,44 @@ class SimulationResult:
             return np.asarray(da.isel(time=-1))
         last = self.ds["last_index"].values
         return np.stack([da.isel(run=r, time=int(last[r])).values for r in range(last.size)])
+
+    def plot(self, kind: str = "all", ax: Any = None, run: int = 0) -> Any:
+        """Draw the result: states and edge states as in Figs. 2-3, or the norms.
+
+        Parameters
+        ----------
+        kind : str
+            ``"all"`` (four panels), ``"states"``, ``"edges"``, ``"x"``, ``"v"``, ``"x_e"``,
+            ``"v_e"`` or ``"norms"`` (see [plot_result][edgeagree.plots.results.plot_result]).
+        ax : matplotlib Axes or sequence of Axes, optional
+            One per panel of ``kind``; a new figure when omitted.
+        run : int
+            The run of a batch.
+
+        Returns
+        -------
+        matplotlib.figure.Figure
+        """
+        from ..plots.results import plot_result  # matplotlib only when a figure is asked for
+
+        return plot_result(self, kind, ax=ax, run=run)
+
+    def _repr_html_(self) -> str:
+        ds = self.ds
+        runs = int(ds.sizes.get("run", 1))
+        status = np.atleast_1d(np.asarray(ds["status"]))
+        rows = [
+            ("runs", runs),
+            ("agents x components", f"{ds.sizes['agent']} x {ds.sizes['component']}"),
+            ("edges (tree)", f"{ds.sizes['edge']} ({ds.sizes['tree_edge']})"),
+            ("model, quantizer", f"{ds.attrs.get('model')}, {ds.attrs.get('quantizer')}"),
+            ("engine", f"{ds.attrs.get('engine')} ({ds.attrs.get('method')})"),
+            ("saved times", f"{ds.sizes['time']}, t = 0 ... {float(ds['time'][-1]):g} s"),
+            ("status", ", ".join(f"{s}: {int((status == s).sum())}" for s in np.unique(status))),
+            ("final |z| (run 0)", float(np.atleast_1d(self.final("z_norm"))[0])),
+            ("final |z_T| (run 0)", float(np.atleast_1d(self.final("z_T_norm"))[0])),
+        ]
+        return html_table("SimulationResult", rows)
 
     def to_netcdf(self, path: str | PathLike[str]) -> None:
         """Write the dataset to netCDF-4 (engine ``h5netcdf``), atomically: an interrupted

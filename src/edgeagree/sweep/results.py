@@ -19,6 +19,7 @@ import pandas as pd
 
 from .._cf import add_cf_attrs
 from .._files import dump_json
+from .._html import html_table
 from ..errors import EdgeAgreeError, UnknownChoiceError
 from ..metrics import METRICS, QUANTILES, describe
 from ..scenario import Scenario
@@ -86,6 +87,29 @@ class SweepResult:
         """The diverged runs with their grid point and seed."""
         cols = ["scenario", *[a.dim for a in self.plan.axes], "seed_index", "seed", "run_id"]
         return self.runs.loc[self.runs["diverged"], cols].reset_index(drop=True)
+
+    def plot(self, metric: str, axis: str, ax: Any = None, scenario: str | None = None) -> Any:
+        """Draw ``metric`` against the grid axis ``axis`` (median, bands, Theorem 1's bound).
+
+        See [plot_sweep_result][edgeagree.plots.results.plot_sweep_result]; returns the
+        ``matplotlib.figure.Figure``.
+        """
+        from ..plots.results import plot_sweep_result  # matplotlib only when asked for
+
+        return plot_sweep_result(self, check_metric(metric), axis, ax=ax, scenario=scenario)
+
+    def _repr_html_(self) -> str:
+        axes = ", ".join(f"{a.field} ({len(a.values)})" for a in self.plan.axes)
+        rows = [
+            ("folder", self.out),
+            ("runs", len(self.runs)),
+            ("grid axes (values)", axes),
+            ("points", len(self.summary)),
+            ("diverged", int(self.runs["diverged"].sum())),
+            ("chunks computed / reused", f"{self.chunks_computed} / {self.chunks_reused}"),
+            ("seconds", self.seconds),
+        ]
+        return html_table("SweepResult", rows)
 
     @property
     def runs_per_second(self) -> float:

@@ -17,6 +17,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
+from .._html import html_table
 from ..edgespace import EdgeSpace
 from ..errors import ConfigError
 from ..graph import Digraph
@@ -67,6 +68,22 @@ class TheoremAnalysis:
     def matrices(self) -> TheoryMatrices:
         """Dense ``P``, ``L_T``, ``L_T1``, ``Q`` at ``sigma`` (built on first access)."""
         return theory_matrices(self.space, self.sigma, self.lyapunov.H)
+
+    def _repr_html_(self) -> str:
+        g = self.space.graph
+        rows: list[tuple[str, Any]] = [
+            ("graph", f"{g.num_nodes} nodes, {g.num_edges} edges, root {self.space.root}"),
+            ("sigma (sigma_min)", f"{self.sigma:.6g} ({self.corrected.sigma_min:.6g})"),
+        ]
+        for c in (self.printed, self.corrected):
+            ok = "holds" if c.feasible else f"fails: {', '.join(x.name for x in c.failing)}"
+            rows += [
+                (f"{c.variant}: Theorem 1", ok),
+                (f"{c.variant}: stability margin", c.stability_margin),
+                (f"{c.variant}: decay rate", c.decay_rate),
+                (f"{c.variant}: uniform radius", c.uniform_radius),
+            ]
+        return html_table("TheoremAnalysis", rows)
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready dict: the printed figures at top level, ``corrected`` nested."""
