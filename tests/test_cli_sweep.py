@@ -120,7 +120,9 @@ def test_table_shows_both_radii_untruncated(capsys, short: str, tmp_path: Path) 
                  "corrected bound", "paper-uniform"):  # fmt: skip
         assert word in text, word
     assert "…" not in text and "quantiz…" not in text
-    assert "not a valid bound (docs/errata.md, E3)" in " ".join(text.split())
+    assert "not a valid bound (errata E3, https://edgeagree.readthedocs.io/errata/)" in " ".join(
+        text.split()
+    )
     summary = pd.read_csv(tmp_path / "o" / "summary.csv")
     row = next(ln for ln in text.splitlines() if "paper-uniform" in ln and " 2 " in ln)
     assert f"{summary['bound_z'].iloc[1]:.4g}" in row

@@ -18,6 +18,7 @@ from rich.console import Console
 from rich.table import Table
 
 from . import __version__
+from ._cf import DOCS_URL
 from ._files import dump_json
 from .edgespace import EdgeSpace, edge_space_report
 from .errors import EdgeAgreeError
@@ -52,8 +53,11 @@ def cli() -> None:
 
     Implements Zeng, Wang and Zheng, "Edge Agreement of Multi-agent System with Quantized
     Measurements via the Directed Edge Laplacian": the edge-space algebra of a digraph, the
-    certificate of Theorem 1 (with the corrections of docs/errata.md), fast simulations,
-    sweeps, and the reproduction of the paper's Sec. 4.
+    certificate of Theorem 1 (with the corrections listed on the errata page of the
+    documentation, https://edgeagree.readthedocs.io/errata/), fast simulations, sweeps, and
+    the reproduction of the paper's Sec. 4.
+
+    Shell completion (bash, zsh, fish): eval "$(_EDGEAGREE_COMPLETE=bash_source edgeagree)".
     """
 
 
@@ -283,11 +287,11 @@ def parse_settings(settings: Sequence[str]) -> dict[str, Any]:
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line; bad input gives one line on stderr and exit status 2."""
     try:
-        cli.main(
+        status = cli.main(
             args=list(argv) if argv is not None else None,
             prog_name="edgeagree",
             standalone_mode=False,
-        )
+        )  # a command's click.exceptions.Exit(n) comes back as n (--check)
     except click.exceptions.Abort:
         click.echo("edgeagree: interrupted", err=True)
         return 130
@@ -299,7 +303,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     except (EdgeAgreeError, OSError) as exc:
         click.echo(f"edgeagree: error: {_one_line(exc)}", err=True)
         return 2
-    return 0
+    return status if isinstance(status, int) else 0
 
 
 def _one_line(exc: BaseException) -> str:
@@ -358,7 +362,7 @@ def _print_analysis(d: dict[str, Any]) -> None:
         f"{_fmt(d['corrected']['xi'])} ({d['corrected']['xi_source']}). Given: {_fmt(given)}; "
         f"computed from the model: {_fmt(computed)} ({d.get('xi_computed_source') or '-'})."
     )
-    t = Table(title="Theorem 1: printed formulas vs corrected (docs/errata.md)")
+    t = Table(title="Theorem 1: printed formulas vs corrected (errata: " + DOCS_URL + "errata/)")
     t.add_column("figure")
     t.add_column("printed", justify="right")
     t.add_column("corrected", justify="right")
@@ -391,6 +395,10 @@ def _print_analysis(d: dict[str, Any]) -> None:
     "--radius", type=float, default=1e-2, show_default=True,
     help="Radius r of the convergence-time estimate.",
 )  # fmt: skip
+@click.option(
+    "--check", is_flag=True,
+    help="Exit with status 1 when the corrected certificate fails (for scripts).",
+)  # fmt: skip
 def analyze_cmd(
     scenario: str,
     as_json: bool,
@@ -398,6 +406,7 @@ def analyze_cmd(
     delta: float | None,
     delta_l: float | None,
     radius: float,
+    check: bool,
 ) -> None:
     """Certify the scenario with Theorem 1: printed formulas and corrected ones.
 
@@ -405,6 +414,9 @@ def analyze_cmd(
     the scenario's quantizer the uniform radius (Eq. (uccond)) or the rate pi, the decay rate
     of Eq. (esm) and the convergence time. The printed Lyapunov equation has no positive
     definite solution; the one the proof needs (+I) is solved and the output says so.
+
+    Exit status: 0, or with --check 1 when the corrected certificate does not hold (a
+    condition of Theorem 1 fails); 2 for bad input.
     """
     from .theory import analyze_scenario
 
@@ -419,6 +431,10 @@ def analyze_cmd(
         _dump_json(d)
     else:
         _print_analysis(d)
+    if check and not result.corrected.feasible:
+        failing = ", ".join(c.name for c in result.corrected.failing)
+        _console(err=True).print(f"--check: the corrected certificate fails ({failing})")
+        raise click.exceptions.Exit(1)
 
 
 def _fmt_interval(iv: list[float | None] | None) -> str:
@@ -484,7 +500,10 @@ def design_cmd(scenario: str, as_json: bool, delta_l: float | None) -> None:
 # ============================================================================ simulate
 @cli.command("simulate", short_help="Simulate the quantized closed loop and write netCDF.")
 @click.argument("scenario", metavar="SCENARIO")
-@click.option("--out", "out", required=True, help="Output netCDF file (.nc).")
+@click.option(
+    "--out", "out", required=True, type=click.Path(dir_okay=False, writable=False),
+    help="Output netCDF file (.nc).",
+)  # fmt: skip
 @click.option("--delta", type=float, default=None, help="Override quantizer.delta.")
 @click.option("--sigma", type=float, default=None, help="Override protocol.sigma.")
 @click.option("--t-end", "t_end", type=float, default=None, help="Override simulation.t_end.")
@@ -502,6 +521,8 @@ def design_cmd(scenario: str, as_json: bool, delta_l: float | None) -> None:
 )
 @click.option("--no-progress", is_flag=True, help="No progress bar.")
 @click.option("--force", is_flag=True, help="Replace FILE.nc if it exists.")
+@click.option("--json", "as_json", is_flag=True, help="Print the summary as strict JSON.")
+@click.option("--check", is_flag=True, help="Exit with status 1 when the run diverged.")
 def simulate_cmd(
     scenario: str,
     out: str,
@@ -514,8 +535,14 @@ def simulate_cmd(
     max_state: float | None,
     no_progress: bool,
     force: bool,
+    as_json: bool,
+    check: bool,
 ) -> None:
-    """Integrate the scenario's quantized closed loop (Eq. (dyn1)) and write FILE.nc."""
+    """Integrate the scenario's quantized closed loop (Eq. (dyn1)) and write FILE.nc.
+
+    Exit status: 0, or with --check 1 when the run did not finish (diverged or stopped);
+    2 for bad input.
+    """
     import time
 
     from rich.progress import Progress
@@ -541,7 +568,35 @@ def simulate_cmd(
         res = simulate(sc, progress=lambda f: bar.update(task, completed=f))
     wall = time.perf_counter() - start
     res.to_netcdf(out)  # an OSError becomes one line and exit status 2 in main()
-    _print_sim_summary(res, out, wall)
+    if as_json:
+        _dump_json(_sim_summary(res, out, wall))
+    else:
+        _print_sim_summary(res, out, wall)
+    if check and not res.ok:
+        _console(err=True).print(f"--check: the run stopped ({res.ds['status'].values})")
+        raise click.exceptions.Exit(1)
+
+
+def _sim_summary(res: Any, out: str, wall: float) -> dict[str, Any]:
+    """The summary of one run as JSON-ready data (NaN becomes null in ``_dump_json``)."""
+    ds = res.ds
+    return {
+        "scenario": ds.attrs.get("scenario_name", ""),
+        "status": str(ds["status"].values),
+        "stop_reason": str(ds["stop_reason"].values),
+        "stop_time": float(ds["stop_time"]),
+        "t_end": float(ds.attrs["t_end"]),
+        "dt": float(ds.attrs["dt"]),
+        "method": str(ds.attrs["method"]),
+        "quantizer": str(ds.attrs["quantizer"]),
+        "delta": float(ds["delta"]),
+        "sigma": float(ds["sigma"]),
+        "final_z": float(ds["z_norm"][-1]),
+        "final_zT": float(ds["z_T_norm"][-1]),
+        "saved_times": int(ds.sizes["time"]),
+        "wall_seconds": wall,
+        "output": out,
+    }
 
 
 def _check_output_file(out: str, suffix: str, force: bool = False) -> None:
@@ -636,7 +691,8 @@ def _print_sweep(res: Any, metric: str, plots: Sequence[Any]) -> None:
     con.print(table)
     if bounds:
         con.print(
-            "printed radius: Eq. (uccond) as printed, not a valid bound (docs/errata.md, E3); "
+            "printed radius: Eq. (uccond) as printed, not a valid bound (errata E3, "
+            f"{DOCS_URL}errata/); "
             "corrected bound: the radius the proof supports"
         )
     if len(res.diverged):
@@ -654,7 +710,7 @@ def _sweep_row(row: Any, dims: list[str], metric: str, bounds: list[tuple[str, s
 
 
 @cli.command("sweep")
-@click.argument("scenarios", nargs=-1, required=True, metavar="SCENARIO...")
+@click.argument("scenarios", nargs=-1, required=False, metavar="SCENARIO...")
 @click.option("--grid", "grid", multiple=True, metavar="FIELD=VALUES",
               help="A grid axis: 'quantizer.delta=0.01,0.1,1' or 'protocol.sigma=1.6:2.4:5' "
               "(a:b:n = linspace). Repeat for more axes.")  # fmt: skip
@@ -663,7 +719,9 @@ def _sweep_row(row: Any, dims: list[str], metric: str, bounds: list[tuple[str, s
               "(a TOML value). Repeat for more fields.")  # fmt: skip
 @click.option("--seeds", type=int, default=1, show_default=True,
               help="Random initial states per grid point.")  # fmt: skip
-@click.option("--out", "out", required=True, help="Output folder.")
+@click.option(
+    "--out", "out", required=True, type=click.Path(file_okay=False), help="Output folder."
+)
 @click.option("--scheduler", default=None, metavar="ADDRESS",
               help="A running Dask scheduler (tcp://host:port), or 'synchronous' for no Dask. "
               "Default: a local cluster.")  # fmt: skip
@@ -698,6 +756,9 @@ def sweep_cmd(
     Runs go in chunks through the batched kernel on Dask; each finished chunk is stored in
     OUT at once, so an interrupted sweep is completed with --resume. OUT gets runs.parquet,
     runs.csv, results.nc, summary.csv and plots of --metric with Theorem 1's bound.
+
+    With --resume and no SCENARIO or --grid, the scenarios, grid, seeds and --set overrides
+    are read from OUT/sweep.json: 'edgeagree sweep --resume --out OUT' completes it.
     """
     from .errors import ConfigError
     from .sweep import check_metric, find_axis, grid_items, parse_axis, run_sweep
@@ -705,8 +766,19 @@ def sweep_cmd(
     if scheduler is not None and workers is not None:
         raise ConfigError("give --scheduler or --workers, not both", field="workers")
     check_metric(metric)  # the figures' options, checked before anything runs
+    stored: dict[str, Any] = {}
+    if resume and not scenarios and not grid:
+        from .sweep.store import SweepStore
+
+        stored = SweepStore(out).stored_arguments()
+        scenarios, grid, seeds = (), tuple(stored.pop("grid")), stored.pop("seeds")
+        streams, save_trajectories = stored.pop("streams"), stored.pop("save_trajectories")
+    elif not scenarios:
+        raise ConfigError("give at least one SCENARIO (or --resume --out OUT)", field="scenario")
     axis = find_axis([parse_axis(g) for g in grid_items(list(grid))], plot_axis)
-    targets: list[Any] = list(scenarios)
+    targets: list[Any] = list(scenarios) or stored.pop("scenarios", [])
+    if settings and stored:
+        raise ConfigError("--set with a stored sweep: the overrides are in sweep.json", field="set")
     if settings:
         over = parse_settings(settings)
         targets = [_load(name).with_overrides(over) for name in scenarios]
@@ -716,6 +788,7 @@ def sweep_cmd(
             processes=not threads, resume=resume, chunk_size=chunk_size, max_runs=max_runs,
             yes=yes, streams=streams,  # type: ignore[arg-type]
             save_trajectories=save_trajectories, progress=not no_progress and not as_json,
+            **stored,
         )  # fmt: skip
     except ConfigError as exc:  # the sweep's Python phrasing (yes=True) becomes the options'
         cli_message = getattr(exc, "cli_message", None)

@@ -3,7 +3,8 @@
 Plotting only: every number comes from the ``summary`` table of
 [summarize][edgeagree.sweep.summarize] (columns ``<metric>_median``, ``_q05``/``_q95``,
 ``_q25``/``_q75`` over the runs that did not diverge, and the radii ``bound_zT``/``bound_z``
-of Eq. (uccond), ``|z| <= ||R^T|| |z_T|`` by Eq. (xext): as printed, which docs/errata.md (E3)
+of Eq. (uccond), ``|z| <= ||R^T|| |z_T|`` by Eq. (xext): as printed, which
+[the errata](https://edgeagree.readthedocs.io/errata/) (E3)
 shows is *not* a valid bound, dashed and labelled "printed"; the corrected bound
 ``*_corrected`` solid). The module is the only one of the sweep machinery that imports
 matplotlib, and uses its object-oriented API only (``matplotlib.figure.Figure``, no

@@ -2,7 +2,8 @@
 
 [reproduce][edgeagree.reproduction.reproduce] regenerates, from nothing but the package, every
 result of the paper's simulation section next to what the paper printed
-([edgeagree.paper][edgeagree.paper]), with the corrections of ``docs/errata.md``, into one
+([edgeagree.paper][edgeagree.paper]), with the corrections of
+[the errata](https://edgeagree.readthedocs.io/errata/), into one
 folder. The modules, in the order they build on each other:
 
 * [config][edgeagree.reproduction.config]: the settings,

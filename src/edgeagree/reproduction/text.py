@@ -11,12 +11,13 @@ from __future__ import annotations
 
 from typing import Any
 
+from .._cf import DOCS_URL
 from .document import Document, Figure, Heading, Note, Paragraph, Table, fmt
 
 __all__ = ["ERRATA", "build_report"]
 
 #: The errata page the report cites for every correction of the paper.
-ERRATA = "docs/errata.md"
+ERRATA = DOCS_URL + "errata/"
 
 
 def build_report(s: dict[str, Any]) -> Document:
@@ -27,7 +28,7 @@ def build_report(s: dict[str, Any]) -> Document:
         Paragraph(
             "Every number below is computed by edgeagree from the package alone and is stored in "
             "`summary.json`; the paper's printed values stand beside them. Corrections of the "
-            f"paper's formulas are explained in `{ERRATA}`. Settings: {cfg['runs']} Monte-Carlo "
+            f"paper's formulas are explained in {ERRATA}. Settings: {cfg['runs']} Monte-Carlo "
             f"runs per quantization step over {fmt(cfg['table1_t_end'])} s for Table 1, "
             f"{fmt(cfg['t_end'])} s for the figures and the rate sweep, RK4 step "
             f"{fmt(cfg['dt'])} s, base seed {cfg['seed']}. Three variants of the certificate "
@@ -168,7 +169,7 @@ def _certificate(doc: Document, th: dict[str, Any]) -> None:
             "gains a factor sqrt(lambda_max(P)/lambda_min(P)); the exponent of Eq. (esm) is "
             "pi/(2 lambda_max(P)), not pi/lambda_max(P). The published Lipschitz constant "
             "does not follow from the printed Chua parameters. Details and derivations: "
-            f"`{ERRATA}`."
+            f"{ERRATA}."
         ),
     )
 

@@ -182,7 +182,7 @@ def theorem_bounds(sc: Scenario) -> dict[str, float]:
     Returns
     -------
     dict
-        ``bound_zT``: Eq. (uccond), on ``|z_T|``, as printed (not a valid bound: docs/errata.md,
+        ``bound_zT``: Eq. (uccond), on ``|z_T|``, as printed (not a valid bound: [the errata](https://edgeagree.readthedocs.io/errata/),
         E3); ``bound_z``: times ``||R^T||`` (Eq. (xext) gives ``|z| <= ||R^T|| |z_T|``); the
         same with ``_corrected`` from [edgeagree.theory][edgeagree.theory] (the valid bound).
         ``nan`` where the theorem gives no radius (logarithmic quantizer, hypotheses failing,

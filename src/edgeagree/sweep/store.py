@@ -60,6 +60,40 @@ class SweepStore:
             ) from None
         return meta
 
+    def stored_arguments(self) -> dict[str, Any]:
+        """The arguments of [run_sweep][edgeagree.sweep.run_sweep] stored in ``sweep.json``.
+
+        ``scenarios`` (validated again), ``grid`` (``"field=v1,v2,..."`` items), ``seeds``,
+        ``streams``, ``save_trajectories``, ``tail`` and ``window``: what a resume needs
+        without the user repeating them.
+
+        Raises
+        ------
+        ConfigError
+            When the folder holds no ``sweep.json`` (``field="out"``).
+        """
+        from ..scenario import scenario_from_dict
+
+        meta = self.stored_meta()
+        if meta is None:
+            raise option_error(
+                f"nothing to resume in {self.out}: it holds no sweep.json; run without resume",
+                "out",
+                f"nothing to resume in {self.out}: it holds no sweep.json; run without --resume",
+                "--out",
+            )  # fmt: skip
+        ident = meta["identity"]
+        grid = [f"{k}={','.join(repr(v) for v in vals)}" for k, vals in ident["grid"].items()]
+        return {
+            "scenarios": [scenario_from_dict(s) for s in ident["scenarios"]],
+            "grid": grid,
+            "seeds": int(ident["seeds"]),
+            "streams": ident["streams"],
+            "save_trajectories": int(ident["save_trajectories"]),
+            "tail": float(ident["tail"]),
+            "window": tuple(ident["window"]),
+        }
+
     def check(self, identity: Mapping[str, Any], resume: bool) -> None:
         """Refuse to overwrite another sweep, or to resume a different one (read-only)."""
         meta = self.stored_meta()

@@ -7,7 +7,7 @@ Lipschitz constants ``(xi_1, xi_2)`` (Assumption 1) and the gains ``alpha = sigm
 Eq. (edgelyap), solved with the sign the proof needs, and on ``P``, ``L_T``, ``L_T1`` and
 ``Q`` built from its solution ``H``. Two certificates are computed
 ([TheoremAnalysis][edgeagree.theory.TheoremAnalysis]): ``printed`` evaluates the formulas as
-printed, ``corrected`` the ones that the proof actually supports (``docs/errata.md``):
+printed, ``corrected`` the ones that the proof actually supports ([the errata](https://edgeagree.readthedocs.io/errata/)):
 
 | figure | printed | corrected |
 | --- | --- | --- |

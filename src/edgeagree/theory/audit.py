@@ -5,7 +5,8 @@ random quasi-strongly connected digraphs. Where a step bounds a norm, the bound 
 random vectors and on adversarial ones, and the worst ratio ``lhs / rhs`` is reported (the
 claim holds when it stays ``<= 1``, up to ``RTOL``). Identities report their largest residual
 relative to the size of the terms. Each result is an
-[AuditFinding][edgeagree.theory.AuditFinding]; ``docs/errata.md`` discusses those that fail.
+[AuditFinding][edgeagree.theory.AuditFinding];
+[the errata](https://edgeagree.readthedocs.io/errata/) discusses those that fail.
 
 Steps (``STEPS``): ``edgelyap_sign``, ``p_pd_iff_sigma_gt_1``, ``q_closed_form``,
 ``schur_identity``, ``q_pd_iff_sigma_gt_sigma_min``, ``stsubsys``, ``normf``, ``normque``,

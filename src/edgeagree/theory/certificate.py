@@ -3,7 +3,8 @@
 A [Certificate][edgeagree.theory.Certificate] holds the figures of Theorem 1 at one gain
 ``sigma`` (``alpha = sigma^2``, ``beta = sigma^3``), evaluated either with the formulas as
 printed (``variant = "printed"``) or as the proof supports them (``"corrected"``, see
-``docs/errata.md``). Since ``P = [[sigma, 1], [1, sigma]] (x) H``, every figure follows from
+[the errata](https://edgeagree.readthedocs.io/errata/)). Since ``P = [[sigma, 1], [1, sigma]] (x)
+H``, every figure follows from
 the eigenvalues of ``H`` (Eq. (edgelyap),
 [solve_edge_lyapunov][edgeagree.theory.solve_edge_lyapunov]):
 ``||P|| = (sigma + 1) lambda_max(H)``, ``lambda_min(P) = (sigma - 1) lambda_min(H)``,

@@ -88,7 +88,8 @@ def scenario_xi(sc: Scenario) -> ScenarioXi:
     """The Lipschitz constants of a scenario for the printed and the corrected certificates.
 
     ``agents.lipschitz``, when given, is used by the printed certificate; the corrected one
-    uses the model's constants when they are computed exactly (e.g. Chua's, docs/errata.md E6),
+    uses the model's constants when they are computed exactly (e.g. Chua's,
+    [the errata](https://edgeagree.readthedocs.io/errata/) E6),
     else the given ones. A sampled estimate (user models) is used only when nothing is given,
     and then certifies nothing (condition ``xi_is_a_bound``); given constants below the
     estimate fail the same condition.
