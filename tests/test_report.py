@@ -51,3 +51,13 @@ def test_fmt() -> None:
     assert fmt(float("nan")) == "nan"
     assert fmt(2.0e-7, 3) == "2e-07"
     assert fmt(False) == "no"
+
+
+def test_formulas_are_mathml_in_html_and_latex_in_markdown(tmp_path: Path) -> None:
+    doc = Document("t")
+    doc.add(Paragraph("radius $\\sqrt{\\lambda_{\\max}(P)}$ and `a$b` & $x_e$"))
+    page = doc.to_html(tmp_path)
+    assert page.count("<math") == 2 and "<msqrt>" in page and "<msub>" in page
+    assert "\\lambda" not in page and "$" not in page.replace("<code>a$b</code>", "")
+    assert "&amp;" in page
+    assert "$\\sqrt{\\lambda_{\\max}(P)}$" in doc.to_markdown()

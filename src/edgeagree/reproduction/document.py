@@ -5,6 +5,11 @@ render to ``report.md`` (figures linked) and ``report.html`` (figures embedded a
 no external resource), so the two never disagree. Numbers enter the blocks already formatted
 by [fmt][edgeagree.reproduction.document.fmt], from the data that is also written to
 ``summary.json``.
+
+Text may hold ``code`` in backticks and formulas in ``$...$`` (LaTeX). Markdown keeps the
+``$...$`` (GitHub and the documentation site render it); HTML writes each formula as MathML
+(converted by ``latex2mathml``), which browsers render natively: ``report.html`` needs no
+script and no network.
 """
 
 from __future__ import annotations
@@ -16,6 +21,8 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
+
+from latex2mathml.converter import convert as _latex_to_mathml
 
 __all__ = ["Document", "Figure", "Heading", "Note", "Paragraph", "Table", "fmt"]
 
@@ -126,9 +133,20 @@ def _md(b: Block) -> list[str]:
     return [f"![{b.caption}]({b.png})", "", f"*{b.caption}* ([PDF]({pdf}))"]
 
 
+def _math(text: str) -> str:
+    """Escaped ``text`` with each ``$...$`` as inline MathML."""
+    parts = text.split("$")
+    if len(parts) % 2 == 0:
+        raise ValueError(f"unbalanced $ in report text {text!r}")
+    return "".join(_latex_to_mathml(p) if i % 2 else html.escape(p) for i, p in enumerate(parts))
+
+
 def _inline(text: str) -> str:
-    parts = html.escape(text).split("`")
-    return "".join(f"<code>{p}</code>" if i % 2 else p for i, p in enumerate(parts))
+    """HTML of a text: ``code`` in backticks as ``<code>``, ``$...$`` as MathML."""
+    parts = text.split("`")
+    return "".join(
+        f"<code>{html.escape(p)}</code>" if i % 2 else _math(p) for i, p in enumerate(parts)
+    )
 
 
 def _html(b: Block, folder: Path) -> str:
@@ -148,7 +166,7 @@ def _html(b: Block, folder: Path) -> str:
         return f"<table>{cap}<thead><tr>{head}</tr></thead><tbody>{rows}</tbody></table>"
     data = base64.b64encode((folder / b.png).read_bytes()).decode("ascii")
     return (
-        f'<figure><img alt="{html.escape(b.caption)}" '
+        f'<figure><img alt="{html.escape(b.caption.replace("$", ""))}" '
         f'src="data:image/png;base64,{data}"/><figcaption>{_inline(b.caption)}'
         "</figcaption></figure>"
     )

@@ -75,8 +75,8 @@ def _setup(doc: Document, st: dict[str, Any]) -> None:
             caption="Edges e_k = (tail, head) and W = diag(w)",
         ),
         Paragraph(
-            f"sigma = {fmt(st['sigma'])}, alpha = sigma^2 = {fmt(st['alpha'])}, "
-            f"beta = sigma^3 = {fmt(st['beta'])}. Chua's circuit: "
+            f"$\\sigma$ = {fmt(st['sigma'])}, $\\alpha = \\sigma^2$ = {fmt(st['alpha'])}, "
+            f"$\\beta = \\sigma^3$ = {fmt(st['beta'])}. Chua's circuit: "
             + ", ".join(f"{k} = {fmt(v)}" for k, v in st["chua"].items())
             + ". Initial "
             f"states: {st['initial_states']}."
@@ -103,14 +103,14 @@ def _setup(doc: Document, st: dict[str, Any]) -> None:
 
 # ------------------------------------------------------------------------------ 2. theory
 _CERT_ROWS = [
-    ("sigma_min = sqrt(lambda_max(H)/2 + 1)", "sigma_min"),
-    ("lambda_min(Q)", "lambda_min_Q"),
+    ("$\\sigma_{\\min} = \\sqrt{\\lambda_{\\max}(H)/2 + 1}$", "sigma_min"),
+    ("$\\lambda_{\\min}(Q)$", "lambda_min_Q"),
     ("||P||", "norm_P"),
     ("||P L_T1||", "norm_P_LT1"),
     ("||R^T||", "norm_RT"),
     ("stability margin", "stability_margin"),
-    ("sigma = 1.64 admissible", "feasible"),
-    ("delta_l bound, Eq. (lccond)", "delta_l_max"),
+    ("$\\sigma = 1.64$ admissible", "feasible"),
+    ("$\\delta_l$ bound, Eq. (lccond)", "delta_l_max"),
 ]
 
 
@@ -165,9 +165,10 @@ def _certificate(doc: Document, th: dict[str, Any]) -> None:
             "Eq. (edgelyap) as printed, H L_hat_e + L_hat_e^T H = -I, has no positive "
             "definite solution (the eigenvalues of L_hat_e have positive real parts); the "
             "proof needs +I, which is solved here. Corrected statements: Eq. (normf) "
-            "holds with sqrt(xi_1^2 + xi_2^2) instead of max(xi_1, xi_2); the uniform radius "
-            "gains a factor sqrt(lambda_max(P)/lambda_min(P)); the exponent of Eq. (esm) is "
-            "pi/(2 lambda_max(P)), not pi/lambda_max(P). The published Lipschitz constant "
+            "holds with $\\sqrt{\\xi_1^2 + \\xi_2^2}$ instead of $\\max(\\xi_1, \\xi_2)$; the "
+            "uniform radius gains a factor $\\sqrt{\\lambda_{\\max}(P)/\\lambda_{\\min}(P)}$; the "
+            "exponent of Eq. (esm) is $\\pi/(2 \\lambda_{\\max}(P))$, not "
+            "$\\pi/\\lambda_{\\max}(P)$. The published Lipschitz constant "
             "does not follow from the printed Chua parameters. Details and derivations: "
             f"{ERRATA}."
         ),
@@ -197,7 +198,7 @@ def _table1(doc: Document, t1: dict[str, Any], cfg: dict[str, Any]) -> None:
         for r in t1["rows"]
     ]
     doc.add(
-        Heading("3. Table 1: agreement error against delta_u"),
+        Heading("3. Table 1: agreement error against $\\delta_u$"),
         Paragraph(
             f"The paper gives neither its initial states nor its definition of the error. Used "
             f"here: {t1['definition']['label']} (see `edgeagree.metrics`), over {t1['runs']} "
@@ -231,7 +232,7 @@ def _table1(doc: Document, t1: dict[str, Any], cfg: dict[str, Any]) -> None:
         Table(
             ["delta_u", *(f"t = {m} s" for m in marks)],
             [[fmt(r["delta_u"]), *(fmt(r["z_mean_at"].get(m)) for m in marks)] for r in t1["rows"]],
-            caption="Mean |z(t)| of the same runs at earlier times: how long the transient lasts",
+            caption="Mean $|z(t)|$ of the same runs at earlier times: how long the transient lasts",
         )
     )
     _refinement(doc, t1)
@@ -338,7 +339,7 @@ def _fig4(doc: Document, f4: dict[str, Any]) -> None:
         Heading("5. Fig. 4: the convergence estimate"),
         Figure(
             "fig4_decay.png",
-            "Fig. 4: |z_T(t)| with the trajectory estimate Eq. (esm) in its three variants.",
+            "Fig. 4: $|z_T(t)|$ with the trajectory estimate Eq. (esm) in its three variants.",
         ),
         Paragraph(
             f"|z_T(0)| = {fmt(f4['z0_norm'])}; measured rate {fmt(f4['measured_rate'])} 1/s."
@@ -354,7 +355,7 @@ def _fig4(doc: Document, f4: dict[str, Any]) -> None:
                 ]
                 for k in variants
             ],
-            caption="Eq. (esm): |z_T(t)| <= gain exp(-rate t) |z_T(0)|",
+            caption="Eq. (esm): $|z_T(t)| \\le \\text{gain}\\, e^{-\\text{rate}\\, t} |z_T(0)|$",
         ),
         Paragraph(
             "Every estimate that holds is far from tight: the simulated decay is much faster "
