@@ -48,6 +48,8 @@ markdown_extensions:
 # Math is converted to MathML at build time (hooks/mathml.py): no script, no CDN, offline.
 hooks:
   - hooks/mathml.py
+  # the tutorials' and the reproduction's figures, drawn at build time (nothing committed)
+  - hooks/figures.py
 
 plugins:
   - search
