@@ -13,6 +13,7 @@ strict: true
 
 theme:
   name: material
+  font: false  # system fonts: the site loads nothing from the network (no Google Fonts)
   features:
     - navigation.sections
     - navigation.top
@@ -50,6 +51,8 @@ hooks:
   - hooks/mathml.py
   # the tutorials' and the reproduction's figures, drawn at build time (nothing committed)
   - hooks/figures.py
+  # the example notebook as a page, executed at build time (nbclient, nbconvert)
+  - hooks/notebook.py
 
 plugins:
   - search
@@ -86,6 +89,7 @@ nav:
       - Choosing sigma: tutorials/choose-sigma.md
       - Quantization-step sweep: tutorials/sweep.md
       - Reading results with xarray: tutorials/xarray.md
+      - In a notebook: tutorials/notebook.md
   - Theory:
       - The edge-space view: edge-space.md
       - Conventions: conventions.md
