@@ -8,12 +8,15 @@ site_url: https://edgeagree.readthedocs.io/
 repo_url: https://github.com/edgeagree/edgeagree
 repo_name: edgeagree/edgeagree
 docs_dir: docs
+exclude_docs: |
+  overrides/
 site_dir: site
 strict: true
 
 theme:
   name: material
   font: false  # system fonts: the site loads nothing from the network (no Google Fonts)
+  custom_dir: docs/overrides  # the repository link without the GitHub API call
   features:
     - navigation.sections
     - navigation.top
