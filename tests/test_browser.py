@@ -77,6 +77,8 @@ def site(tmp_path_factory: pytest.TempPathFactory) -> Path:
     given = os.environ.get("EDGEAGREE_SITE")
     if given:
         return Path(given)
+    for tool in ("mkdocs", "mkdocstrings", "material", "nbconvert"):
+        pytest.importorskip(tool, reason="building the site needs the docs extra")
     out = tmp_path_factory.mktemp("site")
     env = {**os.environ, "NO_MKDOCS_2_WARNING": "1", "PYTHONPATH": str(ROOT / "src")}
     cmd = [sys.executable, "-m", "mkdocs", "build", "--strict", "--quiet", "--site-dir", str(out)]

@@ -461,7 +461,7 @@ def test_plot_draws_median_bands_and_bound(sc: Any, tmp_path: Path) -> None:
     assert labels.count("Eq. (uccond) as printed (not a bound, errata E3)") == 1
     assert labels.count("Theorem 1 bound, corrected") == 1
     assert not any(lb == "Theorem 1 bound (Eq. uccond)" for lb in labels)
-    assert ax.get_ylabel() == "steady-state |z_T| (max over the tail)"
+    assert ax.get_ylabel() == "steady-state $|z_T|$ (max over the tail)"  # mathtext
     assert ax.get_xscale() == "log"  # quantizer.delta = 0.1, 1, 6: positive, over a decade
     medians = [ln for ln in ax.get_lines() if ln.get_label().startswith("protocol_sigma")]
     assert len(medians) == 2  # one line per sigma
