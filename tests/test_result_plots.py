@@ -19,7 +19,7 @@ from matplotlib.figure import Figure
 from edgeagree.edgespace import decompose
 from edgeagree.errors import UnknownChoiceError
 from edgeagree.graph import Digraph
-from edgeagree.plots import plot_certificate, plot_graph, plot_states
+from edgeagree.plots import plot_certificate, plot_decay, plot_graph, plot_states
 from edgeagree.scenario import load_scenario
 from edgeagree.simulation import simulate, simulate_batch
 from edgeagree.theory import analyze_scenario
@@ -85,6 +85,8 @@ def test_certificate_plot_overlays_both_estimates(sc: Any, res: Any) -> None:
 
 def test_plotting_functions_take_a_result_or_a_digraph(res: Any) -> None:
     assert len(plot_states(res).axes) == 4
+    line = plot_decay(res).axes[0].lines[0]
+    np.testing.assert_array_equal(line.get_ydata(), res.ds["z_T_norm"].values)
     g = Digraph.from_edges([(0, 1), (1, 2), (2, 0), (0, 2)])
     for obj in (g, decompose(g)):
         ax = plot_graph(obj).axes[0]

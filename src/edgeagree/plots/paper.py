@@ -245,21 +245,29 @@ def _finish(ax: Any, xlabel: str, ylabel: str) -> None:
 
 
 def plot_decay(
-    t: ArrayLike,
-    z_T_norm: ArrayLike,
-    estimates: Mapping[str, ArrayLike],
+    t: Any,
+    z_T_norm: ArrayLike | None = None,
+    estimates: Mapping[str, ArrayLike] | None = None,
     title: str = "",
 ) -> Figure:
     """Fig. 4: ``|z_T(t)|`` on a log axis with trajectory estimates.
 
     Parameters
     ----------
-    t : (T,) array_like
+    t : (T,) array_like, or SimulationResult
+        The saved times; or a [SimulationResult][edgeagree.simulation.result.SimulationResult]
+        (its first run) in place of ``t`` and ``z_T_norm``.
     z_T_norm : (T,) array_like
         The simulated ``|z_T(t)|``.
     estimates : mapping of label to (T,) array_like
-        Bounds to overlay, e.g. ``{"published Eq. (esm)": ..., "corrected": ...}``.
+        Bounds to overlay, e.g. ``{"published Eq. (esm)": ..., "corrected": ...}``; for the
+        estimates of a certificate see [plot_certificate][edgeagree.plots.results.plot_certificate].
     """
+    if z_T_norm is None:
+        ds = getattr(t, "ds", t)
+        ds = ds.isel(run=0) if "run" in ds.dims else ds
+        t, z_T_norm = ds["time"].values, ds["z_T_norm"].values
+    estimates = estimates or {}
     t = np.asarray(t)
     fig, ax = _single_axes()
     ax.semilogy(t, np.asarray(z_T_norm), color="black", lw=1.3, label=LABELS["simulated"])
