@@ -11,13 +11,14 @@ For a quasi-strongly connected digraph with a directed spanning tree ``G_T`` and
 * the essential edge Laplacian ``L_hat_e = E_T^T E_odot^w R^T`` and ``L_hat_O = E_T^T E_odot^w``
   with ``S_e^{-1} L_e S_e = [[L_hat_e, E_T^T E_odot^w theta_e], [0, 0]]`` (Eq. (simtrans)).
 
-All matrices of :class:`EdgeSpace` are in the permuted edge order ``order``: column ``c`` of
+All matrices of [`EdgeSpace`][edgeagree.edgespace.EdgeSpace] are in the permuted edge order
+``order``: column ``c`` of
 ``L_hat_O`` belongs to the graph's edge ``order[c]``. ``T`` is computed exactly from tree
 paths (``T[k, c] = +1`` when tree edge ``k`` lies on the root path of the head of co-tree edge
 ``c`` only, ``-1`` when on that of its tail only), not by a floating-point solve.
 
 Dense objects here are inherently dense (``T``, ``S_e``, spectra); building them for a graph
-too large to hold them raises :class:`~edgeagree.errors.TooLargeError`.
+too large to hold them raises [`TooLargeError`][edgeagree.errors.TooLargeError].
 """
 
 from __future__ import annotations
@@ -32,6 +33,7 @@ import scipy.linalg as sla
 from numpy.typing import NDArray
 from scipy.optimize import linear_sum_assignment
 
+from ._html import html_table
 from .errors import ConfigError, TooLargeError
 from .graph import (
     Digraph,
@@ -64,8 +66,8 @@ Array = NDArray[np.float64]
 class EdgeSpace:
     """Spanning-tree decomposition of a quasi-strongly connected digraph.
 
-    Build it with :func:`decompose`. Every matrix attribute is computed on first access and
-    then cached; all are read-only.
+    Build it with [`decompose()`][edgeagree.edgespace.decompose]. Every matrix attribute is
+    computed on first access and then cached; all are read-only.
 
     Attributes
     ----------
@@ -86,6 +88,18 @@ class EdgeSpace:
     tree_edges: NDArray[np.int64]
     cotree_edges: NDArray[np.int64]
     _parent_edge: NDArray[np.int64] = field(repr=False)
+
+    def _repr_html_(self) -> str:
+        g = self.graph
+        label = self.edge_label
+        rows = [
+            ("nodes, edges", f"{g.num_nodes}, {g.num_edges}"),
+            ("root", self.root),
+            ("tree edges", self.n_tree),
+            ("co-tree edges", self.n_cotree),
+            ("tree (tail, head)", ", ".join(str(label(c)) for c in range(min(self.n_tree, 8)))),
+        ]
+        return html_table("EdgeSpace", rows)
 
     @property
     def order(self) -> NDArray[np.int64]:

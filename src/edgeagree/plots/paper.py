@@ -2,16 +2,21 @@
 
 Every function takes data that was computed elsewhere and returns a ``matplotlib.figure.Figure``
 drawn with the object-oriented API (no global ``pyplot`` state), sized for a journal column
-(3.4 in) or a full width (7 in). :func:`save_figure` writes PNG and PDF side by side.
+(3.4 in) or a full width (7 in). [`save_figure()`][edgeagree.plots.paper.save_figure] writes PNG and
+PDF side by side.
 
 The figures of the paper's Sec. 4:
 
-* :func:`plot_graph` - the digraph with its spanning tree (solid) and co-tree (dashed); it
-  replaces the paper's missing Fig. 1.
-* :func:`plot_states` - the four panels of Figs. 2 and 3: ``x(m,:)``, ``v(m,:)``, ``x_e``, ``v_e``.
-* :func:`plot_decay` - Fig. 4: ``|z_T(t)|`` on a log axis with trajectory estimates.
-* :func:`plot_error_vs_delta` - Table 1 as a figure, with the theorem's radius bound.
-* :func:`plot_rates` - measured exponential rate against the certified one, over ``delta_l``.
+* [`plot_graph()`][edgeagree.plots.paper.plot_graph] - the digraph with its spanning tree (solid)
+  and co-tree (dashed); it replaces the paper's missing Fig. 1.
+* [`plot_states()`][edgeagree.plots.paper.plot_states] - the four panels of Figs. 2 and 3:
+  ``x(m,:)``, ``v(m,:)``, ``x_e``, ``v_e``.
+* [`plot_decay()`][edgeagree.plots.paper.plot_decay] - Fig. 4: ``|z_T(t)|`` on a log axis with
+  trajectory estimates.
+* [`plot_error_vs_delta()`][edgeagree.plots.paper.plot_error_vs_delta] - Table 1 as a figure, with
+  the theorem's radius bound.
+* [`plot_rates()`][edgeagree.plots.paper.plot_rates] - measured exponential rate against the
+  certified one, over ``delta_l``.
 """
 
 from __future__ import annotations
@@ -19,10 +24,6 @@ from __future__ import annotations
 from collections.abc import Hashable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
-
-import matplotlib
-
-matplotlib.use("Agg")  # headless: figures go to files
 
 import networkx as nx
 import numpy as np
@@ -42,6 +43,20 @@ __all__ = [
 ]
 
 COMPONENT_STYLES = ("-", "--", ":")
+#: Axis and legend labels in matplotlib mathtext (the paper's symbols).
+LABELS: dict[str, str] = {
+    "x": r"$x_i(m, t)$",
+    "v": r"$v_i(m, t)$",
+    "x_e": r"$x_e(t)$",
+    "v_e": r"$v_e(t)$",
+    "z": r"$|z(t)|$",
+    "z_T": r"$|z_T(t)|$",
+    "simulated": r"simulated $|z_T(t)|$",
+    "t": r"$t$ [s]",
+    "delta_u": r"quantization step $\delta_u$",
+    "delta_l": r"$\delta_l$",
+    "rate": r"exponential rate of $|z_T|$ [1/s]",
+}
 FULL_WIDTH = 7.0
 COLUMN_WIDTH = 3.4
 
@@ -64,19 +79,34 @@ def save_figure(fig: Figure, stem: str | Path, dpi: int = 200) -> list[Path]:
     return [png, pdf]
 
 
+def _graph_parts(
+    graph: Any,
+) -> tuple[list[Hashable], list[tuple[Hashable, Hashable]], Any, Any, Any]:
+    """Nodes, edges, weights, tree edges and root of a ``Digraph`` or an ``EdgeSpace``."""
+    from ..edgespace import EdgeSpace, decompose
+
+    es = graph if isinstance(graph, EdgeSpace) else decompose(graph)
+    g = es.graph
+    edges = [(g.nodes[j], g.nodes[i]) for j, i in zip(g.tails, g.heads, strict=True)]
+    return list(g.nodes), edges, g.weights, es.tree_edges, es.root
+
+
 def plot_graph(
-    nodes: Sequence[Hashable],
-    edges: Sequence[tuple[Hashable, Hashable]],
-    weights: ArrayLike,
-    tree_edges: Sequence[int],
-    root: Hashable,
+    nodes: Any,
+    edges: Sequence[tuple[Hashable, Hashable]] | None = None,
+    weights: ArrayLike | None = None,
+    tree_edges: Sequence[int] | None = None,
+    root: Hashable = None,
 ) -> Figure:
     """Draw a digraph, its directed spanning tree solid and its co-tree dashed.
 
     Parameters
     ----------
-    nodes : sequence of hashable
-        Node labels.
+    nodes : Digraph, EdgeSpace or sequence of hashable
+        A [Digraph][edgeagree.graph.Digraph] (its spanning tree from
+        [decompose][edgeagree.edgespace.decompose]) or an
+        [EdgeSpace][edgeagree.edgespace.EdgeSpace] alone; or the node labels, with the
+        other arguments.
     edges : sequence of (tail, head)
         Edges in graph order; edge ``k`` is labelled ``e{k+1}`` with its weight.
     weights : (L,) array_like of float
@@ -85,6 +115,9 @@ def plot_graph(
     root : hashable
         Drawn with a thicker outline.
     """
+    if edges is None:
+        nodes, edges, weights, tree_edges, root = _graph_parts(nodes)
+    assert weights is not None and tree_edges is not None  # given with the node labels
     w = np.asarray(weights, dtype=float)
     G = nx.DiGraph()
     G.add_nodes_from(nodes)
@@ -124,7 +157,7 @@ def plot_graph(
     return fig
 
 
-def _lines(ax, t: np.ndarray, data: np.ndarray) -> None:  # type: ignore[no-untyped-def]
+def draw_lines(ax: Any, t: np.ndarray, data: np.ndarray) -> None:
     """Plot ``data[time, member, component]``: colour by member, line style by component."""
     for m in range(data.shape[1]):
         for c in range(data.shape[2]):
@@ -137,7 +170,7 @@ def _lines(ax, t: np.ndarray, data: np.ndarray) -> None:  # type: ignore[no-unty
             )
 
 
-def _key(ax, members: int, prefix: str, components: int) -> None:  # type: ignore[no-untyped-def]
+def legend_key(ax: Any, members: int, prefix: str, components: int) -> None:
     """A legend outside the axes: one colour per member, one line style per component."""
     from matplotlib.lines import Line2D
 
@@ -146,25 +179,27 @@ def _key(ax, members: int, prefix: str, components: int) -> None:  # type: ignor
     handles += [
         Line2D([], [], color="black", lw=1.0, ls=COMPONENT_STYLES[c % 3]) for c in range(components)
     ]
-    labels += [f"m = {c + 1}" for c in range(components)]
+    labels += [f"$m = {c + 1}$" for c in range(components)]
     ax.legend(
         handles, labels, fontsize=6, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False
     )
 
 
 def plot_states(
-    t: ArrayLike,
-    x: ArrayLike,
-    v: ArrayLike,
-    x_e: ArrayLike,
-    v_e: ArrayLike,
+    t: Any,
+    x: ArrayLike | None = None,
+    v: ArrayLike | None = None,
+    x_e: ArrayLike | None = None,
+    v_e: ArrayLike | None = None,
     title: str = "",
 ) -> Figure:
     """The four panels of Figs. 2 and 3 of the paper.
 
     Parameters
     ----------
-    t : (T,) array_like
+    t : (T,) array_like, or SimulationResult
+        The saved times; or a [SimulationResult][edgeagree.simulation.result.SimulationResult]
+        (its first run), with no other array.
     x, v : (T, N, n) array_like
         Node positions and velocities; component ``m`` is drawn solid, dashed, dotted for
         ``m = 1, 2, 3`` (the paper's ``x(m,:)``), colour by agent.
@@ -173,20 +208,24 @@ def plot_states(
     title : str
         Figure title.
     """
+    if x is None:
+        ds = getattr(t, "ds", t)
+        ds = ds.isel(run=0) if "run" in ds.dims else ds
+        t, x, v, x_e, v_e = (ds[k].values for k in ("time", "x", "v", "x_e", "v_e"))
     t = np.asarray(t)
     fig = Figure(figsize=(FULL_WIDTH, 5.2), layout="constrained")
     axes = fig.subplots(2, 2, sharex=True)
-    panels = [(x, "x_i(m, t)"), (v, "v_i(m, t)"), (x_e, "x_e(t)"), (v_e, "v_e(t)")]
+    panels = [(x, LABELS["x"]), (v, LABELS["v"]), (x_e, LABELS["x_e"]), (v_e, LABELS["v_e"])]
     for ax, (data, label), tag in zip(axes.flat, panels, "abcd", strict=True):
-        _lines(ax, t, np.asarray(data))
+        draw_lines(ax, t, np.asarray(data))
         ax.set_ylabel(label)
         ax.set_title(f"({tag}) {label}", fontsize=9)
         ax.grid(alpha=0.3)
     x_arr, xe_arr = np.asarray(x), np.asarray(x_e)
-    _key(axes[0, 1], x_arr.shape[1], "agent ", x_arr.shape[2])
-    _key(axes[1, 1], xe_arr.shape[1], "e", xe_arr.shape[2])
+    legend_key(axes[0, 1], x_arr.shape[1], "agent ", x_arr.shape[2])
+    legend_key(axes[1, 1], xe_arr.shape[1], "e", xe_arr.shape[2])
     for ax in axes[1]:
-        ax.set_xlabel("t [s]")
+        ax.set_xlabel(LABELS["t"])
     if title:
         fig.suptitle(title, fontsize=10)
     return fig
@@ -207,27 +246,35 @@ def _finish(ax: Any, xlabel: str, ylabel: str) -> None:
 
 
 def plot_decay(
-    t: ArrayLike,
-    z_T_norm: ArrayLike,
-    estimates: Mapping[str, ArrayLike],
+    t: Any,
+    z_T_norm: ArrayLike | None = None,
+    estimates: Mapping[str, ArrayLike] | None = None,
     title: str = "",
 ) -> Figure:
     """Fig. 4: ``|z_T(t)|`` on a log axis with trajectory estimates.
 
     Parameters
     ----------
-    t : (T,) array_like
+    t : (T,) array_like, or SimulationResult
+        The saved times; or a [SimulationResult][edgeagree.simulation.result.SimulationResult]
+        (its first run) in place of ``t`` and ``z_T_norm``.
     z_T_norm : (T,) array_like
         The simulated ``|z_T(t)|``.
     estimates : mapping of label to (T,) array_like
-        Bounds to overlay, e.g. ``{"published Eq. (esm)": ..., "corrected": ...}``.
+        Bounds to overlay, e.g. ``{"published Eq. (esm)": ..., "corrected": ...}``; for the
+        estimates of a certificate see [plot_certificate][edgeagree.plots.results.plot_certificate].
     """
+    if z_T_norm is None:
+        ds = getattr(t, "ds", t)
+        ds = ds.isel(run=0) if "run" in ds.dims else ds
+        t, z_T_norm = ds["time"].values, ds["z_T_norm"].values
+    estimates = estimates or {}
     t = np.asarray(t)
     fig, ax = _single_axes()
-    ax.semilogy(t, np.asarray(z_T_norm), color="black", lw=1.3, label="simulated |z_T(t)|")
+    ax.semilogy(t, np.asarray(z_T_norm), color="black", lw=1.3, label=LABELS["simulated"])
     for k, (label, curve) in enumerate(estimates.items()):
         ax.semilogy(t, np.asarray(curve), lw=1.1, ls=("--", "-.", ":")[k % 3], label=label)
-    _finish(ax, "t [s]", "|z_T(t)|")
+    _finish(ax, LABELS["t"], LABELS["z_T"])
     if title:
         ax.set_title(title, fontsize=9)
     return fig
@@ -261,7 +308,7 @@ def plot_error_vs_delta(
     markers = "sD^v<>"
     for k, (label, values) in enumerate(references.items()):
         ax.loglog(d, np.asarray(values), marker=markers[k % 6], ls="--", lw=1, label=label)
-    _finish(ax, "quantization step delta_u", ylabel)
+    _finish(ax, LABELS["delta_u"], ylabel)
     return fig
 
 
@@ -285,7 +332,7 @@ def plot_rates(
     for k, (label, values) in enumerate(certified.items()):
         ax.plot(d, np.asarray(values), marker="sD^"[k % 3], ls="--", label=label)
     ax.set_yscale("log")
-    _finish(ax, "delta_l", "exponential rate of |z_T| [1/s]")
+    _finish(ax, LABELS["delta_l"], LABELS["rate"])
     return fig
 
 

@@ -1,7 +1,7 @@
 """The output folder of a sweep: what is swept, the stored chunks and their checksums.
 
 In the folder: ``sweep.json`` (what is swept), ``chunks/<key>.parquet`` (the metrics of one
-chunk, written atomically with [atomic_write_bytes][edgeagree._files.atomic_write_bytes]),
+chunk, written atomically with `_files.atomic_write_bytes`),
 and ``manifest.jsonl``, one JSON line per stored chunk with its SHA-256, appended and
 fsync'ed after the rename. A resumed sweep keeps every chunk whose file is present and
 matches its checksum. At the end, [write_results][edgeagree.sweep.write_results] writes the
@@ -34,7 +34,7 @@ class SweepStore:
     Parameters
     ----------
     out : path
-        The folder (created by [init][edgeagree.sweep.SweepStore.init]).
+        The folder (created by [init][edgeagree.sweep.store.SweepStore.init]).
     """
 
     def __init__(self, out: str | Path):
@@ -59,6 +59,40 @@ class SweepStore:
                 "--out",
             ) from None
         return meta
+
+    def stored_arguments(self) -> dict[str, Any]:
+        """The arguments of [run_sweep][edgeagree.sweep.run_sweep] stored in ``sweep.json``.
+
+        ``scenarios`` (validated again), ``grid`` (``"field=v1,v2,..."`` items), ``seeds``,
+        ``streams``, ``save_trajectories``, ``tail`` and ``window``: what a resume needs
+        without the user repeating them.
+
+        Raises
+        ------
+        ConfigError
+            When the folder holds no ``sweep.json`` (``field="out"``).
+        """
+        from ..scenario import scenario_from_dict
+
+        meta = self.stored_meta()
+        if meta is None:
+            raise option_error(
+                f"nothing to resume in {self.out}: it holds no sweep.json; run without resume",
+                "out",
+                f"nothing to resume in {self.out}: it holds no sweep.json; run without --resume",
+                "--out",
+            )  # fmt: skip
+        ident = meta["identity"]
+        grid = [f"{k}={','.join(repr(v) for v in vals)}" for k, vals in ident["grid"].items()]
+        return {
+            "scenarios": [scenario_from_dict(s) for s in ident["scenarios"]],
+            "grid": grid,
+            "seeds": int(ident["seeds"]),
+            "streams": ident["streams"],
+            "save_trajectories": int(ident["save_trajectories"]),
+            "tail": float(ident["tail"]),
+            "window": tuple(ident["window"]),
+        }
 
     def check(self, identity: Mapping[str, Any], resume: bool) -> None:
         """Refuse to overwrite another sweep, or to resume a different one (read-only)."""
