@@ -4,13 +4,19 @@ site_name: edgeagree
 site_description: >-
   Edge agreement of multi-agent systems with quantized measurements via the directed edge
   Laplacian: the paper's algebra, its stability certificate, fast simulations and sweeps.
-repo_name: edgeagree
+site_url: https://edgeagree.readthedocs.io/
+repo_url: https://github.com/edgeagree/edgeagree
+repo_name: edgeagree/edgeagree
 docs_dir: docs
+exclude_docs: |
+  overrides/
 site_dir: site
 strict: true
 
 theme:
   name: material
+  font: false  # system fonts: the site loads nothing from the network (no Google Fonts)
+  custom_dir: docs/overrides  # the repository link without the GitHub API call
   features:
     - navigation.sections
     - navigation.top
@@ -43,8 +49,13 @@ markdown_extensions:
       base_path: ["."]
       check_paths: true
 
-extra_javascript:
-  - https://cdn.jsdelivr.net/npm/mathjax@3/es5/tex-mml-chtml.js
+# Math is converted to MathML at build time (hooks/mathml.py): no script, no CDN, offline.
+hooks:
+  - hooks/mathml.py
+  # the tutorials' and the reproduction's figures, drawn at build time (nothing committed)
+  - hooks/figures.py
+  # the example notebook as a page, executed at build time (nbclient, nbconvert)
+  - hooks/notebook.py
 
 plugins:
   - search
@@ -61,6 +72,9 @@ plugins:
             show_symbol_type_heading: true
             show_signature_annotations: true
             separate_signature: true
+            # signatures formatted by ruff (the docs extra), wrapped at the package's line length
+            line_length: 100
+            signature_crossrefs: true
             members_order: source
             filters: ["!^_"]
             show_if_no_docstring: true
@@ -78,11 +92,13 @@ nav:
       - Choosing sigma: tutorials/choose-sigma.md
       - Quantization-step sweep: tutorials/sweep.md
       - Reading results with xarray: tutorials/xarray.md
+      - In a notebook: tutorials/notebook.md
   - Theory:
       - The edge-space view: edge-space.md
       - Conventions: conventions.md
       - Theorem 1, computed: theory.md
       - Errata: errata.md
+      - Tight LMI certificates: lmi.md
   - Architecture: architecture.md
   - Engine guides:
       - Simulation engine: simulation.md

@@ -242,11 +242,11 @@ def test_output_files_agree(sc: Any, tmp_path: Path) -> None:
             "scenario": 1,
             "quantizer_delta": 3,
             "protocol_sigma": 2,
-            "seed": 5,
+            "seed_index": 5,
         }
         assert ds["quantizer_delta"].attrs["field"] == "quantizer.delta"
         sel = {"scenario": "paper-uniform", "quantizer_delta": 1.0, "protocol_sigma": 2.0}
-        v = float(ds["ss_z_final"].sel({**sel, "seed": 3}))
+        v = float(ds["ss_z_final"].sel({**sel, "seed_index": 3}))
     expected = res.runs.query("quantizer_delta == 1 and protocol_sigma == 2 and seed_index == 3")
     assert v == expected["ss_z_final"].item()
     assert len(pd.read_csv(out / "summary.csv")) == 6
@@ -461,7 +461,7 @@ def test_plot_draws_median_bands_and_bound(sc: Any, tmp_path: Path) -> None:
     assert labels.count("Eq. (uccond) as printed (not a bound, errata E3)") == 1
     assert labels.count("Theorem 1 bound, corrected") == 1
     assert not any(lb == "Theorem 1 bound (Eq. uccond)" for lb in labels)
-    assert ax.get_ylabel() == "steady-state |z_T| (max over the tail)"
+    assert ax.get_ylabel() == "steady-state $|z_T|$ (max over the tail)"  # mathtext
     assert ax.get_xscale() == "log"  # quantizer.delta = 0.1, 1, 6: positive, over a decade
     medians = [ln for ln in ax.get_lines() if ln.get_label().startswith("protocol_sigma")]
     assert len(medians) == 2  # one line per sigma

@@ -134,7 +134,7 @@ def q_none(a, d):
 @njit(cache=True, error_model="numpy", inline="always")
 def qz(qcode, a, d):
     """The quantizer of code ``qcode`` (``QUANTIZER_CODES``) of step ``d`` at ``a``."""
-    if qcode == 1:
+    if qcode == 1 or qcode == 4:  # 4, hysteretic: the memoryless first measurement
         return q_uniform(a, d)
     if qcode == 2:
         return q_midtread(a, d)
@@ -162,7 +162,7 @@ def stop_code(x, v, thr):
 
 @njit(cache=True, error_model="numpy")
 def agent_stop_code(x, v, thr):
-    """:func:`stop_code` of one agent: the highest over its entries ``x``, ``v`` ``(dim,)``."""
+    """`stop_code()` of one agent: the highest over its entries ``x``, ``v`` ``(dim,)``."""
     code = 0
     for c in range(x.size):
         code = max(code, stop_code(x[c], v[c], thr))

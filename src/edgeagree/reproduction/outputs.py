@@ -59,7 +59,8 @@ def reproduce(
         Output folder; must not exist unless ``force``.
     config : ReproduceConfig, optional
         Defaults to the full reproduction;
-        [ReproduceConfig.quick][edgeagree.reproduction.ReproduceConfig.quick] for a short one.
+        [ReproduceConfig.quick][edgeagree.reproduction.config.ReproduceConfig.quick] for a short
+        one.
     force : bool
         Replace an existing ``out`` (only once the new one is complete).
     progress : callable (step: str, fraction: float), optional
@@ -131,6 +132,7 @@ def write_outputs(folder: Path, summary: dict[str, Any], series: dict[str, Any])
 def write_figures(folder: Path, summary: dict[str, Any], series: dict[str, Any]) -> None:
     """Draw the figures of the reproduction into ``folder`` (PNG and PDF each)."""
     from ..plots import (
+        plot_conservatism,
         plot_decay,
         plot_error_vs_delta,
         plot_graph,
@@ -218,6 +220,8 @@ def write_figures(folder: Path, summary: dict[str, Any], series: dict[str, Any])
         ),
         folder / "rates_delta_l",
     )
+    if "conservatism" in summary:
+        save_figure(plot_conservatism(summary["conservatism"]["rows"]), folder / "conservatism")
 
 
 def write_table1(path: Path, summary: dict[str, Any]) -> None:

@@ -11,12 +11,13 @@ from __future__ import annotations
 
 from typing import Any
 
+from .._cf import DOCS_URL
 from .document import Document, Figure, Heading, Note, Paragraph, Table, fmt
 
 __all__ = ["ERRATA", "build_report"]
 
 #: The errata page the report cites for every correction of the paper.
-ERRATA = "docs/errata.md"
+ERRATA = DOCS_URL + "errata/"
 
 
 def build_report(s: dict[str, Any]) -> Document:
@@ -27,7 +28,7 @@ def build_report(s: dict[str, Any]) -> Document:
         Paragraph(
             "Every number below is computed by edgeagree from the package alone and is stored in "
             "`summary.json`; the paper's printed values stand beside them. Corrections of the "
-            f"paper's formulas are explained in `{ERRATA}`. Settings: {cfg['runs']} Monte-Carlo "
+            f"paper's formulas are explained in {ERRATA}. Settings: {cfg['runs']} Monte-Carlo "
             f"runs per quantization step over {fmt(cfg['table1_t_end'])} s for Table 1, "
             f"{fmt(cfg['t_end'])} s for the figures and the rate sweep, RK4 step "
             f"{fmt(cfg['dt'])} s, base seed {cfg['seed']}. Three variants of the certificate "
@@ -43,6 +44,8 @@ def build_report(s: dict[str, Any]) -> Document:
     _figures23(doc, s)
     _fig4(doc, s["fig4"])
     _trends(doc, s["trends"], s["rates"])
+    if "conservatism" in s:
+        _conservatism(doc, s["conservatism"])
     return doc
 
 
@@ -74,8 +77,8 @@ def _setup(doc: Document, st: dict[str, Any]) -> None:
             caption="Edges e_k = (tail, head) and W = diag(w)",
         ),
         Paragraph(
-            f"sigma = {fmt(st['sigma'])}, alpha = sigma^2 = {fmt(st['alpha'])}, "
-            f"beta = sigma^3 = {fmt(st['beta'])}. Chua's circuit: "
+            f"$\\sigma$ = {fmt(st['sigma'])}, $\\alpha = \\sigma^2$ = {fmt(st['alpha'])}, "
+            f"$\\beta = \\sigma^3$ = {fmt(st['beta'])}. Chua's circuit: "
             + ", ".join(f"{k} = {fmt(v)}" for k, v in st["chua"].items())
             + ". Initial "
             f"states: {st['initial_states']}."
@@ -102,14 +105,14 @@ def _setup(doc: Document, st: dict[str, Any]) -> None:
 
 # ------------------------------------------------------------------------------ 2. theory
 _CERT_ROWS = [
-    ("sigma_min = sqrt(lambda_max(H)/2 + 1)", "sigma_min"),
-    ("lambda_min(Q)", "lambda_min_Q"),
+    ("$\\sigma_{\\min} = \\sqrt{\\lambda_{\\max}(H)/2 + 1}$", "sigma_min"),
+    ("$\\lambda_{\\min}(Q)$", "lambda_min_Q"),
     ("||P||", "norm_P"),
     ("||P L_T1||", "norm_P_LT1"),
     ("||R^T||", "norm_RT"),
     ("stability margin", "stability_margin"),
-    ("sigma = 1.64 admissible", "feasible"),
-    ("delta_l bound, Eq. (lccond)", "delta_l_max"),
+    ("$\\sigma = 1.64$ admissible", "feasible"),
+    ("$\\delta_l$ bound, Eq. (lccond)", "delta_l_max"),
 ]
 
 
@@ -164,11 +167,12 @@ def _certificate(doc: Document, th: dict[str, Any]) -> None:
             "Eq. (edgelyap) as printed, H L_hat_e + L_hat_e^T H = -I, has no positive "
             "definite solution (the eigenvalues of L_hat_e have positive real parts); the "
             "proof needs +I, which is solved here. Corrected statements: Eq. (normf) "
-            "holds with sqrt(xi_1^2 + xi_2^2) instead of max(xi_1, xi_2); the uniform radius "
-            "gains a factor sqrt(lambda_max(P)/lambda_min(P)); the exponent of Eq. (esm) is "
-            "pi/(2 lambda_max(P)), not pi/lambda_max(P). The published Lipschitz constant "
+            "holds with $\\sqrt{\\xi_1^2 + \\xi_2^2}$ instead of $\\max(\\xi_1, \\xi_2)$; the "
+            "uniform radius gains a factor $\\sqrt{\\lambda_{\\max}(P)/\\lambda_{\\min}(P)}$; the "
+            "exponent of Eq. (esm) is $\\pi/(2 \\lambda_{\\max}(P))$, not "
+            "$\\pi/\\lambda_{\\max}(P)$. The published Lipschitz constant "
             "does not follow from the printed Chua parameters. Details and derivations: "
-            f"`{ERRATA}`."
+            f"{ERRATA}."
         ),
     )
 
@@ -196,7 +200,7 @@ def _table1(doc: Document, t1: dict[str, Any], cfg: dict[str, Any]) -> None:
         for r in t1["rows"]
     ]
     doc.add(
-        Heading("3. Table 1: agreement error against delta_u"),
+        Heading("3. Table 1: agreement error against $\\delta_u$"),
         Paragraph(
             f"The paper gives neither its initial states nor its definition of the error. Used "
             f"here: {t1['definition']['label']} (see `edgeagree.metrics`), over {t1['runs']} "
@@ -230,7 +234,7 @@ def _table1(doc: Document, t1: dict[str, Any], cfg: dict[str, Any]) -> None:
         Table(
             ["delta_u", *(f"t = {m} s" for m in marks)],
             [[fmt(r["delta_u"]), *(fmt(r["z_mean_at"].get(m)) for m in marks)] for r in t1["rows"]],
-            caption="Mean |z(t)| of the same runs at earlier times: how long the transient lasts",
+            caption="Mean $|z(t)|$ of the same runs at earlier times: how long the transient lasts",
         )
     )
     _refinement(doc, t1)
@@ -337,7 +341,7 @@ def _fig4(doc: Document, f4: dict[str, Any]) -> None:
         Heading("5. Fig. 4: the convergence estimate"),
         Figure(
             "fig4_decay.png",
-            "Fig. 4: |z_T(t)| with the trajectory estimate Eq. (esm) in its three variants.",
+            "Fig. 4: $|z_T(t)|$ with the trajectory estimate Eq. (esm) in its three variants.",
         ),
         Paragraph(
             f"|z_T(0)| = {fmt(f4['z0_norm'])}; measured rate {fmt(f4['measured_rate'])} 1/s."
@@ -353,7 +357,7 @@ def _fig4(doc: Document, f4: dict[str, Any]) -> None:
                 ]
                 for k in variants
             ],
-            caption="Eq. (esm): |z_T(t)| <= gain exp(-rate t) |z_T(0)|",
+            caption="Eq. (esm): $|z_T(t)| \\le \\text{gain}\\, e^{-\\text{rate}\\, t} |z_T(0)|$",
         ),
         Paragraph(
             "Every estimate that holds is far from tight: the simulated decay is much faster "
@@ -437,5 +441,43 @@ def _trends(doc: Document, tr: dict[str, Any], rates: dict[str, Any]) -> None:
             "delta_l for these steps. The measured rate exceeds the certified rate of the "
             "corrected formulas with the published xi by a factor of at least "
             f"{fmt(tr['measured_rate_over_certified_min'], 3)}."
+        ),
+    )
+
+
+# ------------------------------------------------------------------------------ 7. conservatism
+def _conservatism(doc: Document, cm: dict[str, Any]) -> None:
+    b, lmi = cm["boundary"], cm["lmi"]
+    sim = cm["rows"][-1]
+    cert = lmi.get("certificate") or {}
+    failing = (
+        "no start failed up to the largest value tried"
+        if b["failing"] is None
+        else (f"some start fails at delta_l = {fmt(b['failing'])}")
+    )
+    doc.add(
+        Heading("7. Conservatism map: certified against observed"),
+        Figure(
+            "conservatism.png",
+            "Largest admissible delta_l and the rate of |z_T| at delta_l = 0.01: each "
+            "certificate beside the simulations (green).",
+        ),
+        Table(
+            ["certificate", "largest delta_l", "rate at delta_l = 0.01 [1/s]"],
+            [[r["certificate"], fmt(r["delta_l_max"]), fmt(r["rate"])] for r in cm["rows"]],
+            caption="Logarithmic quantizer, sigma = 1.64; the LMI certificate passed the "
+            f"numpy check with margin {fmt(cert.get('check_margin'))} (solver "
+            f"{cert.get('solver', '-')}).",
+        ),
+        Paragraph(
+            f"The simulations converge from every one of {b['runs']} random starts up to "
+            f"delta_l = {fmt(sim['delta_l_max'])} ({b['criterion']}, T = {fmt(b['t_end'])} s; "
+            f"{failing}). The LMI certificate (a free Lyapunov matrix P and S-procedure "
+            "multipliers, edgeagree.theory.lmi) certifies "
+            f"{fmt(lmi.get('delta_l_max'))}, the corrected Theorem 1 "
+            f"{fmt(cm['rows'][2]['delta_l_max'])}; at delta_l = 0.01 it certifies the rate "
+            f"{fmt(lmi.get('rate'))} 1/s against {fmt(sim['rate'])} 1/s measured. What remains "
+            "between the LMI and the simulations is the price of a quadratic Lyapunov function "
+            "and of a sector bound that lets every channel take its worst error at every instant."
         ),
     )

@@ -1,7 +1,7 @@
 """The output folder of a sweep: what is swept, the stored chunks and their checksums.
 
 In the folder: ``sweep.json`` (what is swept), ``chunks/<key>.parquet`` (the metrics of one
-chunk, written atomically with [atomic_write_bytes][edgeagree._files.atomic_write_bytes]),
+chunk, written atomically with `_files.atomic_write_bytes`),
 and ``manifest.jsonl``, one JSON line per stored chunk with its SHA-256, appended and
 fsync'ed after the rename. A resumed sweep keeps every chunk whose file is present and
 matches its checksum. At the end, [write_results][edgeagree.sweep.write_results] writes the
@@ -36,7 +36,7 @@ class SweepStore:
     Parameters
     ----------
     out : path
-        The folder (created by [init][edgeagree.sweep.SweepStore.init]).
+        The folder (created by [init][edgeagree.sweep.store.SweepStore.init]).
     """
 
     def __init__(self, out: str | Path):
@@ -71,6 +71,49 @@ class SweepStore:
             f"{problem}; remove the folder or choose another out", "out",
             f"{problem}; remove the folder or choose another --out", "--out",
         )  # fmt: skip
+
+    def stored_arguments(self) -> dict[str, Any]:
+        """The arguments of [run_sweep][edgeagree.sweep.run_sweep] stored in ``sweep.json``.
+
+        ``scenarios`` (validated again), ``grid`` (``"field=v1,v2,..."`` items), ``seeds``,
+        ``streams``, ``save_trajectories``, ``tail`` and ``window``: what a resume needs
+        without the user repeating them.
+
+        Raises
+        ------
+        ConfigError
+            When the folder holds no ``sweep.json`` (``field="out"``).
+        """
+        from ..scenario import scenario_from_dict
+
+        meta = self.stored_meta()
+        if meta is None:
+            raise option_error(
+                f"nothing to resume in {self.out}: it holds no sweep.json; run without resume",
+                "out",
+                f"nothing to resume in {self.out}: it holds no sweep.json; run without --resume",
+                "--out",
+            )  # fmt: skip
+        ident = meta["identity"]
+        try:
+            grid = [f"{k}={','.join(repr(v) for v in vals)}" for k, vals in ident["grid"].items()]
+            return {
+                "scenarios": [scenario_from_dict(s) for s in ident["scenarios"]],
+                "grid": grid,
+                "seeds": int(ident["seeds"]),
+                "streams": ident["streams"],
+                "save_trajectories": int(ident["save_trajectories"]),
+                "tail": float(ident["tail"]),
+                "window": tuple(ident["window"]),
+            }
+        except (KeyError, TypeError, ValueError, AttributeError) as exc:
+            if isinstance(exc, ConfigError):
+                raise
+            problem = f"{self.meta_path} is not a sweep's sweep.json: its identity lacks {exc}"
+            raise option_error(
+                f"{problem}; remove the folder or choose another out", "out",
+                f"{problem}; remove the folder or choose another --out", "--out",
+            ) from None  # fmt: skip
 
     def check(self, identity: Mapping[str, Any], resume: bool, force: bool = False) -> None:
         """Refuse to write into a folder that is neither new, nor empty, nor this sweep's
