@@ -3,9 +3,9 @@
 A run of ``n_steps = floor(t_end / dt)`` steps keeps ``S = ceil(n_steps / save_every) + 1``
 samples of the node states ``x, v`` (``(S, B, N, dim)`` each) and of the edge states
 ``x_e, v_e`` (``(S, B, L, dim)`` each), in float64: about ``16 S B dim (N + L)`` bytes, held
-twice while the result is built. [check_run_size][edgeagree._sizes.check_run_size] refuses a
+twice while the result is built. `check_run_size` refuses a
 run whose estimate exceeds the limit (``simulation.max_bytes``, default
-[DEFAULT_MAX_BYTES][edgeagree._sizes.DEFAULT_MAX_BYTES]) with the estimate, the limit and the
+`DEFAULT_MAX_BYTES`) with the estimate, the limit and the
 ways to change it. The checks use Python integers, so no horizon overflows them.
 """
 
@@ -61,7 +61,7 @@ def check_run_size(
     size: RunSize, max_bytes: float | None, *, what: str = "the run", raise_with: str
 ) -> RunSize:
     """Refuse ``size`` if it exceeds ``max_bytes`` (``None``: the default) or
-    [MAX_STEPS][edgeagree._sizes.MAX_STEPS].
+    `MAX_STEPS`.
 
     Parameters
     ----------

@@ -254,7 +254,7 @@ class SimulationConfig(_Section):
     float range make the edge states meaningless).
 
     ``max_bytes``: the limit on the estimated memory of one run (default 4 GiB, see
-    [edgeagree._sizes][edgeagree._sizes]); a scenario whose run would need more is refused
+    `edgeagree._sizes`); a scenario whose run would need more is refused
     at validation, before anything is allocated.
     """
 

@@ -102,7 +102,7 @@ def simulate_system(
         Called with the finished fraction after each chunk of steps.
     max_bytes : float, optional
         Limit on the estimated memory of the result (default 4 GiB, see
-        [edgeagree._sizes][edgeagree._sizes]); a larger call is refused before anything is
+        `edgeagree._sizes`); a larger call is refused before anything is
         allocated.
 
     Returns
