@@ -441,3 +441,12 @@ def test_analyze_size_limit_names_the_file(tmp_path) -> None:
     path.write_text('[graph]\nedge_list = "ring.csv"\n[simulation]\nt_end = 1\n')
     res = cli("analyze", str(path), cwd=tmp_path, timeout=120)
     refused(res, f"{path}: graph", "over the limit of 1500")
+
+
+def test_decompose_converts_a_networkx_digraph() -> None:
+    from edgeagree.edgespace import decompose
+
+    es = decompose(nx.DiGraph([(1, 2), (2, 3), (3, 1)]))
+    assert es.graph.edges == [(1, 2), (2, 3), (3, 1)] and es.n_tree == 2
+    with pytest.raises(ArgumentTypeError, match="g: expected a Digraph, got str"):
+        decompose("abc")

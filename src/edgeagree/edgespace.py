@@ -292,11 +292,13 @@ def decompose(
     >>> es.T.ravel().tolist()
     [-1.0, -1.0, 0.0, -1.0]
     """
-    if not isinstance(g, Digraph):
-        raise TypeError(
-            f"g: expected a Digraph, got {type(g).__name__}; build one with Digraph.from_edges"
-            "(...), or use load_scenario(...).edge_space() for a scenario"
+    if not isinstance(g, Digraph | nx.DiGraph):
+        raise ArgumentTypeError(
+            f"expected a Digraph, got {type(g).__name__}; build one with Digraph.from_edges"
+            "(...), or use load_scenario(...).edge_space() for a scenario",
+            field="g",
         )
+    g = as_digraph(g)
     roots = require_quasi_strongly_connected(g)
     if tree_edges is None:
         r = _choose_root(g, roots, root)
