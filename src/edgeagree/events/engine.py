@@ -1,0 +1,740 @@
+"""Event-driven integration of the quantized closed loop, Eq. (dyn1), in Filippov's sense.
+
+Between events every quantized measurement is constant (or, on a sliding channel, the affine
+Filippov equivalent value), so the loop is an affine ODE ``z' = A z + b`` (see
+``edgeagree.events.system``). It is propagated by its Taylor series on steps with
+``h ||A||_inf <= 1``, truncated at degree ``K = 20`` (remainder below ``1/21! ~ 2e-20`` of the
+state scale: exact to rounding), so the trajectory inside a step is a polynomial and every
+switching function (a channel minus a cell bound, a Chua kink, an equivalent value minus the end
+of its interval) is a polynomial in time whose first zero is bracketed on 8 subintervals (sign
+change, or an interior minimum found from the derivative for tangential touches) and refined
+by Brent's method to ``max(atol, rtol |t|)``. See ``docs/events.md``.
+"""
+
+from __future__ import annotations
+
+import math
+import time as _time
+from collections import deque
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.polynomial import polynomial as P
+from numpy.typing import ArrayLike, NDArray
+from scipy.optimize import brentq
+
+from ..errors import ConfigError
+from ..graph import Digraph
+from ..models import AgentModel
+from ..quantizers import Quantizer
+from .cells import CellGrid
+from .hysteresis import HystereticQuantizer, hysteretic_update
+from .result import EVENT_DTYPE, EVENT_KINDS, EventRun
+from .system import LoopSystem, build_system
+
+__all__ = ["integrate_events", "integrate_events_batch"]
+
+Array = NDArray[np.float64]
+
+_K = 20  # Taylor degree; with h ||A|| <= _THETA the remainder is below _THETA**21 / 21!
+_THETA = 1.0
+_SUB = 8  # subintervals per step for bracketing zeros
+_POW = np.arange(_K + 1, dtype=np.float64)
+
+# row kinds of the switching functions
+_CH_LO, _CH_HI, _KINK_LO, _KINK_HI, _BOX_LO, _BOX_HI = range(6)
+
+
+@dataclass
+class _Mode:
+    A: Array
+    b: Array
+    q_G: Array  # q = q_G z + q_h (all channels)
+    q_h: Array
+    G: Array  # switching functions g = G z + g0 >= 0
+    g0: Array
+    kind: NDArray[np.int64]
+    index: NDArray[np.int64]
+    norm: float
+
+
+@dataclass
+class _State:
+    """The discrete state of a run: cells, model regions, sliding set."""
+
+    s: NDArray[np.int64]
+    k: NDArray[np.int64]
+    regions: NDArray[np.int64]
+    sliding: NDArray[np.bool_]
+    below: dict[int, tuple[int, int]] = field(default_factory=dict)
+    above: dict[int, tuple[int, int]] = field(default_factory=dict)
+    bnd: dict[int, float] = field(default_factory=dict)
+    held: Array | None = None
+    hyst_k: NDArray[np.int64] | None = None
+
+
+class _Stop(Exception):
+    def __init__(self, status: str, message: str) -> None:
+        super().__init__(message)
+        self.status = status
+        self.message = message
+
+
+# ----------------------------------------------------------------------------- the mode
+def _levels(grid: CellGrid, st: _State, ch: int) -> tuple[float, float]:
+    b = st.bnd[ch]
+    return grid.level_at(*st.below[ch], b), grid.level_at(*st.above[ch], b)
+
+
+def _build_mode(sys_: LoopSystem, grid: CellGrid, st: _State, sampled: bool) -> _Mode:
+    """Assemble ``z' = A z + b``, the quantized inputs and the switching functions."""
+    A_f, c_f = sys_.field(st.regions)
+    m, n = sys_.C.shape
+    q_G = np.zeros((m, n))
+    q_h = np.zeros(m)
+    rows: list[tuple[Array, float, int, int]] = []
+    for ch in range(m):
+        if st.sliding[ch]:
+            continue
+        if sampled:
+            assert st.held is not None
+            q_h[ch] = st.held[ch]
+            continue
+        lo, hi, lev = grid.bounds(int(st.s[ch]), int(st.k[ch]))
+        if math.isnan(lev):
+            q_G[ch] = sys_.C[ch]
+        else:
+            q_h[ch] = lev
+        if math.isfinite(lo):
+            rows.append((sys_.C[ch], -lo, _CH_LO, ch))
+        if math.isfinite(hi):
+            rows.append((-sys_.C[ch], hi, _CH_HI, ch))
+    free = ~st.sliding
+    A = A_f + sys_.B[:, free] @ q_G[free]
+    b = c_f + sys_.B[:, free] @ q_h[free]
+    S = np.flatnonzero(st.sliding)
+    if S.size:
+        A, b = _equivalent(sys_, grid, st, S, A, b, q_G, q_h, rows)
+    _kink_rows(sys_, st, rows)
+    if rows:
+        G = np.array([r[0] for r in rows])
+        g0 = np.array([r[1] for r in rows])
+        kind = np.array([r[2] for r in rows], dtype=np.int64)
+        index = np.array([r[3] for r in rows], dtype=np.int64)
+    else:
+        G, g0 = np.zeros((0, n)), np.zeros(0)
+        kind = index = np.zeros(0, dtype=np.int64)
+    norm = float(np.max(np.sum(np.abs(A), axis=1)))
+    return _Mode(A, b, q_G, q_h, G, g0, kind, index, norm)
+
+
+def _equivalent(
+    sys_: LoopSystem,
+    grid: CellGrid,
+    st: _State,
+    S: NDArray[np.int64],
+    A0: Array,
+    b0: Array,
+    q_G: Array,
+    q_h: Array,
+    rows: list[tuple[Array, float, int, int]],
+) -> tuple[Array, Array]:
+    """Filippov's equivalent values on the sliding channels ``S`` (affine in ``z``).
+
+    ``C_S z' = 0`` reads ``M q_S = -C_S (A0 z + b0)`` with ``M = C_S B_S`` (``-beta (L_e)_{S,S}``
+    per component, possibly singular on cycles but consistent on the surface). The selection
+    is the minimum-norm deviation from the interval midpoints ``m``:
+    ``q_S = m + M^+ (r - M m)``.
+    """
+    C_S = sys_.C[S]
+    B_S = sys_.B[:, S]
+    M = C_S @ B_S
+    Mp = np.linalg.pinv(M, rcond=1e-10)
+    lev = np.array([_levels(grid, st, int(ch)) for ch in S])
+    mid = lev.mean(axis=1)
+    G_S = -Mp @ (C_S @ A0)
+    h_S = mid - Mp @ (M @ mid) - Mp @ (C_S @ b0)
+    q_G[S] = G_S
+    q_h[S] = h_S
+    for j, ch in enumerate(S):
+        rows.append((G_S[j], h_S[j] - lev[j, 0], _BOX_LO, int(ch)))
+        rows.append((-G_S[j], lev[j, 1] - h_S[j], _BOX_HI, int(ch)))
+    return A0 + B_S @ G_S, b0 + B_S @ h_S
+
+
+def _kink_rows(sys_: LoopSystem, st: _State, rows: list[tuple[Array, float, int, int]]) -> None:
+    if not sys_.kinks:
+        return
+    N, d = sys_.N, sys_.dim
+    for i in range(N):
+        e = np.zeros(sys_.n)
+        e[N * d + i * d] = 1.0
+        r = int(st.regions[i])
+        if r >= 1:
+            rows.append((e, 1.0 if r == 1 else -1.0, _KINK_LO, i))  # v1 - (-1 or 1) >= 0
+        if r <= 1:
+            rows.append((-e, 1.0 if r == 1 else -1.0, _KINK_HI, i))  # (1 or -1) - v1 >= 0
+
+
+# ------------------------------------------------------------------------- propagation
+def _taylor(mode: _Mode, z: Array) -> Array:
+    """Taylor coefficients ``(K+1, n)`` of ``z(t0 + s)`` for ``z' = A z + b``."""
+    Zc = np.empty((_K + 1, z.size))
+    Zc[0] = z
+    Zc[1] = mode.A @ z + mode.b
+    for k in range(2, _K + 1):
+        Zc[k] = (mode.A @ Zc[k - 1]) / k
+    return Zc
+
+
+def _at(Zc: Array, s: float) -> Array:
+    out: Array = (s**_POW) @ Zc
+    return out
+
+
+def _first_zero(
+    Pg: Array, h: float, depart: NDArray[np.bool_], xtol: float
+) -> tuple[float, int] | None:
+    """First zero in ``(0, h]`` of the polynomials ``Pg[:, r]`` (ascending coefficients)."""
+    if Pg.shape[1] == 0:
+        return None
+    s = np.linspace(0.0, h, _SUB + 1)
+    Sp = s[:, None] ** _POW
+    V = Sp @ Pg
+    D = Sp[:, :-1] @ (Pg[1:] * _POW[1:, None])
+    left = V[:-1].copy()
+    left[0, depart] = np.inf
+    sc = (left > 0) & (V[1:] <= 0)
+    tm = (left > 0) & (V[1:] > 0) & (D[:-1] < 0) & (D[1:] > 0)
+    cand = sc | tm
+    if not cand.any():
+        return None
+    for j in np.flatnonzero(cand.any(axis=1)):
+        best: tuple[float, int] | None = None
+        for r in np.flatnonzero(cand[j]):
+            root = _refine(Pg[:, r], s[j], s[j + 1], bool(sc[j, r]), bool(depart[r] and j == 0), xtol)
+            if root is not None and (best is None or root < best[0]):
+                best = (root, int(r))
+        if best is not None:
+            return best
+    return None
+
+
+def _refine(
+    p: Array, a: float, b: float, change: bool, depart: bool, xtol: float
+) -> float | None:
+    def f(s: float) -> float:
+        return float(P.polyval(s, p))
+
+    def df(s: float) -> float:
+        return float(P.polyval(s, p[1:] * _POW[1 : p.size]))
+
+    if depart and f(a) <= 0.0:
+        # leaving a boundary: start from the largest value of the polynomial on [a, b]
+        if df(a) > 0.0 and df(b) < 0.0:
+            a = brentq(df, a, b, xtol=xtol * 1e-3)
+        if f(a) <= 0.0:
+            return None
+    if not change:
+        s_min = brentq(df, a, b, xtol=xtol * 1e-3)
+        if f(s_min) >= 0.0:
+            return None
+        b = s_min
+    return float(brentq(f, a, b, xtol=xtol, rtol=4 * np.finfo(float).eps))
+
+
+# ---------------------------------------------------------------------- event resolution
+def _rate(mode: _Mode, z: Array) -> Array:
+    out: Array = mode.A @ z + mode.b
+    return out
+
+
+def _side_cells(grid: CellGrid, st: _State, ch: int, at_hi: bool) -> None:
+    cell = (int(st.s[ch]), int(st.k[ch]))
+    lo, hi, _ = grid.bounds(*cell)
+    if at_hi:
+        st.below[ch], st.above[ch], st.bnd[ch] = cell, grid.step(*cell, up=True), hi
+    else:
+        st.below[ch], st.above[ch], st.bnd[ch] = grid.step(*cell, up=False), cell, lo
+
+
+class _Engine:
+    def __init__(
+        self,
+        sys_: LoopSystem,
+        grid: CellGrid,
+        sampled: bool,
+        hyst: HystereticQuantizer | None,
+        quantizer: Quantizer | HystereticQuantizer,
+        rtol: float,
+        atol: float,
+    ) -> None:
+        self.sys = sys_
+        self.grid = grid
+        self.sampled = sampled
+        self.hyst = hyst
+        self.quantizer = quantizer
+        self.rtol, self.atol = rtol, atol
+        self.log: list[tuple[float, int, int, str, str]] = []
+
+    # --- bookkeeping
+    def _ch_name(self, ch: int) -> tuple[int, int, str]:
+        L, d = self.sys.L, self.sys.dim
+        var = "x" if ch < L * d else "v"
+        r = ch % (L * d)
+        return r // d, r % d, var
+
+    def _log(self, t: float, ch: int, kind: str) -> None:
+        k, c, var = self._ch_name(ch)
+        self.log.append((t, k, c, var, kind))
+
+    def xtol(self, t: float) -> float:
+        return max(self.atol, self.rtol * abs(t))
+
+    # --- the initial discrete state
+    def initial(self, z: Array) -> _State:
+        y = self.sys.C @ z
+        m = y.size
+        s = np.zeros(m, dtype=np.int64)
+        k = np.zeros(m, dtype=np.int64)
+        for ch in range(m):
+            s[ch], k[ch] = self.grid.locate(float(y[ch]))
+        regions = np.array(
+            [self.sys.region_of(float(z[self.sys.N * self.sys.dim + i * self.sys.dim]))
+             for i in range(self.sys.N)],
+            dtype=np.int64,
+        )
+        st = _State(s, k, regions, np.zeros(m, dtype=bool))
+        if self.sampled:
+            self.sample(st, z, 0.0)
+        return st
+
+    def sample(self, st: _State, z: Array, t: float) -> None:
+        y = self.sys.C @ z
+        if self.hyst is not None:
+            if st.hyst_k is None:
+                st.hyst_k = self.hyst.initial_state(y)
+            st.held, st.hyst_k = hysteretic_update(self.hyst, y, st.hyst_k)
+        else:
+            assert isinstance(self.quantizer, Quantizer)
+            st.held = self.quantizer(y)
+        self.log.append((t, -1, -1, "", "sample"))
+
+    # --- at an event
+    def resolve(self, st: _State, z: Array, t: float, hits: dict[int, bool], kinks: dict[int, bool]) -> _State:
+        """New discrete state at a switching point (``hits``: channel -> at upper bound)."""
+        L, d = self.sys.L, self.sys.dim
+        y = self.sys.C @ z
+        mode = _build_mode(self.sys, self.grid, st, self.sampled)
+        rate = self.sys.C @ _rate(mode, z)
+        vhits: dict[int, bool] = {}
+        for ch, at_hi in hits.items():
+            if ch < L * d or not self.grid.slides:
+                r = float(rate[ch]) if ch >= L * d else float(y[ch + L * d])
+                if (r > 0.0) == at_hi and r != 0.0:
+                    st.s[ch], st.k[ch] = self.grid.step(int(st.s[ch]), int(st.k[ch]), up=at_hi)
+                    self._log(t, ch, "crossing")
+            else:
+                vhits[ch] = at_hi
+        if vhits or st.sliding.any():
+            self._slide(st, z, t, vhits)
+        if kinks:
+            mode = _build_mode(self.sys, self.grid, st, self.sampled)
+            dz = _rate(mode, z)
+            N = self.sys.N
+            for i, at_hi in kinks.items():
+                r = float(dz[N * d + i * d])
+                if r != 0.0 and (r > 0.0) == at_hi:
+                    st.regions[i] += 1 if at_hi else -1
+                    self.log.append((t, i, 0, "a", "kink"))
+        return st
+
+    def _slide(self, st: _State, z: Array, t: float, vhits: dict[int, bool]) -> None:
+        """Greedy choice of the sliding set among the velocity channels on a boundary."""
+        was = st.sliding.copy()
+        cells0 = {ch: (int(st.s[ch]), int(st.k[ch])) for ch in vhits}
+        for ch, at_hi in vhits.items():
+            _side_cells(self.grid, st, ch, at_hi)
+            st.sliding[ch] = True
+        while st.sliding.any():
+            mode = _build_mode(self.sys, self.grid, st, self.sampled)
+            S = np.flatnonzero(st.sliding)
+            q = mode.q_G[S] @ z + mode.q_h[S]
+            dq = mode.q_G[S] @ _rate(mode, z)
+            worst, pick, up = -np.inf, -1, False
+            for j, ch in enumerate(S):
+                lo, hi = _levels(self.grid, st, int(ch))
+                tol = 1e-9 * (hi - lo)
+                for score, going_up, moving in ((q[j] - hi, True, dq[j] > 0), (lo - q[j], False, dq[j] < 0)):
+                    if (score > tol or (score > -tol and moving)) and score > worst:
+                        worst, pick, up = score, int(ch), going_up
+            if pick < 0:
+                break
+            st.sliding[pick] = False
+            st.s[pick], st.k[pick] = st.above[pick] if up else st.below[pick]
+        for ch in np.flatnonzero(st.sliding != was):
+            self._log(t, int(ch), "slide_start" if st.sliding[ch] else "slide_end")
+        for ch in vhits:
+            if not st.sliding[ch] and (int(st.s[ch]), int(st.k[ch])) != cells0[ch]:
+                self._log(t, ch, "crossing")
+        for ch in np.flatnonzero(st.sliding):
+            st.s[ch], st.k[ch] = st.above[int(ch)]  # bookkeeping: the cell above
+
+    def project(self, st: _State, z: Array) -> Array:
+        """Put the sliding channels back on their surfaces (minimum-norm change of ``v``)."""
+        S = np.flatnonzero(st.sliding)
+        if not S.size:
+            return z
+        C_S = self.sys.C[S]
+        err = np.array([st.bnd[int(ch)] for ch in S]) - C_S @ z
+        return z + np.linalg.lstsq(C_S, err, rcond=None)[0]
+
+
+# --------------------------------------------------------------------------- main loop
+def _check_times(t_save: ArrayLike) -> Array:
+    t = np.asarray(t_save, dtype=np.float64).ravel()
+    if t.size == 0 or not np.all(np.isfinite(t)) or t[0] < 0 or np.any(np.diff(t) < 0):
+        raise ConfigError(
+            f"expected a non-empty, finite, non-decreasing array of times >= 0, got {t_save!r}",
+            field="t_save",
+        )
+    return t
+
+
+def _grid_of(quantizer: Quantizer | HystereticQuantizer, log_floor: float) -> CellGrid:
+    if isinstance(quantizer, HystereticQuantizer):
+        return CellGrid("hysteretic", quantizer.delta, quantizer.eta)
+    return CellGrid(quantizer.kind, quantizer.delta, 0.0, log_floor)
+
+
+def _states(name: str, a: ArrayLike, N: int, dim: int) -> Array:
+    arr = np.asarray(a, dtype=np.float64)
+    if arr.shape != (N, dim) or not np.all(np.isfinite(arr)):
+        raise ConfigError(
+            f"expected a finite array of shape ({N}, {dim}), got shape {arr.shape}", field=name
+        )
+    return arr
+
+
+def integrate_events(
+    graph: Digraph,
+    model: AgentModel,
+    quantizer: Quantizer | HystereticQuantizer,
+    x0: ArrayLike,
+    v0: ArrayLike,
+    *,
+    alpha: float,
+    beta: float,
+    t_save: ArrayLike,
+    event_tol: tuple[float, float] = (1e-10, 1e-12),
+    sample_period: float | None = None,
+    max_events: int = 10_000_000,
+    zeno_window: tuple[int, float] = (1000, 1e-6),
+    max_state: float = 1e8,
+    log_floor: float = 1e-9,
+    progress: Callable[[float], None] | None = None,
+    should_stop: Callable[[], bool] | None = None,
+) -> EventRun:
+    """Integrate Eq. (dyn1) exactly between events, in Filippov's sense across them.
+
+    Parameters
+    ----------
+    graph : Digraph
+        Edges ``e_k = (j, i)``; the head ``i`` measures ``x_j - x_i`` (Sec. 2).
+    model : AgentModel
+        Double integrator, Chua or linear (propagated exactly); see Notes.
+    quantizer : Quantizer or HystereticQuantizer
+        Uniform, mid-tread, logarithmic, none (from ``edgeagree.quantizers.make_quantizer``)
+        or hysteretic (``edgeagree.events.hysteresis.make_hysteretic``).
+    x0, v0 : (N, dim) array_like of float
+        Initial states.
+    alpha, beta : float
+        Gains of Eq. (quantizedpro) (the paper: ``alpha = sigma^2``, ``beta = sigma^3``).
+    t_save : (S,) array_like of float
+        Non-decreasing save times; the run ends at ``t_save[-1]``.
+    event_tol : (float, float)
+        ``(rtol, atol)``: each event time is located to ``max(atol, rtol |t|)``.
+    sample_period : float, optional
+        Sampled data: the measurements are taken and quantized at ``t = m h`` and held; no
+        sliding can occur.
+    max_events : int
+        Event budget; exhausting it stops the run with status ``"zeno"``.
+    zeno_window : (int, float)
+        ``(n, span)``: ``n`` consecutive events within ``span`` seconds stop the run with
+        status ``"zeno"`` (an accumulation of switching times).
+    max_state : float
+        A state entry above this in magnitude stops the run with status ``"diverged"``.
+    log_floor : float
+        Logarithmic quantizer only: below ``|a| < r_0 <= log_floor`` the map is replaced by
+        ``q(a) = a`` (the cells accumulate at ``0``).
+    progress : callable, optional
+        Called with the finished fraction of ``[0, t_save[-1]]`` about every 1 %.
+    should_stop : callable, optional
+        Polled every 64 steps; returning True stops with status ``"interrupted"``.
+
+    Returns
+    -------
+    EventRun
+        States at ``t_save`` (they are the exact trajectory evaluated there, whatever the
+        event times), the event log, counts and sliding fractions.
+
+    Notes
+    -----
+    Between events the loop is affine, $\\dot z = A z + b$, and is propagated by its Taylor
+    series on steps with $h \\|A\\|_\\infty \\le 1$ (degree 20: exact to rounding). On a
+    sliding set $S$ of velocity channels the quantized values are Filippov's equivalent
+    values $q_S = m + M^+ (r(z) - M m)$, $M = -\\beta (L_e)_{S,S}$ per component (the edge
+    Laplacian $L_e = E^T E_\\odot^w$ of Eq. (1)), $m$ the interval midpoints: the
+    minimum-norm deviation from the midpoints. The edge states on $S$ are unique; the common
+    motion of a cycle of sliding edges (the null space of $M$) is a selection.
+
+    Examples
+    --------
+    >>> from edgeagree.models import resolve_model
+    >>> from edgeagree.quantizers import make_quantizer
+    >>> g = Digraph.from_edges([(0, 1)])
+    >>> r = integrate_events(g, resolve_model("double-integrator", {}, 1),
+    ...                      make_quantizer("uniform", 1.0), [[0.0], [2.9]], [[1.2], [0.0]],
+    ...                      alpha=0.5, beta=1.0, t_save=[10.0])
+    >>> r.status, round(float(r.x[-1, 0, 0] - r.x[-1, 1, 0]), 9)
+    ('ok', 0.333333333)
+    """
+    rtol, atol = (float(e) for e in event_tol)
+    ts = _check_times(t_save)
+    N, d = graph.num_nodes, model.dim
+    X = _states("x0", x0, N, d)
+    V = _states("v0", v0, N, d)
+    if model.code < 0:
+        raise ConfigError(
+            "the event engine propagates the built-in models (double-integrator, chua, linear) "
+            f"exactly; user model {model.name!r} is not supported yet: use simulate_system",
+            field="agents.model",
+        )
+    sys_ = build_system(graph, model, float(alpha), float(beta))
+    grid = _grid_of(quantizer, log_floor)
+    hyst = quantizer if isinstance(quantizer, HystereticQuantizer) else None
+    h_s = None if sample_period is None else float(sample_period)
+    if h_s is not None and not (math.isfinite(h_s) and h_s > 0):
+        raise ConfigError(f"expected a positive period, got {sample_period!r}", field="sample_period")
+    eng = _Engine(sys_, grid, h_s is not None, hyst, quantizer, rtol, atol)
+    loop = _Loop(eng, np.concatenate([X.ravel(), V.ravel()]), ts, h_s, max_events, zeno_window,
+                 max_state, progress, should_stop)
+    return loop.run()
+
+
+class _Loop:
+    def __init__(
+        self,
+        eng: _Engine,
+        z0: Array,
+        ts: Array,
+        h_s: float | None,
+        max_events: int,
+        zeno_window: tuple[int, float],
+        max_state: float,
+        progress: Callable[[float], None] | None,
+        should_stop: Callable[[], bool] | None,
+    ) -> None:
+        self.eng = eng
+        self.z = z0
+        self.ts = ts
+        self.h_s = h_s
+        self.max_events = max_events
+        self.zeno_n, self.zeno_span = int(zeno_window[0]), float(zeno_window[1])
+        self.recent: deque[float] = deque(maxlen=max(self.zeno_n, 1))
+        self.max_state = max_state
+        self.progress = progress
+        self.should_stop = should_stop
+        sys_ = eng.sys
+        S, L, d = ts.size, sys_.L, sys_.dim
+        self.out_z = np.full((S, sys_.n), np.nan)
+        self.out_q = np.full((S, 2 * L * d), np.nan)
+        self.slide_time = np.zeros(2 * L * d)
+        self.any_slide = 0.0
+        self.steps = 0
+        self.n_events = 0
+
+    def _save(self, i: int, mode: _Mode) -> None:
+        self.out_z[i] = self.z
+        self.out_q[i] = mode.q_G @ self.z + mode.q_h
+
+    def run(self) -> EventRun:
+        eng, ts = self.eng, self.ts
+        t = 0.0
+        st = eng.initial(self.z)
+        st = eng.resolve(st, self.z, t, *self._on_bounds(st, _build_mode(eng.sys, eng.grid, st, eng.sampled), t, None))
+        mode = _build_mode(eng.sys, eng.grid, st, eng.sampled)
+        i_save = 0
+        while i_save < ts.size and ts[i_save] <= 0.0:
+            self._save(i_save, mode)
+            i_save += 1
+        next_sample = self.h_s if self.h_s is not None else math.inf
+        status, message = "ok", ""
+        t_end = float(ts[-1])
+        next_report = 0.01
+        depart = self._departing(mode, self.z, t)
+        try:
+            while i_save < ts.size:
+                self.steps += 1
+                if self.should_stop is not None and self.steps % 64 == 0 and self.should_stop():
+                    raise _Stop("interrupted", "should_stop() returned True")
+                stop = min(float(ts[i_save]), next_sample)
+                h = min(_THETA / max(mode.norm, 1e-300), stop - t)
+                Zc = _taylor(mode, self.z)
+                Pg = Zc @ mode.G.T
+                if Pg.shape[1]:
+                    Pg[0] += mode.g0
+                hit = _first_zero(Pg, h, depart, eng.xtol(t + h))
+                s = hit[0] if hit is not None else h
+                self._account(st, s)
+                z_new = _at(Zc, s)
+                t_new = stop if hit is None and h == stop - t else t + s
+                self.z = z_new
+                if not np.all(np.abs(z_new) <= self.max_state):
+                    raise _Stop("diverged", f"a state entry exceeded max_state = {self.max_state:g}")
+                t = t_new
+                changed = False
+                if hit is not None:
+                    hits, kinks = self._on_bounds(st, mode, t, hit[1])
+                    n0 = len(eng.log)
+                    st = eng.resolve(st, self.z, t, hits, kinks)
+                    self._count_events(len(eng.log) - n0, t)
+                    changed = True
+                if hit is None and t == next_sample:
+                    assert self.h_s is not None
+                    eng.sample(st, self.z, t)
+                    self._count_events(1, t)
+                    k = round(t / self.h_s) + 1
+                    next_sample = k * self.h_s
+                    changed = True
+                if changed:
+                    self.z = eng.project(st, self.z)
+                    mode = _build_mode(eng.sys, eng.grid, st, eng.sampled)
+                    depart = self._departing(mode, self.z, t)
+                elif Pg.shape[1]:
+                    depart = np.zeros(Pg.shape[1], dtype=bool)
+                while i_save < ts.size and hit is None and t >= ts[i_save]:
+                    self._save(i_save, mode)
+                    i_save += 1
+                if self.progress is not None and t >= next_report * t_end:
+                    self.progress(t / t_end)
+                    next_report = math.floor(100 * t / t_end + 1) / 100
+        except _Stop as stop_exc:
+            status, message = stop_exc.status, stop_exc.message
+        return self._result(status, message, t)
+
+    def _departing(self, mode: _Mode, z: Array, t: float) -> NDArray[np.bool_]:
+        g = mode.G @ z + mode.g0
+        return np.asarray(g <= self._vtol(mode, z, t), dtype=bool)
+
+    def _vtol(self, mode: _Mode, z: Array, t: float) -> Array:
+        rate = np.abs(mode.G @ _rate(mode, z))
+        scale = np.abs(mode.g0) + np.abs(mode.G) @ np.abs(z)
+        out: Array = 4.0 * rate * self.eng.xtol(t) + 1e-13 * (1.0 + scale)
+        return out
+
+    def _on_bounds(
+        self, st: _State, mode: _Mode, t: float, row: int | None
+    ) -> tuple[dict[int, bool], dict[int, bool]]:
+        g = mode.G @ self.z + mode.g0
+        near = g <= self._vtol(mode, self.z, t)
+        if row is not None:
+            near[row] = True
+        hits: dict[int, bool] = {}
+        kinks: dict[int, bool] = {}
+        for r in np.flatnonzero(near):
+            kind, idx = int(mode.kind[r]), int(mode.index[r])
+            if kind in (_CH_LO, _CH_HI):
+                hits[idx] = kind == _CH_HI
+            elif kind in (_KINK_LO, _KINK_HI):
+                kinks[idx] = kind == _KINK_HI
+        return hits, kinks
+
+    def _account(self, st: _State, s: float) -> None:
+        if st.sliding.any():
+            self.slide_time[st.sliding] += s
+            self.any_slide += s
+
+    def _count_events(self, n: int, t: float) -> None:
+        self.n_events += n
+        for _ in range(n):
+            self.recent.append(t)
+        if self.n_events >= self.max_events:
+            raise _Stop("zeno", f"max_events = {self.max_events} reached at t = {t:.17g}")
+        if (
+            self.zeno_n > 0
+            and len(self.recent) == self.zeno_n
+            and self.recent[-1] - self.recent[0] < self.zeno_span
+        ):
+            raise _Stop(
+                "zeno",
+                f"{self.zeno_n} events within {self.recent[-1] - self.recent[0]:.3g} s "
+                f"(zeno_window span {self.zeno_span:g} s) at t = {t:.17g}: switching times "
+                "accumulate",
+            )
+
+    def _result(self, status: str, message: str, t: float) -> EventRun:
+        sys_ = self.eng.sys
+        N, L, d = sys_.N, sys_.L, sys_.dim
+        S = self.ts.size
+        x = self.out_z[:, : N * d].reshape(S, N, d)
+        v = self.out_z[:, N * d :].reshape(S, N, d)
+        qx = self.out_q[:, : L * d].reshape(S, L, d)
+        qv = self.out_q[:, L * d :].reshape(S, L, d)
+        ev = np.array(self.eng.log, dtype=EVENT_DTYPE)
+        counts = {k: int(np.count_nonzero(ev["kind"] == k)) for k in EVENT_KINDS}
+        span = t if t > 0 else 1.0
+        return EventRun(
+            t=self.ts.copy(),
+            x=x,
+            v=v,
+            qx=qx,
+            qv=qv,
+            status=status,
+            stop_time=float(t),
+            message=message,
+            events=ev,
+            counts=counts,
+            sliding_fraction=self.any_slide / span,
+            channel_sliding=(self.slide_time[L * d :] / span).reshape(L, d),
+            steps=self.steps,
+        )
+
+
+def integrate_events_batch(
+    graph: Digraph,
+    model: AgentModel,
+    quantizer: Quantizer | HystereticQuantizer,
+    x0: ArrayLike,
+    v0: ArrayLike,
+    **kwargs: object,
+) -> tuple[EventRun, ...]:
+    """Run [integrate_events][edgeagree.events.engine.integrate_events] for each initial state.
+
+    Parameters
+    ----------
+    x0, v0 : (B, N, dim) array_like of float
+    **kwargs
+        Passed on unchanged (``alpha``, ``beta``, ``t_save`` are required).
+
+    Returns
+    -------
+    tuple of EventRun, length B
+        Each run is a pure function of its inputs, so the batch equals a loop over single runs
+        bit for bit (and may be split across processes in any order).
+    """
+    X = np.asarray(x0, dtype=np.float64)
+    V = np.asarray(v0, dtype=np.float64)
+    if X.ndim != 3 or X.shape != V.shape:
+        raise ConfigError(
+            f"expected x0 and v0 of the same shape (B, N, dim), got {X.shape} and {V.shape}",
+            field="x0",
+        )
+    return tuple(
+        integrate_events(graph, model, quantizer, X[b], V[b], **kwargs)  # type: ignore[arg-type]
+        for b in range(X.shape[0])
+    )
+
+
+_ = (Sequence, _time)
