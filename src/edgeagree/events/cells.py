@@ -99,6 +99,31 @@ class CellGrid:
         lo, hi, lev = math.exp(k * d), math.exp((k + 1) * d), math.exp((k + 0.5) * d)
         return (lo, hi, lev) if s > 0 else (-hi, -lo, -lev)
 
+    def bounds_arrays(
+        self, s: NDArray[np.int64], k: NDArray[np.int64]
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+        """[bounds][edgeagree.events.cells.CellGrid.bounds] of many cells at once."""
+        d = self.delta
+        kf = k.astype(np.float64)
+        if self.kind == "none":
+            inf = np.full(kf.shape, np.inf)
+            return -inf, inf, np.full(kf.shape, np.nan)
+        if self.kind == "uniform":
+            return kf * d, (kf + 1.0) * d, (kf + 0.5) * d
+        if self.kind == "midtread":
+            return (kf - 0.5) * d, (kf + 0.5) * d, kf * d
+        if self.kind == "hysteretic":
+            lev = (kf + 0.5) * d
+            w = d * (0.5 + self.eta)
+            return lev - w, lev + w, lev
+        lo, hi, lev = np.exp(kf * d), np.exp((kf + 1.0) * d), np.exp((kf + 0.5) * d)
+        r0 = math.exp(self.k0 * d)
+        pos, neg = s > 0, s < 0
+        out_lo = np.where(pos, lo, np.where(neg, -hi, -r0))
+        out_hi = np.where(pos, hi, np.where(neg, -lo, r0))
+        out_lev = np.where(pos, lev, np.where(neg, -lev, np.nan))
+        return out_lo, out_hi, out_lev
+
     def step(self, s: int, k: int, up: bool) -> tuple[int, int]:
         """The cell entered on leaving ``(s, k)`` through its upper (``up``) or lower bound."""
         if self.kind != "logarithmic":

@@ -20,14 +20,13 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
-from numpy.polynomial import polynomial as P
 from numpy.typing import ArrayLike, NDArray
-from scipy.optimize import brentq
 
 from ..errors import ConfigError
 from ..graph import Digraph
 from ..models import AgentModel
 from ..quantizers import Quantizer
+from ._roots import first_zero
 from .cells import CellGrid
 from .hysteresis import HystereticQuantizer, hysteretic_update
 from .result import EVENT_DTYPE, EVENT_KINDS, EventRun
@@ -87,46 +86,76 @@ def _levels(grid: CellGrid, st: _State, ch: int) -> tuple[float, float]:
     return grid.level_at(*st.below[ch], b), grid.level_at(*st.above[ch], b)
 
 
+def _mode_key(st: _State) -> tuple[bytes, ...]:
+    held = b"" if st.held is None else st.held.tobytes()
+    return (st.s.tobytes(), st.k.tobytes(), st.regions.tobytes(), st.sliding.tobytes(), held)
+
+
+class _ModeCache:
+    """The last few modes by discrete state (an event often rebuilds the same one)."""
+
+    def __init__(self, size: int = 16) -> None:
+        self.size = size
+        self.store: dict[tuple[bytes, ...], _Mode] = {}
+
+    def get(self, sys_: LoopSystem, grid: CellGrid, st: _State, sampled: bool) -> _Mode:
+        key = _mode_key(st)
+        mode = self.store.get(key)
+        if mode is None:
+            mode = _build_mode(sys_, grid, st, sampled)
+            if len(self.store) >= self.size:
+                self.store.pop(next(iter(self.store)))
+            self.store[key] = mode
+        return mode
+
+
 def _build_mode(sys_: LoopSystem, grid: CellGrid, st: _State, sampled: bool) -> _Mode:
     """Assemble ``z' = A z + b``, the quantized inputs and the switching functions."""
     A_f, c_f = sys_.field(st.regions)
     m, n = sys_.C.shape
     q_G = np.zeros((m, n))
     q_h = np.zeros(m)
-    rows: list[tuple[Array, float, int, int]] = []
-    for ch in range(m):
-        if st.sliding[ch]:
-            continue
-        if sampled:
-            assert st.held is not None
-            q_h[ch] = st.held[ch]
-            continue
-        lo, hi, lev = grid.bounds(int(st.s[ch]), int(st.k[ch]))
-        if math.isnan(lev):
-            q_G[ch] = sys_.C[ch]
-        else:
-            q_h[ch] = lev
-        if math.isfinite(lo):
-            rows.append((sys_.C[ch], -lo, _CH_LO, ch))
-        if math.isfinite(hi):
-            rows.append((-sys_.C[ch], hi, _CH_HI, ch))
     free = ~st.sliding
-    A = A_f + sys_.B[:, free] @ q_G[free]
+    G_parts: list[Array] = []
+    g0_parts: list[Array] = []
+    kind_parts: list[NDArray[np.int64]] = []
+    idx_parts: list[NDArray[np.int64]] = []
+    if sampled:
+        assert st.held is not None
+        q_h[:] = st.held
+    else:
+        lo, hi, lev = grid.bounds_arrays(st.s, st.k)
+        ident = np.isnan(lev) & free
+        q_G[ident] = sys_.C[ident]
+        q_h[free & ~ident] = lev[free & ~ident]
+        for bound, sign, kind in ((lo, 1.0, _CH_LO), (hi, -1.0, _CH_HI)):
+            sel = np.flatnonzero(free & np.isfinite(bound))
+            G_parts.append(sign * sys_.C[sel])
+            g0_parts.append(-sign * bound[sel])
+            kind_parts.append(np.full(sel.size, kind, dtype=np.int64))
+            idx_parts.append(sel)
+    A = A_f + sys_.B[:, ident] @ q_G[ident] if not sampled and ident.any() else A_f.copy()
     b = c_f + sys_.B[:, free] @ q_h[free]
     S = np.flatnonzero(st.sliding)
+    rows: list[tuple[Array, float, int, int]] = []
     if S.size:
         A, b = _equivalent(sys_, grid, st, S, A, b, q_G, q_h, rows)
     _kink_rows(sys_, st, rows)
     if rows:
-        G = np.array([r[0] for r in rows])
-        g0 = np.array([r[1] for r in rows])
-        kind = np.array([r[2] for r in rows], dtype=np.int64)
-        index = np.array([r[3] for r in rows], dtype=np.int64)
+        G_parts.append(np.array([r[0] for r in rows]))
+        g0_parts.append(np.array([r[1] for r in rows]))
+        kind_parts.append(np.array([r[2] for r in rows], dtype=np.int64))
+        idx_parts.append(np.array([r[3] for r in rows], dtype=np.int64))
+    if G_parts:
+        G = np.concatenate(G_parts)
+        g0 = np.concatenate(g0_parts)
+        kind = np.concatenate(kind_parts)
+        index = np.concatenate(idx_parts)
     else:
         G, g0 = np.zeros((0, n)), np.zeros(0)
         kind = index = np.zeros(0, dtype=np.int64)
     norm = float(np.max(np.sum(np.abs(A), axis=1)))
-    return _Mode(A, b, q_G, q_h, G, g0, kind, index, norm)
+    return _Mode(A, b, q_G, q_h, np.ascontiguousarray(G), g0, kind, index, norm)
 
 
 def _equivalent(
@@ -199,49 +228,8 @@ def _first_zero(
     """First zero in ``(0, h]`` of the polynomials ``Pg[:, r]`` (ascending coefficients)."""
     if Pg.shape[1] == 0:
         return None
-    s = np.linspace(0.0, h, _SUB + 1)
-    Sp = s[:, None] ** _POW
-    V = Sp @ Pg
-    D = Sp[:, :-1] @ (Pg[1:] * _POW[1:, None])
-    left = V[:-1].copy()
-    left[0, depart] = np.inf
-    sc = (left > 0) & (V[1:] <= 0)
-    tm = (left > 0) & (V[1:] > 0) & (D[:-1] < 0) & (D[1:] > 0)
-    cand = sc | tm
-    if not cand.any():
-        return None
-    for j in np.flatnonzero(cand.any(axis=1)):
-        best: tuple[float, int] | None = None
-        for r in np.flatnonzero(cand[j]):
-            root = _refine(Pg[:, r], s[j], s[j + 1], bool(sc[j, r]), bool(depart[r] and j == 0), xtol)
-            if root is not None and (best is None or root < best[0]):
-                best = (root, int(r))
-        if best is not None:
-            return best
-    return None
-
-
-def _refine(
-    p: Array, a: float, b: float, change: bool, depart: bool, xtol: float
-) -> float | None:
-    def f(s: float) -> float:
-        return float(P.polyval(s, p))
-
-    def df(s: float) -> float:
-        return float(P.polyval(s, p[1:] * _POW[1 : p.size]))
-
-    if depart and f(a) <= 0.0:
-        # leaving a boundary: start from the largest value of the polynomial on [a, b]
-        if df(a) > 0.0 and df(b) < 0.0:
-            a = brentq(df, a, b, xtol=xtol * 1e-3)
-        if f(a) <= 0.0:
-            return None
-    if not change:
-        s_min = brentq(df, a, b, xtol=xtol * 1e-3)
-        if f(s_min) >= 0.0:
-            return None
-        b = s_min
-    return float(brentq(f, a, b, xtol=xtol, rtol=4 * np.finfo(float).eps))
+    s, row = first_zero(Pg, h, depart, xtol, _SUB)
+    return None if row < 0 else (float(s), int(row))
 
 
 # ---------------------------------------------------------------------- event resolution
@@ -276,7 +264,8 @@ class _Engine:
         self.hyst = hyst
         self.quantizer = quantizer
         self.rtol, self.atol = rtol, atol
-        self.log: list[tuple[float, int, int, str, str]] = []
+        self.log: list[tuple[float, int, int, str, str, float]] = []
+        self.cache = _ModeCache()
 
     # --- bookkeeping
     def _ch_name(self, ch: int) -> tuple[int, int, str]:
@@ -285,9 +274,9 @@ class _Engine:
         r = ch % (L * d)
         return r // d, r % d, var
 
-    def _log(self, t: float, ch: int, kind: str) -> None:
+    def _log(self, t: float, ch: int, kind: str, where: float) -> None:
         k, c, var = self._ch_name(ch)
-        self.log.append((t, k, c, var, kind))
+        self.log.append((t, k, c, var, kind, where))
 
     def xtol(self, t: float) -> float:
         return max(self.atol, self.rtol * abs(t))
@@ -319,35 +308,38 @@ class _Engine:
         else:
             assert isinstance(self.quantizer, Quantizer)
             st.held = self.quantizer(y)
-        self.log.append((t, -1, -1, "", "sample"))
+        self.log.append((t, -1, -1, "", "sample", math.nan))
 
     # --- at an event
     def resolve(self, st: _State, z: Array, t: float, hits: dict[int, bool], kinks: dict[int, bool]) -> _State:
         """New discrete state at a switching point (``hits``: channel -> at upper bound)."""
         L, d = self.sys.L, self.sys.dim
         y = self.sys.C @ z
-        mode = _build_mode(self.sys, self.grid, st, self.sampled)
+        mode = self.cache.get(self.sys, self.grid, st, self.sampled)
         rate = self.sys.C @ _rate(mode, z)
         vhits: dict[int, bool] = {}
         for ch, at_hi in hits.items():
             if ch < L * d or not self.grid.slides:
                 r = float(rate[ch]) if ch >= L * d else float(y[ch + L * d])
                 if (r > 0.0) == at_hi and r != 0.0:
-                    st.s[ch], st.k[ch] = self.grid.step(int(st.s[ch]), int(st.k[ch]), up=at_hi)
-                    self._log(t, ch, "crossing")
+                    cell = (int(st.s[ch]), int(st.k[ch]))
+                    where = self.grid.bounds(*cell)[1 if at_hi else 0]
+                    st.s[ch], st.k[ch] = self.grid.step(*cell, up=at_hi)
+                    self._log(t, ch, "crossing", where)
             else:
                 vhits[ch] = at_hi
         if vhits or st.sliding.any():
             self._slide(st, z, t, vhits)
         if kinks:
-            mode = _build_mode(self.sys, self.grid, st, self.sampled)
+            mode = self.cache.get(self.sys, self.grid, st, self.sampled)
             dz = _rate(mode, z)
             N = self.sys.N
             for i, at_hi in kinks.items():
                 r = float(dz[N * d + i * d])
                 if r != 0.0 and (r > 0.0) == at_hi:
                     st.regions[i] += 1 if at_hi else -1
-                    self.log.append((t, i, 0, "a", "kink"))
+                    where = 1.0 if int(st.regions[i]) == (2 if at_hi else 1) else -1.0
+                    self.log.append((t, i, 0, "a", "kink", where))
         return st
 
     def _slide(self, st: _State, z: Array, t: float, vhits: dict[int, bool]) -> None:
@@ -357,8 +349,9 @@ class _Engine:
         for ch, at_hi in vhits.items():
             _side_cells(self.grid, st, ch, at_hi)
             st.sliding[ch] = True
+            st.s[ch], st.k[ch] = st.above[ch]  # a sliding channel is filed under its upper cell
         while st.sliding.any():
-            mode = _build_mode(self.sys, self.grid, st, self.sampled)
+            mode = self.cache.get(self.sys, self.grid, st, self.sampled)
             S = np.flatnonzero(st.sliding)
             q = mode.q_G[S] @ z + mode.q_h[S]
             dq = mode.q_G[S] @ _rate(mode, z)
@@ -374,12 +367,11 @@ class _Engine:
             st.sliding[pick] = False
             st.s[pick], st.k[pick] = st.above[pick] if up else st.below[pick]
         for ch in np.flatnonzero(st.sliding != was):
-            self._log(t, int(ch), "slide_start" if st.sliding[ch] else "slide_end")
+            kind = "slide_start" if st.sliding[ch] else "slide_end"
+            self._log(t, int(ch), kind, st.bnd[int(ch)])
         for ch in vhits:
             if not st.sliding[ch] and (int(st.s[ch]), int(st.k[ch])) != cells0[ch]:
-                self._log(t, ch, "crossing")
-        for ch in np.flatnonzero(st.sliding):
-            st.s[ch], st.k[ch] = st.above[int(ch)]  # bookkeeping: the cell above
+                self._log(t, ch, "crossing", st.bnd[ch])
 
     def project(self, st: _State, z: Array) -> Array:
         """Put the sliding channels back on their surfaces (minimum-norm change of ``v``)."""
@@ -430,7 +422,7 @@ def integrate_events(
     event_tol: tuple[float, float] = (1e-10, 1e-12),
     sample_period: float | None = None,
     max_events: int = 10_000_000,
-    zeno_window: tuple[int, float] = (1000, 1e-6),
+    zeno_window: tuple[int, float] = (10, 0.25),
     max_state: float = 1e8,
     log_floor: float = 1e-9,
     progress: Callable[[float], None] | None = None,
@@ -461,8 +453,10 @@ def integrate_events(
     max_events : int
         Event budget; exhausting it stops the run with status ``"zeno"``.
     zeno_window : (int, float)
-        ``(n, span)``: ``n`` consecutive events within ``span`` seconds stop the run with
-        status ``"zeno"`` (an accumulation of switching times).
+        ``(n, rho)``: the run stops with status ``"zeno"`` when four consecutive blocks of
+        ``n`` events each last at most ``rho`` times the previous block (switching times
+        accumulating geometrically; the message estimates the accumulation point), or when
+        ``4 n`` events fall on one instant. ``n = 0`` disables both tests.
     max_state : float
         A state entry above this in magnitude stops the run with status ``"diverged"``.
     log_floor : float
@@ -541,8 +535,8 @@ class _Loop:
         self.ts = ts
         self.h_s = h_s
         self.max_events = max_events
-        self.zeno_n, self.zeno_span = int(zeno_window[0]), float(zeno_window[1])
-        self.recent: deque[float] = deque(maxlen=max(self.zeno_n, 1))
+        self.zeno_n, self.zeno_ratio = int(zeno_window[0]), float(zeno_window[1])
+        self.recent: deque[float] = deque(maxlen=4 * max(self.zeno_n, 1) + 1)
         self.max_state = max_state
         self.progress = progress
         self.should_stop = should_stop
@@ -563,8 +557,8 @@ class _Loop:
         eng, ts = self.eng, self.ts
         t = 0.0
         st = eng.initial(self.z)
-        st = eng.resolve(st, self.z, t, *self._on_bounds(st, _build_mode(eng.sys, eng.grid, st, eng.sampled), t, None))
-        mode = _build_mode(eng.sys, eng.grid, st, eng.sampled)
+        st = eng.resolve(st, self.z, t, *self._on_bounds(st, eng.cache.get(eng.sys, eng.grid, st, eng.sampled), t, None))
+        mode = eng.cache.get(eng.sys, eng.grid, st, eng.sampled)
         i_save = 0
         while i_save < ts.size and ts[i_save] <= 0.0:
             self._save(i_save, mode)
@@ -610,7 +604,7 @@ class _Loop:
                     changed = True
                 if changed:
                     self.z = eng.project(st, self.z)
-                    mode = _build_mode(eng.sys, eng.grid, st, eng.sampled)
+                    mode = eng.cache.get(eng.sys, eng.grid, st, eng.sampled)
                     depart = self._departing(mode, self.z, t)
                 elif Pg.shape[1]:
                     depart = np.zeros(Pg.shape[1], dtype=bool)
@@ -631,7 +625,7 @@ class _Loop:
     def _vtol(self, mode: _Mode, z: Array, t: float) -> Array:
         rate = np.abs(mode.G @ _rate(mode, z))
         scale = np.abs(mode.g0) + np.abs(mode.G) @ np.abs(z)
-        out: Array = 4.0 * rate * self.eng.xtol(t) + 1e-13 * (1.0 + scale)
+        out: Array = 4.0 * rate * self.eng.xtol(t) + 16.0 * np.finfo(float).eps * scale
         return out
 
     def _on_bounds(
@@ -662,16 +656,22 @@ class _Loop:
             self.recent.append(t)
         if self.n_events >= self.max_events:
             raise _Stop("zeno", f"max_events = {self.max_events} reached at t = {t:.17g}")
-        if (
-            self.zeno_n > 0
-            and len(self.recent) == self.zeno_n
-            and self.recent[-1] - self.recent[0] < self.zeno_span
-        ):
+        n = self.zeno_n
+        if n <= 0 or len(self.recent) < 4 * n + 1:
+            return
+        tt = list(self.recent)
+        spans = [tt[(b + 1) * n] - tt[b * n] for b in range(4)]
+        if spans[-1] + sum(spans) <= self.eng.atol:
+            raise _Stop("zeno", f"{4 * n} events at one instant t = {t:.17g}: the event logic stalls")
+        r = self.zeno_ratio
+        if all(spans[b + 1] <= r * spans[b] for b in range(3)):
+            rho = spans[3] / spans[2] if spans[2] > 0 else 0.0
+            t_acc = t + spans[3] * rho / (1.0 - rho) if rho < 1 else t
             raise _Stop(
                 "zeno",
-                f"{self.zeno_n} events within {self.recent[-1] - self.recent[0]:.3g} s "
-                f"(zeno_window span {self.zeno_span:g} s) at t = {t:.17g}: switching times "
-                "accumulate",
+                f"switching times accumulate: four blocks of {n} events each shrink by "
+                f"<= {r:g} (last ratio {rho:.3g}); stopped at t = {t:.17g}, accumulation point "
+                f"estimated at t = {t_acc:.17g}",
             )
 
     def _result(self, status: str, message: str, t: float) -> EventRun:

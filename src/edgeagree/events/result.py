@@ -17,9 +17,17 @@ STATUSES = ("ok", "zeno", "diverged", "interrupted")
 
 #: Columns of the event log: time, edge (0-based, -1 for kinks and samples), component
 #: (-1 for samples), variable (``"x"``, ``"v"``, or ``""``; for kinks the agent is in ``edge``
-#: and the variable is ``"a"``) and kind (one of ``EVENT_KINDS``).
+#: and the variable is ``"a"``), kind (one of ``EVENT_KINDS``) and where: the value of the
+#: surface (the cell boundary crossed or slid on; the kink ``v_1 = +-1``; NaN for samples).
 EVENT_DTYPE = np.dtype(
-    [("time", "f8"), ("edge", "i8"), ("component", "i8"), ("variable", "U1"), ("kind", "U11")]
+    [
+        ("time", "f8"),
+        ("edge", "i8"),
+        ("component", "i8"),
+        ("variable", "U1"),
+        ("kind", "U11"),
+        ("where", "f8"),
+    ]
 )
 
 
