@@ -55,7 +55,7 @@ class CellGrid:
     kind: str
     delta: float
     eta: float = 0.0
-    log_floor: float = 1e-9
+    log_floor: float = 1e-6
 
     @property
     def slides(self) -> bool:

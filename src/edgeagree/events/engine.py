@@ -424,7 +424,7 @@ def integrate_events(
     max_events: int = 10_000_000,
     zeno_window: tuple[int, float] = (10, 0.25),
     max_state: float = 1e8,
-    log_floor: float = 1e-9,
+    log_floor: float = 1e-6,
     progress: Callable[[float], None] | None = None,
     should_stop: Callable[[], bool] | None = None,
 ) -> EventRun:
@@ -461,7 +461,8 @@ def integrate_events(
         A state entry above this in magnitude stops the run with status ``"diverged"``.
     log_floor : float
         Logarithmic quantizer only: below ``|a| < r_0 <= log_floor`` the map is replaced by
-        ``q(a) = a`` (the cells accumulate at ``0``).
+        ``q(a) = a`` (the cells accumulate at ``0``; the change of ``q`` is at most
+        ``rel_bound * r_0``).
     progress : callable, optional
         Called with the finished fraction of ``[0, t_save[-1]]`` about every 1 %.
     should_stop : callable, optional
@@ -604,7 +605,7 @@ class _Loop:
                     changed = True
                 if changed:
                     self.z = eng.project(st, self.z)
-                    mode = eng.cache.get(eng.sys, eng.grid, st, eng.sampled)
+                    mode = self._relocate(st, eng.cache.get(eng.sys, eng.grid, st, eng.sampled), t)
                     depart = self._departing(mode, self.z, t)
                 elif Pg.shape[1]:
                     depart = np.zeros(Pg.shape[1], dtype=bool)
@@ -617,6 +618,29 @@ class _Loop:
         except _Stop as stop_exc:
             status, message = stop_exc.status, stop_exc.message
         return self._result(status, message, t)
+
+    def _relocate(self, st: _State, mode: _Mode, t: float) -> _Mode:
+        """Channels found beyond a bound of their cell (crossings closer together than the
+        event tolerance, e.g. logarithmic cells near 0) are moved to the cell of their value."""
+        eng = self.eng
+        g = mode.G @ self.z + mode.g0
+        over = np.flatnonzero(g < -self._vtol(mode, self.z, t))
+        chans = {int(mode.index[r]) for r in over if mode.kind[r] in (_CH_LO, _CH_HI)}
+        if not chans:
+            return mode
+        y = eng.sys.C @ self.z
+        for ch in chans:
+            cell = (int(st.s[ch]), int(st.k[ch]))
+            new = eng.grid.locate(float(y[ch]))
+            if eng.grid.kind == "hysteretic":  # step band by band until inside
+                up = float(y[ch]) > eng.grid.bounds(*cell)[1]
+                new = cell
+                while not (eng.grid.bounds(*new)[0] < y[ch] < eng.grid.bounds(*new)[1]):
+                    new = eng.grid.step(*new, up=up)
+            st.s[ch], st.k[ch] = new
+            eng._log(t, ch, "crossing", math.nan)
+        self._count_events(len(chans), t)
+        return eng.cache.get(eng.sys, eng.grid, st, eng.sampled)
 
     def _departing(self, mode: _Mode, z: Array, t: float) -> NDArray[np.bool_]:
         g = mode.G @ z + mode.g0
