@@ -88,8 +88,15 @@ def test_two_agents_by_hand() -> None:
     t4 = t3 + 4.0 - 2.0 * math.sqrt(2.0)
     t5 = t4 + (math.sqrt(2.0) / 2.0) / 0.75
     r = integrate_events(
-        PAIR, DI1, UNIFORM1, [[0.0], [2.9]], [[1.2], [0.0]], alpha=0.5, beta=1.0,
-        t_save=[0.5, 1.0, 2.5, 10.0], event_tol=(1e-13, 1e-13),
+        PAIR,
+        DI1,
+        UNIFORM1,
+        [[0.0], [2.9]],
+        [[1.2], [0.0]],
+        alpha=0.5,
+        beta=1.0,
+        t_save=[0.5, 1.0, 2.5, 10.0],
+        event_tol=(1e-13, 1e-13),
     )
     assert r.status == "ok"
     ev = r.events
@@ -140,7 +147,10 @@ def test_unquantized_equals_expm() -> None:
     A = np.block(
         [
             [np.zeros((8, 8)), np.eye(8)],
-            [np.kron(I4, Ax) - al * np.kron(LG, np.eye(2)), np.kron(I4, Av) - be * np.kron(LG, np.eye(2))],
+            [
+                np.kron(I4, Ax) - al * np.kron(LG, np.eye(2)),
+                np.kron(I4, Av) - be * np.kron(LG, np.eye(2)),
+            ],
         ]
     )
     z0 = np.concatenate([x0.ravel(), v0.ravel()])
@@ -164,7 +174,14 @@ def test_paper_case_tolerance_independent() -> None:
     out = []
     for tol in (1e-8, 1e-11):
         r = integrate_events(
-            g, m, q, X0, V0, alpha=ALPHA, beta=BETA, t_save=[20.0, 100.0, 300.0],
+            g,
+            m,
+            q,
+            X0,
+            V0,
+            alpha=ALPHA,
+            beta=BETA,
+            t_save=[20.0, 100.0, 300.0],
             event_tol=(tol, tol),
         )
         assert r.status == "ok"
@@ -214,7 +231,9 @@ def _regularised(eps: float, t_eval: list[float]) -> np.ndarray:
         return J
 
     z0 = np.concatenate([X0.ravel(), V0.ravel()])
-    sol = solve_ivp(rhs, (0.0, t_eval[-1]), z0, "Radau", t_eval=t_eval, rtol=1e-9, atol=1e-11, jac=jac)
+    sol = solve_ivp(
+        rhs, (0.0, t_eval[-1]), z0, "Radau", t_eval=t_eval, rtol=1e-9, atol=1e-11, jac=jac
+    )
     assert sol.status == 0
     return _xe_norm(g, sol.y[:15].T.reshape(-1, 5, 3))
 
@@ -227,7 +246,9 @@ def test_paper_case_matches_boundary_layer_limit() -> None:
     np.testing.assert_allclose(b, [1.5733, 1.5712, 1.5658], atol=5e-4)  # the brief's numbers
     limit = (10.0 * b - a) / 9.0  # the sliding drift of the boundary layer is O(eps)
     g, m = _paper()
-    r = integrate_events(g, m, make_quantizer("uniform", 1.0), X0, V0, alpha=ALPHA, beta=BETA, t_save=ts)
+    r = integrate_events(
+        g, m, make_quantizer("uniform", 1.0), X0, V0, alpha=ALPHA, beta=BETA, t_save=ts
+    )
     np.testing.assert_allclose(r.x_e_norm(g.tails, g.heads), limit, rtol=5e-3)
 
 
@@ -235,14 +256,25 @@ def test_paper_case_matches_boundary_layer_limit() -> None:
 def _rk4_errors(model: ea.models.AgentModel, h: float, t_end: float) -> list[float]:
     g, _ = _paper()
     q = make_quantizer("uniform", 1.0)
-    r = integrate_events(g, model, q, X0, V0, alpha=ALPHA, beta=BETA, t_save=[t_end], sample_period=h)
+    r = integrate_events(
+        g, model, q, X0, V0, alpha=ALPHA, beta=BETA, t_save=[t_end], sample_period=h
+    )
     assert r.status == "ok" and r.counts["slide_start"] == 0 and r.counts["crossing"] == 0
     assert r.counts["sample"] in (round(t_end / h), round(t_end / h) + 1)  # t = 0, h, 2h, ...
     errs = []
     for sub in (1, 2, 4):
         s = simulate_system(
-            g, model, q, X0, V0, t_end=t_end, dt=h / sub, alpha=ALPHA, beta=BETA,
-            sample_period=h, save_every=10**6,
+            g,
+            model,
+            q,
+            X0,
+            V0,
+            t_end=t_end,
+            dt=h / sub,
+            alpha=ALPHA,
+            beta=BETA,
+            sample_period=h,
+            save_every=10**6,
         )
         errs.append(float(np.max(np.abs(s.final("x") - r.x[-1]))))
     return errs
@@ -311,7 +343,9 @@ def test_logarithmic_agrees_with_rk4() -> None:
     assert r.status == "ok" and r.counts["crossing"] > 10_000
     errs = []
     for dt in (1e-3, 2.5e-4, 6.25e-5):
-        s = simulate_system(g, m, q, X0, V0, t_end=t_end, dt=dt, alpha=ALPHA, beta=BETA, save_every=10**6)
+        s = simulate_system(
+            g, m, q, X0, V0, t_end=t_end, dt=dt, alpha=ALPHA, beta=BETA, save_every=10**6
+        )
         errs.append(np.max(np.abs(s.final("x") - r.x[-1])))
     assert errs[2] < 2e-6
     assert errs[2] < errs[0] / 4
@@ -336,7 +370,7 @@ def test_hysteretic_no_sliding_and_bound() -> None:
     assert err <= hq.abs_bound * (1 + 1e-12)
     assert err > 0.5  # beyond the mid-rise bound delta/2: the hysteresis is at work
     # the numpy reference map, fed the states at the save times, keeps the levels in its band
-    lev, k = hysteretic_update(hq, ve[0], hq.initial_state(ve[0]))
+    lev, _ = hysteretic_update(hq, ve[0], hq.initial_state(ve[0]))
     assert np.all(np.abs(lev - ve[0]) <= hq.abs_bound)
 
 

@@ -128,11 +128,11 @@ def _build_mode(sys_: LoopSystem, grid: CellGrid, st: _State, sampled: bool) -> 
         ident = np.isnan(lev) & free
         q_G[ident] = sys_.C[ident]
         q_h[free & ~ident] = lev[free & ~ident]
-        for bound, sign, kind in ((lo, 1.0, _CH_LO), (hi, -1.0, _CH_HI)):
+        for bound, sign, row_kind in ((lo, 1.0, _CH_LO), (hi, -1.0, _CH_HI)):
             sel = np.flatnonzero(free & np.isfinite(bound))
             G_parts.append(sign * sys_.C[sel])
             g0_parts.append(-sign * bound[sel])
-            kind_parts.append(np.full(sel.size, kind, dtype=np.int64))
+            kind_parts.append(np.full(sel.size, row_kind, dtype=np.int64))
             idx_parts.append(sel)
     A = A_f + sys_.B[:, ident] @ q_G[ident] if not sampled and ident.any() else A_f.copy()
     b = c_f + sys_.B[:, free] @ q_h[free]
@@ -290,8 +290,10 @@ class _Engine:
         for ch in range(m):
             s[ch], k[ch] = self.grid.locate(float(y[ch]))
         regions = np.array(
-            [self.sys.region_of(float(z[self.sys.N * self.sys.dim + i * self.sys.dim]))
-             for i in range(self.sys.N)],
+            [
+                self.sys.region_of(float(z[self.sys.N * self.sys.dim + i * self.sys.dim]))
+                for i in range(self.sys.N)
+            ],
             dtype=np.int64,
         )
         st = _State(s, k, regions, np.zeros(m, dtype=bool))
@@ -311,7 +313,9 @@ class _Engine:
         self.log.append((t, -1, -1, "", "sample", math.nan))
 
     # --- at an event
-    def resolve(self, st: _State, z: Array, t: float, hits: dict[int, bool], kinks: dict[int, bool]) -> _State:
+    def resolve(
+        self, st: _State, z: Array, t: float, hits: dict[int, bool], kinks: dict[int, bool]
+    ) -> _State:
         """New discrete state at a switching point (``hits``: channel -> at upper bound)."""
         L, d = self.sys.L, self.sys.dim
         y = self.sys.C @ z
@@ -356,19 +360,22 @@ class _Engine:
             q = mode.q_G[S] @ z + mode.q_h[S]
             dq = mode.q_G[S] @ _rate(mode, z)
             worst, pick, up = -np.inf, -1, False
-            for j, ch in enumerate(S):
-                lo, hi = _levels(self.grid, st, int(ch))
+            for j, sc in enumerate(S):
+                lo, hi = _levels(self.grid, st, int(sc))
                 tol = 1e-9 * (hi - lo)
-                for score, going_up, moving in ((q[j] - hi, True, dq[j] > 0), (lo - q[j], False, dq[j] < 0)):
+                for score, going_up, moving in (
+                    (q[j] - hi, True, dq[j] > 0),
+                    (lo - q[j], False, dq[j] < 0),
+                ):
                     if (score > tol or (score > -tol and moving)) and score > worst:
-                        worst, pick, up = score, int(ch), going_up
+                        worst, pick, up = score, int(sc), going_up
             if pick < 0:
                 break
             st.sliding[pick] = False
             st.s[pick], st.k[pick] = st.above[pick] if up else st.below[pick]
-        for ch in np.flatnonzero(st.sliding != was):
-            kind = "slide_start" if st.sliding[ch] else "slide_end"
-            self._log(t, int(ch), kind, st.bnd[int(ch)])
+        for flipped in np.flatnonzero(st.sliding != was):
+            kind = "slide_start" if st.sliding[flipped] else "slide_end"
+            self._log(t, int(flipped), kind, st.bnd[int(flipped)])
         for ch in vhits:
             if not st.sliding[ch] and (int(st.s[ch]), int(st.k[ch])) != cells0[ch]:
                 self._log(t, ch, "crossing", st.bnd[ch])
@@ -511,10 +518,21 @@ def integrate_events(
     hyst = quantizer if isinstance(quantizer, HystereticQuantizer) else None
     h_s = None if sample_period is None else float(sample_period)
     if h_s is not None and not (math.isfinite(h_s) and h_s > 0):
-        raise ConfigError(f"expected a positive period, got {sample_period!r}", field="sample_period")
+        raise ConfigError(
+            f"expected a positive period, got {sample_period!r}", field="sample_period"
+        )
     eng = _Engine(sys_, grid, h_s is not None, hyst, quantizer, rtol, atol)
-    loop = _Loop(eng, np.concatenate([X.ravel(), V.ravel()]), ts, h_s, max_events, zeno_window,
-                 max_state, progress, should_stop)
+    loop = _Loop(
+        eng,
+        np.concatenate([X.ravel(), V.ravel()]),
+        ts,
+        h_s,
+        max_events,
+        zeno_window,
+        max_state,
+        progress,
+        should_stop,
+    )
     return loop.run()
 
 
@@ -558,7 +576,12 @@ class _Loop:
         eng, ts = self.eng, self.ts
         t = 0.0
         st = eng.initial(self.z)
-        st = eng.resolve(st, self.z, t, *self._on_bounds(st, eng.cache.get(eng.sys, eng.grid, st, eng.sampled), t, None))
+        st = eng.resolve(
+            st,
+            self.z,
+            t,
+            *self._on_bounds(st, eng.cache.get(eng.sys, eng.grid, st, eng.sampled), t, None),
+        )
         mode = eng.cache.get(eng.sys, eng.grid, st, eng.sampled)
         i_save = 0
         while i_save < ts.size and ts[i_save] <= 0.0:
@@ -587,7 +610,9 @@ class _Loop:
                 t_new = stop if hit is None and h == stop - t else t + s
                 self.z = z_new
                 if not np.all(np.abs(z_new) <= self.max_state):
-                    raise _Stop("diverged", f"a state entry exceeded max_state = {self.max_state:g}")
+                    raise _Stop(
+                        "diverged", f"a state entry exceeded max_state = {self.max_state:g}"
+                    )
                 t = t_new
                 changed = False
                 if hit is not None:
@@ -686,7 +711,9 @@ class _Loop:
         tt = list(self.recent)
         spans = [tt[(b + 1) * n] - tt[b * n] for b in range(4)]
         if spans[-1] + sum(spans) <= self.eng.atol:
-            raise _Stop("zeno", f"{4 * n} events at one instant t = {t:.17g}: the event logic stalls")
+            raise _Stop(
+                "zeno", f"{4 * n} events at one instant t = {t:.17g}: the event logic stalls"
+            )
         r = self.zeno_ratio
         if all(spans[b + 1] <= r * spans[b] for b in range(3)):
             rho = spans[3] / spans[2] if spans[2] > 0 else 0.0

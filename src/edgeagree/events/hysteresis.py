@@ -93,7 +93,7 @@ def hysteretic_update(
     >>> hq = make_hysteretic(1.0, 0.25)
     >>> lev, k = hysteretic_update(hq, [1.3, 0.9, -0.3], [0, 0, 0])
     >>> lev.tolist(), k.tolist()
-    [[1.5, 0.5, -0.5], [1, 0, -1]]
+    ([1.5, 0.5, -0.5], [1, 0, -1])
     """
     av = np.asarray(a, dtype=np.float64)
     kk = np.array(k, dtype=np.int64, copy=True)
@@ -104,7 +104,8 @@ def hysteretic_update(
         if not (up.any() or down.any()):
             break
         kk = kk + up.astype(np.int64) - down.astype(np.int64)
-    return (kk + 0.5) * q.delta, kk
+    levels: NDArray[np.float64] = (kk + 0.5).astype(np.float64) * q.delta
+    return levels, kk
 
 
 def make_hysteretic(delta: float, eta: float = 0.25) -> HystereticQuantizer:
@@ -130,7 +131,9 @@ def make_hysteretic(delta: float, eta: float = 0.25) -> HystereticQuantizer:
     """
     d, e = float(delta), float(eta)
     if not (math.isfinite(d) and d > 0.0):
-        raise ConfigError(f"expected a positive finite step, got {delta!r}", field="quantizer.delta")
+        raise ConfigError(
+            f"expected a positive finite step, got {delta!r}", field="quantizer.delta"
+        )
     if not (0.0 < e <= 0.5):
         raise ConfigError(
             f"expected a hysteresis parameter in (0, 1/2], got {eta!r}; 0.25 is a common choice",
