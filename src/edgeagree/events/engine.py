@@ -56,6 +56,16 @@ class _Mode:
     kind: NDArray[np.int64]
     index: NDArray[np.int64]
     norm: float
+    # what the mode was built from, for deriving a neighbour by a change of levels
+    s: NDArray[np.int64] = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
+    k: NDArray[np.int64] = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
+    regions: NDArray[np.int64] = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
+    sliding: NDArray[np.bool_] = field(default_factory=lambda: np.zeros(0, dtype=bool))
+    b0: Array = field(default_factory=lambda: np.zeros(0))
+    K_S: Array = field(default_factory=lambda: np.zeros((0, 0)))  # M^+ C_S
+    lo_row: NDArray[np.int64] = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
+    hi_row: NDArray[np.int64] = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
+    box_row: NDArray[np.int64] = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
 
 
 @dataclass
@@ -97,16 +107,77 @@ class _ModeCache:
     def __init__(self, size: int = 16) -> None:
         self.size = size
         self.store: dict[tuple[bytes, ...], _Mode] = {}
+        self.last: _Mode | None = None
 
     def get(self, sys_: LoopSystem, grid: CellGrid, st: _State, sampled: bool) -> _Mode:
         key = _mode_key(st)
         mode = self.store.get(key)
         if mode is None:
-            mode = _build_mode(sys_, grid, st, sampled)
+            if self.last is not None and not sampled:
+                mode = _derive(sys_, grid, self.last, st)
+            if mode is None:
+                mode = _build_mode(sys_, grid, st, sampled)
             if len(self.store) >= self.size:
                 self.store.pop(next(iter(self.store)))
             self.store[key] = mode
+        self.last = mode
         return mode
+
+
+def _derive(sys_: LoopSystem, grid: CellGrid, parent: _Mode, st: _State) -> _Mode | None:
+    """The mode of ``st`` from ``parent`` when only a few non-sliding levels differ.
+
+    A crossing changes the constant level of one channel: ``A`` and the switching rows stay,
+    ``b`` moves by ``B dq``, and on a sliding set the equivalent values by ``-M^+ C_S B dq``
+    (the same formulas as [_build_mode][], updated instead of rebuilt).
+    """
+    if not (
+        np.array_equal(parent.sliding, st.sliding) and np.array_equal(parent.regions, st.regions)
+    ):
+        return None
+    diff = np.flatnonzero((parent.s != st.s) | (parent.k != st.k))
+    if diff.size == 0 or diff.size > 4 or st.sliding[diff].any():
+        return None
+    lo, hi, lev = grid.bounds_arrays(st.s[diff], st.k[diff])
+    old = parent.q_h[diff]
+    if np.isnan(lev).any() or np.isnan(grid.bounds_arrays(parent.s[diff], parent.k[diff])[2]).any():
+        return None  # an identity cell changes A
+    db = sys_.B[:, diff] @ (lev - old)
+    b0 = parent.b0 + db
+    q_h = parent.q_h.copy()
+    q_h[diff] = lev
+    g0 = parent.g0.copy()
+    has_lo, has_hi = parent.lo_row[diff] >= 0, parent.hi_row[diff] >= 0
+    g0[parent.lo_row[diff][has_lo]] = -lo[has_lo]
+    g0[parent.hi_row[diff][has_hi]] = hi[has_hi]
+    b = b0
+    S = np.flatnonzero(st.sliding)
+    if S.size:
+        dh = -(parent.K_S @ db)
+        q_h[S] += dh
+        b = b0 + sys_.B[:, S] @ q_h[S]
+        g0[parent.box_row] += dh
+        g0[parent.box_row + 1] -= dh
+    return _Mode(
+        parent.A,
+        b,
+        parent.q_G,
+        q_h,
+        parent.G,
+        g0,
+        parent.kind,
+        parent.index,
+        parent.norm,
+        st.s.copy(),
+        st.k.copy(),
+        parent.regions,
+        parent.sliding,
+        b0,
+        parent.K_S,
+        parent.lo_row,
+        parent.hi_row,
+        parent.box_row,
+    )
 
 
 def _build_mode(sys_: LoopSystem, grid: CellGrid, st: _State, sampled: bool) -> _Mode:
@@ -136,10 +207,12 @@ def _build_mode(sys_: LoopSystem, grid: CellGrid, st: _State, sampled: bool) -> 
             idx_parts.append(sel)
     A = A_f + sys_.B[:, ident] @ q_G[ident] if not sampled and ident.any() else A_f.copy()
     b = c_f + sys_.B[:, free] @ q_h[free]
+    b0 = b.copy()
     S = np.flatnonzero(st.sliding)
     rows: list[tuple[Array, float, int, int]] = []
+    K_S = np.zeros((0, n))
     if S.size:
-        A, b = _equivalent(sys_, grid, st, S, A, b, q_G, q_h, rows)
+        A, b, K_S = _equivalent(sys_, grid, st, S, A, b, q_G, q_h, rows)
     _kink_rows(sys_, st, rows)
     if rows:
         G_parts.append(np.array([r[0] for r in rows]))
@@ -155,7 +228,34 @@ def _build_mode(sys_: LoopSystem, grid: CellGrid, st: _State, sampled: bool) -> 
         G, g0 = np.zeros((0, n)), np.zeros(0)
         kind = index = np.zeros(0, dtype=np.int64)
     norm = float(np.max(np.sum(np.abs(A), axis=1)))
-    return _Mode(A, b, q_G, q_h, np.ascontiguousarray(G), g0, kind, index, norm)
+    lo_row = np.full(m, -1, dtype=np.int64)
+    hi_row = np.full(m, -1, dtype=np.int64)
+    ch_rows = np.flatnonzero((kind == _CH_LO) | (kind == _CH_HI))
+    lo_sel = ch_rows[kind[ch_rows] == _CH_LO]
+    hi_sel = ch_rows[kind[ch_rows] == _CH_HI]
+    lo_row[index[lo_sel]] = lo_sel
+    hi_row[index[hi_sel]] = hi_sel
+    box_row = np.flatnonzero(kind == _BOX_LO)  # each followed by its _BOX_HI row
+    return _Mode(
+        A,
+        b,
+        q_G,
+        q_h,
+        np.ascontiguousarray(G),
+        g0,
+        kind,
+        index,
+        norm,
+        st.s.copy(),
+        st.k.copy(),
+        st.regions.copy(),
+        st.sliding.copy(),
+        b0,
+        K_S,
+        lo_row,
+        hi_row,
+        box_row,
+    )
 
 
 def _equivalent(
@@ -168,7 +268,7 @@ def _equivalent(
     q_G: Array,
     q_h: Array,
     rows: list[tuple[Array, float, int, int]],
-) -> tuple[Array, Array]:
+) -> tuple[Array, Array, Array]:
     """Filippov's equivalent values on the sliding channels ``S`` (affine in ``z``).
 
     ``C_S z' = 0`` reads ``M q_S = -C_S (A0 z + b0)`` with ``M = C_S B_S`` (``-beta (L_e)_{S,S}``
@@ -189,7 +289,7 @@ def _equivalent(
     for j, ch in enumerate(S):
         rows.append((G_S[j], h_S[j] - lev[j, 0], _BOX_LO, int(ch)))
         rows.append((-G_S[j], lev[j, 1] - h_S[j], _BOX_HI, int(ch)))
-    return A0 + B_S @ G_S, b0 + B_S @ h_S
+    return A0 + B_S @ G_S, b0 + B_S @ h_S, Mp @ C_S
 
 
 def _kink_rows(sys_: LoopSystem, st: _State, rows: list[tuple[Array, float, int, int]]) -> None:
