@@ -113,8 +113,12 @@ class _ModeCache:
         key = _mode_key(st)
         mode = self.store.get(key)
         if mode is None:
-            if self.last is not None and not sampled:
-                mode = _derive(sys_, grid, self.last, st)
+            parents = [] if sampled else [self.last, *self.store.values()]
+            for parent in parents:
+                if parent is not None:
+                    mode = _derive(sys_, grid, parent, st)
+                    if mode is not None:
+                        break
             if mode is None:
                 mode = _build_mode(sys_, grid, st, sampled)
             if len(self.store) >= self.size:
@@ -446,10 +450,47 @@ class _Engine:
                     self.log.append((t, i, 0, "a", "kink", where))
         return st
 
+    def _cross_one(self, st: _State, z: Array, t: float, vhits: dict[int, bool]) -> bool:
+        """One velocity channel on a boundary: decide from the two neighbouring fields.
+
+        With the channel in the cell below, its rate ``r_-``; in the cell above, ``r_+``
+        (both with the current sliding set's equivalent values, modes derived by a level
+        change). ``r_+ > 0``: it moves up; ``r_- < 0``: down; ``r_- > 0 > r_+``: a sliding
+        candidate, left to the greedy choice (False is returned). Where the sliding set is
+        non-empty its box is re-checked by the caller's greedy loop as well.
+        """
+        ch, at_hi = next(iter(vhits.items()))
+        cell = (int(st.s[ch]), int(st.k[ch]))
+        other = self.grid.step(*cell, up=at_hi)
+        below, above = (cell, other) if at_hi else (other, cell)
+        rates = []
+        for c in (below, above):
+            st.s[ch], st.k[ch] = c
+            mode = self.cache.get(self.sys, self.grid, st, self.sampled)
+            rates.append(float(self.sys.C[ch] @ _rate(mode, z)))
+        st.s[ch], st.k[ch] = cell
+        r_lo, r_hi = rates
+        if r_hi > 0.0:
+            new = above
+        elif r_lo < 0.0:
+            new = below
+        elif r_lo == 0.0 and r_hi == 0.0:
+            new = cell
+        else:
+            return False
+        st.s[ch], st.k[ch] = new
+        if new != cell:
+            self._log(t, ch, "crossing", self.grid.bounds(*cell)[1 if at_hi else 0])
+        if st.sliding.any():
+            self._slide(st, z, t, {})
+        return True
+
     def _slide(self, st: _State, z: Array, t: float, vhits: dict[int, bool]) -> None:
         """Greedy choice of the sliding set among the velocity channels on a boundary."""
         was = st.sliding.copy()
         cells0 = {ch: (int(st.s[ch]), int(st.k[ch])) for ch in vhits}
+        if len(vhits) == 1 and self._cross_one(st, z, t, vhits):
+            return
         for ch, at_hi in vhits.items():
             _side_cells(self.grid, st, ch, at_hi)
             st.sliding[ch] = True
