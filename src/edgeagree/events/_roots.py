@@ -131,3 +131,37 @@ def first_zero(
         if row >= 0:
             return best, row
     return -1.0, -1
+
+
+@numba.njit(cache=True)
+def taylor_rows(
+    A: NDArray[np.float64],
+    b: NDArray[np.float64],
+    z: NDArray[np.float64],
+    G: NDArray[np.float64],
+    g0: NDArray[np.float64],
+    K: int,
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Taylor coefficients of ``z' = A z + b`` and of the switching rows ``G z + g0``.
+
+    Returns ``Zc`` of shape ``(K+1, n)`` (``z(t0 + s) = sum_k Zc[k] s^k``) and ``Pg`` of shape
+    ``(K+1, rows)``, the coefficients of ``G z(t0 + s) + g0``.
+    """
+    n = z.size
+    Zc = np.empty((K + 1, n))
+    Zc[0] = z
+    for i in range(n):
+        acc = b[i]
+        for j in range(n):
+            acc += A[i, j] * z[j]
+        Zc[1, i] = acc
+    for k in range(2, K + 1):
+        for i in range(n):
+            acc = 0.0
+            for j in range(n):
+                acc += A[i, j] * Zc[k - 1, j]
+            Zc[k, i] = acc / k
+    Pg = Zc @ G.T
+    for r in range(g0.size):
+        Pg[0, r] += g0[r]
+    return Zc, Pg

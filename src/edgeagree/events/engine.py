@@ -26,7 +26,7 @@ from ..errors import ConfigError
 from ..graph import Digraph
 from ..models import AgentModel
 from ..quantizers import Quantizer
-from ._roots import first_zero
+from ._roots import first_zero, taylor_rows
 from .cells import CellGrid
 from .hysteresis import HystereticQuantizer, hysteretic_update
 from .result import EVENT_DTYPE, EVENT_KINDS, EventRun
@@ -311,16 +311,6 @@ def _kink_rows(sys_: LoopSystem, st: _State, rows: list[tuple[Array, float, int,
 
 
 # ------------------------------------------------------------------------- propagation
-def _taylor(mode: _Mode, z: Array) -> Array:
-    """Taylor coefficients ``(K+1, n)`` of ``z(t0 + s)`` for ``z' = A z + b``."""
-    Zc = np.empty((_K + 1, z.size))
-    Zc[0] = z
-    Zc[1] = mode.A @ z + mode.b
-    for k in range(2, _K + 1):
-        Zc[k] = (mode.A @ Zc[k - 1]) / k
-    return Zc
-
-
 def _at(Zc: Array, s: float) -> Array:
     out: Array = (s**_POW) @ Zc
     return out
@@ -740,10 +730,7 @@ class _Loop:
                     raise _Stop("interrupted", "should_stop() returned True")
                 stop = min(float(ts[i_save]), next_sample)
                 h = min(_THETA / max(mode.norm, 1e-300), stop - t)
-                Zc = _taylor(mode, self.z)
-                Pg = Zc @ mode.G.T
-                if Pg.shape[1]:
-                    Pg[0] += mode.g0
+                Zc, Pg = taylor_rows(mode.A, mode.b, self.z, mode.G, mode.g0, _K)
                 hit = _first_zero(Pg, h, depart, eng.xtol(t + h))
                 s = hit[0] if hit is not None else h
                 self._account(st, s)
@@ -771,8 +758,9 @@ class _Loop:
                     changed = True
                 if changed:
                     self.z = eng.project(st, self.z)
-                    mode = self._relocate(st, eng.cache.get(eng.sys, eng.grid, st, eng.sampled), t)
-                    depart = self._departing(mode, self.z, t)
+                    mode, depart = self._relocate(
+                        st, eng.cache.get(eng.sys, eng.grid, st, eng.sampled), t
+                    )
                 elif Pg.shape[1]:
                     depart = np.zeros(Pg.shape[1], dtype=bool)
                 while i_save < ts.size and hit is None and t >= ts[i_save]:
@@ -785,15 +773,18 @@ class _Loop:
             status, message = stop_exc.status, stop_exc.message
         return self._result(status, message, t)
 
-    def _relocate(self, st: _State, mode: _Mode, t: float) -> _Mode:
+    def _relocate(self, st: _State, mode: _Mode, t: float) -> tuple[_Mode, NDArray[np.bool_]]:
         """Channels found beyond a bound of their cell (crossings closer together than the
-        event tolerance, e.g. logarithmic cells near 0) are moved to the cell of their value."""
+        event tolerance, e.g. logarithmic cells near 0) are moved to the cell of their value.
+
+        Returns the mode and the rows that start on their bound (leaving it)."""
         eng = self.eng
         g = mode.G @ self.z + mode.g0
-        over = np.flatnonzero(g < -self._vtol(mode, self.z, t))
+        tol = self._vtol(mode, self.z, t)
+        over = np.flatnonzero(g < -tol)
         chans = {int(mode.index[r]) for r in over if mode.kind[r] in (_CH_LO, _CH_HI)}
         if not chans:
-            return mode
+            return mode, g <= tol
         y = eng.sys.C @ self.z
         for ch in chans:
             cell = (int(st.s[ch]), int(st.k[ch]))
@@ -806,7 +797,8 @@ class _Loop:
             st.s[ch], st.k[ch] = new
             eng._log(t, ch, "crossing", math.nan)
         self._count_events(len(chans), t)
-        return eng.cache.get(eng.sys, eng.grid, st, eng.sampled)
+        mode = eng.cache.get(eng.sys, eng.grid, st, eng.sampled)
+        return mode, self._departing(mode, self.z, t)
 
     def _departing(self, mode: _Mode, z: Array, t: float) -> NDArray[np.bool_]:
         g = mode.G @ z + mode.g0
