@@ -40,6 +40,7 @@ _K = 20  # Taylor degree; with h ||A|| <= _THETA the remainder is below _THETA**
 _THETA = 1.0
 _SUB = 8  # subintervals per step for bracketing zeros
 _POW = np.arange(_K + 1, dtype=np.float64)
+_EPS16 = 16.0 * float(np.finfo(np.float64).eps)  # rounding scale of a channel value
 
 # row kinds of the switching functions
 _CH_LO, _CH_HI, _KINK_LO, _KINK_HI, _BOX_LO, _BOX_HI = range(6)
@@ -807,7 +808,7 @@ class _Loop:
     def _vtol(self, mode: _Mode, z: Array, t: float) -> Array:
         rate = np.abs(mode.G @ _rate(mode, z))
         scale = np.abs(mode.g0) + np.abs(mode.G) @ np.abs(z)
-        out: Array = 4.0 * rate * self.eng.xtol(t) + 16.0 * np.finfo(float).eps * scale
+        out: Array = 4.0 * rate * self.eng.xtol(t) + _EPS16 * scale
         return out
 
     def _on_bounds(
