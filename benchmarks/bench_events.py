@@ -4,7 +4,9 @@ Run ``python benchmarks/bench_events.py [--quick]``. Prints, for the initial sta
 ``tests/test_events.py`` (paper-uniform graph, Chua agents, sigma = 1.64):
 
 1. one 1000-s run per quantizer (uniform, logarithmic) and delta_u = 0.01, 0.1, 1, 3: wall and
-   CPU seconds, event counts, events per CPU second, |x_e(1000)|;
+   CPU seconds, event counts, events per CPU second, |x_e(1000)| (an event budget, 50 000 with
+   ``--quick``, stops a run with status "interrupted": the logarithmic map switches at a rate
+   ~ lambda / delta per decaying channel until the fine zone);
 2. the Table 1 limit: 5 x 100 runs of 1000 s (delta_u = 0.01, 0.1, 1, 2, 3; initial states of
    ``load_scenario("paper-uniform")`` with ``initial.seed = 0..99``) and its time (``--quick``:
    4 runs per delta, time extrapolated to 100);
@@ -44,7 +46,7 @@ def _since(t0: tuple[float, float]) -> tuple[float, float]:
     return w - t0[0], c - t0[1]
 
 
-def single_runs(t_end: float) -> None:
+def single_runs(t_end: float, max_events: int) -> None:
     sc = ea.load_scenario("paper-uniform")
     g, m = sc.digraph(), sc.model()
     integrate_events(g, m, make_quantizer("uniform", 1.0), X0, V0, t_save=[1.0], **GAINS)  # warm
@@ -125,7 +127,7 @@ def main(argv: list[str] | None = None) -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--quick", action="store_true", help="fewer runs and a shorter RK4 ladder")
     a = p.parse_args(argv)
-    single_runs(1000.0)
+    single_runs(1000.0, 50_000 if a.quick else 2_000_000)
     table1(4 if a.quick else 100, 1000.0)
     ladder = [1e-3, 2.5e-4, 1e-4] if a.quick else [1e-3, 5e-4, 2.5e-4, 1e-4, 5e-5, 2.5e-5, 1e-5]
     rk4_needed(ladder)

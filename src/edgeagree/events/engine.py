@@ -590,7 +590,7 @@ def integrate_events(
         Sampled data: the measurements are taken and quantized at ``t = m h`` and held; no
         sliding can occur.
     max_events : int
-        Event budget; exhausting it stops the run with status ``"zeno"``.
+        Event budget; exhausting it stops the run with status ``"interrupted"``.
     zeno_window : (int, float)
         ``(n, rho)``: the run stops with status ``"zeno"`` when four consecutive blocks of
         ``n`` events each last at most ``rho`` times the previous block (switching times
@@ -838,7 +838,11 @@ class _Loop:
         for _ in range(n):
             self.recent.append(t)
         if self.n_events >= self.max_events:
-            raise _Stop("zeno", f"max_events = {self.max_events} reached at t = {t:.17g}")
+            raise _Stop(
+                "interrupted",
+                f"max_events = {self.max_events} reached at t = {t:.17g}; raise max_events "
+                "(the run is not Zeno unless the zeno_window test says so)",
+            )
         n = self.zeno_n
         if n <= 0 or len(self.recent) < 4 * n + 1:
             return
