@@ -699,6 +699,7 @@ class _Loop:
         self.any_slide = 0.0
         self.steps = 0
         self.n_events = 0
+        self.idle = 0
 
     def _save(self, i: int, mode: _Mode) -> None:
         self.out_z[i] = self.z
@@ -750,6 +751,10 @@ class _Loop:
                     st = eng.resolve(st, self.z, t, hits, kinks)
                     self._count_events(len(eng.log) - n0, t)
                     changed = True
+                    # a switching point that changes nothing (a touch) must not recur forever
+                    self.idle = 0 if len(eng.log) > n0 or s > eng.xtol(t) else self.idle + 1
+                    if self.idle > 1000:
+                        raise _Stop("zeno", f"the event logic stalls at t = {t:.17g}")
                 if hit is None and t == next_sample:
                     assert self.h_s is not None
                     eng.sample(st, self.z, t)
