@@ -595,7 +595,10 @@ def integrate_events(
         ``(n, rho)``: the run stops with status ``"zeno"`` when four consecutive blocks of
         ``n`` events each last at most ``rho`` times the previous block (switching times
         accumulating geometrically; the message estimates the accumulation point), or when
-        ``4 n`` events fall on one instant. ``n = 0`` disables both tests.
+        ``4 n`` events fall on one instant. ``n = 0`` disables both tests. For the
+        logarithmic quantizer ``n`` is raised to the number of cells above the fine zone
+        (``-k_0 + 1``), since a channel crossing 0 makes a finite burst of that many shrinking
+        intervals.
     max_state : float
         A state entry above this in magnitude stops the run with status ``"diverged"``.
     log_floor : float
@@ -687,6 +690,12 @@ class _Loop:
         self.h_s = h_s
         self.max_events = max_events
         self.zeno_n, self.zeno_ratio = int(zeno_window[0]), float(zeno_window[1])
+        grid = eng.grid
+        if grid.kind == "logarithmic" and self.zeno_n > 0:
+            # a channel crossing 0 passes its ~ln(1/r_0)/delta cells above the fine zone with
+            # geometrically shrinking, then growing, intervals: a finite burst, not Zeno
+            burst = math.ceil(-grid.k0 * 1.0) + 1
+            self.zeno_n = max(self.zeno_n, burst)
         self.recent: deque[float] = deque(maxlen=4 * max(self.zeno_n, 1) + 1)
         self.max_state = max_state
         self.progress = progress
