@@ -59,7 +59,7 @@ def single_runs(t_end: float, max_events: int) -> None:
         for delta in (0.01, 0.1, 1.0, 3.0):
             q = make_quantizer(kind, delta)
             t0 = _clock()
-            r = integrate_events(g, m, q, X0, V0, t_save=[t_end], **GAINS)
+            r = integrate_events(g, m, q, X0, V0, t_save=[t_end], max_events=max_events, **GAINS)
             wall, cpu = _since(t0)
             print(
                 f"{kind:>12} {delta:>6g} {wall:>8.2f} {cpu:>8.2f} {r.n_events:>8d} "
