@@ -22,7 +22,7 @@ from ._cf import DOCS_URL
 from ._files import dump_json
 from .edgespace import EdgeSpace, edge_space_report
 from .errors import EdgeAgreeError
-from .scenario import BUILTIN_SCENARIOS, Scenario, as_scenario
+from .scenario import BUILTIN_SCENARIOS, SIMULATION_METHODS, Scenario, as_scenario
 
 __all__ = ["cli", "main"]
 
@@ -577,6 +577,11 @@ def design_cmd(scenario: str, as_json: bool, delta_l: float | None, method: str)
 @click.option("--seed", type=int, default=None, help="Override initial.seed.")
 @click.option("--dt", type=float, default=None, help="Override simulation.dt.")
 @click.option(
+    "--method", type=click.Choice(SIMULATION_METHODS), default=None,
+    help="Override simulation.method: a fixed-step tableau, or 'events' for the event-driven "
+    "Filippov engine (exact switching and sliding).",
+)  # fmt: skip
+@click.option(
     "--save-every", "save_every", type=int, default=None, help="Override simulation.save_every."
 )
 @click.option(
@@ -598,6 +603,7 @@ def simulate_cmd(
     t_end: float | None,
     seed: int | None,
     dt: float | None,
+    method: str | None,
     save_every: int | None,
     max_state: float | None,
     no_progress: bool,
@@ -622,6 +628,7 @@ def simulate_cmd(
         "simulation.t_end": t_end,
         "initial.seed": seed,
         "simulation.dt": dt,
+        "simulation.method": method,
         "simulation.save_every": save_every,
         "simulation.max_state": max_state,
     }

@@ -79,6 +79,7 @@ from .quantizers import Quantizer, make_quantizer
 
 __all__ = [
     "BUILTIN_SCENARIOS",
+    "SIMULATION_METHODS",
     "AgentsConfig",
     "GraphConfig",
     "InitialConfig",
@@ -93,6 +94,9 @@ __all__ = [
     "load_scenario",
     "scenario_from_dict",
 ]
+
+#: Every ``simulation.method``: the fixed-step tableaux and the event-driven engine.
+SIMULATION_METHODS = (*METHODS, "events")
 
 #: Names of the scenarios shipped with the package, usable wherever a path is accepted.
 BUILTIN_SCENARIOS = ("paper-uniform", "paper-logarithmic")
@@ -221,11 +225,15 @@ class InitialConfig(_Section):
 
 
 class SimulationConfig(_Section):
-    """``[simulation]``: horizon, fixed step, integrator and output thinning.
+    """``[simulation]``: horizon, step, engine and output thinning.
 
-    ``max_state``: a run stops, marked diverged, when a node state's magnitude exceeds it or
-    is not finite (edge agreement does not need bounded node states, but states near the
-    float range make the edge states meaningless).
+    ``method``: a fixed-step tableau (``"euler"``, ``"heun"``, ``"rk4"``) or ``"events"``, the
+    event-driven Filippov engine (exact between switching events, sliding modes computed; ``dt``
+    is then only the unit of the save grid, ``dt * save_every``). ``event_tol``: the events
+    engine locates every switching time to ``max(event_tol, event_tol |t|)``. ``max_state``: a
+    run stops, marked diverged, when a node state's magnitude exceeds it or is not finite (edge
+    agreement does not need bounded node states, but states near the float range make the edge
+    states meaningless).
     """
 
     t_end: PosFloat = 300.0
@@ -234,6 +242,7 @@ class SimulationConfig(_Section):
     save_every: Annotated[StrictInt, Field(ge=1)] = 10
     sample_period: PosFloat | None = None
     max_state: PosFloat = 1e8
+    event_tol: Annotated[float, BeforeValidator(_no_bool), Field(gt=0, lt=1e-2)] = 1e-10
 
     @model_validator(mode="after")
     def _check(self) -> SimulationConfig:
@@ -305,9 +314,9 @@ class Scenario(_Section):
         )
         q = self.quantizer
         _wrap("quantizer", lambda: make_quantizer(q.kind, q.delta, q.eta))
-        if self.simulation.method not in METHODS:
+        if self.simulation.method not in SIMULATION_METHODS:
             raise ValueError(
-                f"simulation.method: expected one of {sorted(METHODS)}, got "
+                f"simulation.method: expected one of {sorted(SIMULATION_METHODS)}, got "
                 f"{self.simulation.method!r}"
             )
 

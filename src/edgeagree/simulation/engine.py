@@ -17,7 +17,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 from numpy.typing import NDArray
@@ -49,8 +49,14 @@ class RawRun:
         The agent (position) that stopped it, ``-1`` if none.
     last_index : (B,) ndarray of int
         The last saved index that holds a state of the run.
-    extra : mapping of str to (values, attrs)
-        Per-run variables the engine adds to the dataset (``(B, ...)`` values).
+    extra : mapping of str to (dims, values, attrs)
+        Per-run variables the engine adds to the dataset: ``values`` ``(B, ...)``, ``dims``
+        the names of the axes after the run axis (``()`` for one number per run).
+    tables : mapping of str to (dims, values, attrs)
+        Variables added as they are (an event log along its own dimension).
+    stop_messages : tuple of str, optional
+        Per run, why it stopped, in the engine's words (``""`` if it finished); default: the
+        text of its status code.
     """
 
     x: Array
@@ -59,7 +65,13 @@ class RawRun:
     stop_time: Array
     stop_agent: NDArray[np.int64]
     last_index: NDArray[np.int64]
-    extra: Mapping[str, tuple[Any, Mapping[str, Any]]] = field(default_factory=dict)
+    extra: Mapping[str, tuple[tuple[str, ...], Any, Mapping[str, Any]]] = field(
+        default_factory=dict
+    )
+    tables: Mapping[str, tuple[tuple[str, ...], Any, Mapping[str, Any]]] = field(
+        default_factory=dict
+    )
+    stop_messages: tuple[str, ...] | None = None
 
 
 class Engine:
@@ -67,7 +79,7 @@ class Engine:
 
     name: str = ""
     #: The ``status`` codes (other than 0 and the divergence codes) this engine reports.
-    status_names: Mapping[int, str] = {}
+    status_names: ClassVar[Mapping[int, str]] = {}
 
     def run(
         self, problem: Problem, X: Array, V: Array, gains: Gains, progress: Progress = None

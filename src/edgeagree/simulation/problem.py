@@ -11,8 +11,9 @@ engines trust them.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
-from dataclasses import dataclass
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -53,6 +54,8 @@ class Problem:
         Zero-order-hold period in steps (0: measure continuously).
     threshold : float
         Divergence bound on every node state entry.
+    options : mapping
+        Engine options (the event engine's ``event_tol``).
     """
 
     graph: Digraph
@@ -65,6 +68,7 @@ class Problem:
     save_every: int
     sample_steps: int
     threshold: float
+    options: Mapping[str, Any] = field(default_factory=dict)
 
     @property
     def t_end(self) -> float:

@@ -179,7 +179,12 @@ def build_dataset(
     }
     per_run: dict[str, tuple[Any, Mapping[str, Any]]] = {
         "status": (_status_names(status, engine), {"long_name": "run status"}),
-        "stop_reason": (_stop_reasons(status, p.threshold, engine), {"long_name": "stop reason"}),
+        "stop_reason": (
+            _stop_reasons(status, p.threshold, engine)
+            if raw.stop_messages is None
+            else np.array(raw.stop_messages, dtype=str),
+            {"long_name": "stop reason"},
+        ),
         "stop_time": (raw.stop_time, {"long_name": "time the run stopped", "units": "s"}),
         "stop_agent": (
             np.array([str(g.nodes[a]) if a >= 0 else "" for a in stop_agent]),
@@ -201,7 +206,6 @@ def build_dataset(
             np.array([q.rel_bound for q in gains.quantizers]),
             {"long_name": "sup |q(a) - a| / |a| of the run's quantizer"},
         ),
-        **raw.extra,
     }
     # One constructor call (each later assignment would re-merge and re-align the whole
     # dataset: milliseconds per variable), run axis first; a single run drops it here.
@@ -211,6 +215,9 @@ def build_dataset(
         variables[k] = ((R, *d[:1], *d[2:]), a, at) if batch else ((*d[:1], *d[2:]), a[0], at)
     for k, (vals, meta) in per_run.items():
         variables[k] = ((R,), vals, meta) if batch else ((), vals[0], meta)
+    for k, (dims, vals, meta) in raw.extra.items():
+        variables[k] = ((R, *dims), vals, meta) if batch else (dims, vals[0], meta)
+    variables.update(raw.tables)
     ds = xr.Dataset(
         variables,
         coords={

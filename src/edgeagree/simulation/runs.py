@@ -60,6 +60,7 @@ def simulate_system(
     method: str | ButcherTableau = "rk4",
     save_every: int = 1,
     sample_period: float | None = None,
+    event_tol: float = 1e-10,
     edge_space: EdgeSpace | None = None,
     threshold: float = 1e8,
     attrs: Mapping[str, Any] | None = None,
@@ -90,6 +91,9 @@ def simulate_system(
         Keep every ``save_every``-th step (and the last).
     sample_period : float, optional
         Zero-order-hold period ``h`` (a multiple of ``dt``); ``None`` measures at every stage.
+    event_tol : float
+        ``method = "events"``: every switching time is located to
+        ``max(event_tol, event_tol |t|)`` (relative and absolute).
     edge_space : EdgeSpace, optional
         Spanning tree for ``z_T`` (default: [`decompose()`][edgeagree.edgespace.decompose]).
     threshold : float
@@ -159,6 +163,7 @@ def simulate_system(
         every,
         sample_steps(sample_period, dt),
         positive_number("threshold", threshold),
+        {"event_tol": positive_number("simulation.event_tol", event_tol)},
     )
     es = edge_space if edge_space is not None else decompose(graph)
     gains = Gains(al, be, sg, qs)
@@ -295,6 +300,7 @@ def run_scenario(
         method=sim.method,
         save_every=sim.save_every,
         sample_period=sim.sample_period,
+        event_tol=sim.event_tol,
         edge_space=sc.edge_space(),
         threshold=_threshold(sc, threshold),
         attrs={"scenario": json.dumps(sc.to_dict()), "scenario_name": sc.name},
