@@ -165,7 +165,7 @@ def test_unquantized_equals_expm() -> None:
 def test_paper_case_tolerance_independent() -> None:
     """paper-uniform (Sec. 4.1): |x_e| at 20/100/300 s moves < 1e-5 from event_tol 1e-8 to 1e-11.
 
-    The continuous-time system slides on v_e = 0 in every channel from t ~ 15 s: the positions
+    The continuous-time system slides on v_e = 0 in every channel from t = 7.63 s: the positions
     freeze at |x_e| = 1.57372..., which the slow test checks against the eps -> 0 limit of a
     tanh boundary layer (Radau).
     """
@@ -188,7 +188,9 @@ def test_paper_case_tolerance_independent() -> None:
         out.append(r.x_e_norm(g.tails, g.heads))
     assert np.max(np.abs(out[0] - out[1])) < 1e-5
     np.testing.assert_allclose(out[1], 1.573723, atol=2e-6)
-    assert r.channel_sliding.min() > 0.9  # every velocity channel slides ~ from t = 20 s on
+    assert r.channel_sliding.min() > 0.9  # every velocity channel slides from t = 7.63 s on
+    last = r.events[-1]
+    assert abs(last["time"] - 7.634) < 1e-3 and last["kind"] == "slide_start"
 
 
 def _tanh_q(a: np.ndarray, eps: float) -> np.ndarray:

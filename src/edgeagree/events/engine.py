@@ -14,9 +14,8 @@ by Brent's method to ``max(atol, rtol |t|)``. See ``docs/events.md``.
 from __future__ import annotations
 
 import math
-import time as _time
 from collections import deque
-from collections.abc import Callable, Sequence
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -938,6 +937,3 @@ def integrate_events_batch(
         integrate_events(graph, model, quantizer, X[b], V[b], **kwargs)  # type: ignore[arg-type]
         for b in range(X.shape[0])
     )
-
-
-_ = (Sequence, _time)
