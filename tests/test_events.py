@@ -410,3 +410,29 @@ def test_bad_input_messages() -> None:
         integrate_events(g, m, q, X0[:2], V0, alpha=1.0, beta=1.0, t_save=[1.0])
     with pytest.raises(ea.ConfigError, match="t_save"):
         integrate_events(g, m, q, X0, V0, alpha=1.0, beta=1.0, t_save=[2.0, 1.0])
+
+
+# ------------------------------------------------------------------ user models
+def user_damping(x: np.ndarray, v: np.ndarray, t: float, a: float = 0.0) -> np.ndarray:
+    """A user model ``f = a v`` (resolved as ``"tests.test_events:user_damping"``)."""
+    return a * v
+
+
+def test_user_model_dop853_matches_exact_linear() -> None:
+    """A user f = -0.05 v goes through DOP853 with event location; the built-in linear model
+    with A_v = -0.05 I is propagated exactly: same events (sliding included), same states."""
+    g, _ = _paper()
+    q = make_quantizer("uniform", 1.0)
+    user = resolve_model("tests.test_events:user_damping", {"a": -0.05}, 3)
+    lin = resolve_model("linear", {f"Av_{i}_{i}": -0.05 for i in (1, 2, 3)}, 3)
+    kw = {"alpha": ALPHA, "beta": BETA, "t_save": [5.0, 20.0]}
+    ru = integrate_events(g, user, q, X0, V0, **kw)
+    rl = integrate_events(g, lin, q, X0, V0, **kw)
+    assert ru.status == rl.status == "ok" and rl.counts["slide_start"] > 10
+    assert np.array_equal(
+        ru.events[["edge", "component", "variable", "kind"]],
+        rl.events[["edge", "component", "variable", "kind"]],
+    )
+    np.testing.assert_allclose(ru.events["time"], rl.events["time"], rtol=0, atol=1e-7)
+    np.testing.assert_allclose(ru.x, rl.x, rtol=0, atol=1e-7)
+    np.testing.assert_allclose(ru.v, rl.v, rtol=0, atol=1e-7)

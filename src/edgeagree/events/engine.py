@@ -20,6 +20,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
+from scipy.integrate import solve_ivp
 
 from ..errors import ConfigError
 from ..graph import Digraph
@@ -327,11 +328,6 @@ def _first_zero(
 
 
 # ---------------------------------------------------------------------- event resolution
-def _rate(mode: _Mode, z: Array) -> Array:
-    out: Array = mode.A @ z + mode.b
-    return out
-
-
 def _side_cells(grid: CellGrid, st: _State, ch: int, at_hi: bool) -> None:
     cell = (int(st.s[ch]), int(st.k[ch]))
     lo, hi, _ = grid.bounds(*cell)
@@ -360,6 +356,42 @@ class _Engine:
         self.rtol, self.atol = rtol, atol
         self.log: list[tuple[float, int, int, str, str, float]] = []
         self.cache = _ModeCache()
+        self.user: AgentModel | None = None
+
+    # --- the field, with a user model's f (zero for the built-in models, inside A and b)
+    def _user_terms(self, mode: _Mode, z: Array, t: float) -> tuple[Array, Array]:
+        """``(P F(z), M^+ C_S F(z))``: the user ``f`` projected by the sliding constraints."""
+        assert self.user is not None
+        N, d, n = self.sys.N, self.sys.dim, self.sys.n
+        F = np.zeros(n)
+        F[N * d :] = self.user.f(z[: N * d].reshape(N, d), z[N * d :].reshape(N, d), t).ravel()
+        if not mode.K_S.shape[0]:
+            return F, np.zeros(0)
+        kf = mode.K_S @ F
+        return F - self.sys.B[:, np.flatnonzero(mode.sliding)] @ kf, kf
+
+    def rate(self, mode: _Mode, z: Array, t: float) -> Array:
+        """``z'`` in this mode."""
+        out = mode.A @ z + mode.b
+        if self.user is not None:
+            out = out + self._user_terms(mode, z, t)[0]
+        return out
+
+    def gvals(self, mode: _Mode, z: Array, t: float) -> Array:
+        """The switching functions at ``z``."""
+        g = mode.G @ z + mode.g0
+        if self.user is not None and mode.box_row.size:
+            kf = self._user_terms(mode, z, t)[1]
+            g[mode.box_row] -= kf
+            g[mode.box_row + 1] += kf
+        return g
+
+    def qvals(self, mode: _Mode, z: Array, t: float) -> Array:
+        """The quantized channels (equivalent values on the sliding set) at ``z``."""
+        q = mode.q_G @ z + mode.q_h
+        if self.user is not None and mode.K_S.shape[0]:
+            q[np.flatnonzero(mode.sliding)] -= self._user_terms(mode, z, t)[1]
+        return q
 
     # --- bookkeeping
     def _ch_name(self, ch: int) -> tuple[int, int, str]:
@@ -414,7 +446,7 @@ class _Engine:
         L, d = self.sys.L, self.sys.dim
         y = self.sys.C @ z
         mode = self.cache.get(self.sys, self.grid, st, self.sampled)
-        rate = self.sys.C @ _rate(mode, z)
+        rate = self.sys.C @ self.rate(mode, z, t)
         vhits: dict[int, bool] = {}
         for ch, at_hi in hits.items():
             if ch < L * d or not self.grid.slides:
@@ -430,7 +462,7 @@ class _Engine:
             self._slide(st, z, t, vhits)
         if kinks:
             mode = self.cache.get(self.sys, self.grid, st, self.sampled)
-            dz = _rate(mode, z)
+            dz = self.rate(mode, z, t)
             N = self.sys.N
             for i, at_hi in kinks.items():
                 r = float(dz[N * d + i * d])
@@ -457,7 +489,7 @@ class _Engine:
         for c in (below, above):
             st.s[ch], st.k[ch] = c
             mode = self.cache.get(self.sys, self.grid, st, self.sampled)
-            rates.append(float(self.sys.C[ch] @ _rate(mode, z)))
+            rates.append(float(self.sys.C[ch] @ self.rate(mode, z, t)))
         st.s[ch], st.k[ch] = cell
         r_lo, r_hi = rates
         if r_hi > 0.0:
@@ -488,8 +520,8 @@ class _Engine:
         while st.sliding.any():
             mode = self.cache.get(self.sys, self.grid, st, self.sampled)
             S = np.flatnonzero(st.sliding)
-            q = mode.q_G[S] @ z + mode.q_h[S]
-            dq = mode.q_G[S] @ _rate(mode, z)
+            q = self.qvals(mode, z, t)[S]
+            dq = mode.q_G[S] @ self.rate(mode, z, t)  # (a user f's own rate is neglected here)
             worst, pick, up = -np.inf, -1, False
             for j, sc in enumerate(S):
                 lo, hi = _levels(self.grid, st, int(sc))
@@ -573,7 +605,8 @@ def integrate_events(
     graph : Digraph
         Edges ``e_k = (j, i)``; the head ``i`` measures ``x_j - x_i`` (Sec. 2).
     model : AgentModel
-        Double integrator, Chua or linear (propagated exactly); see Notes.
+        Double integrator, Chua or linear (propagated exactly), or a user model
+        (``module:function``, integrated by DOP853 with event location); see Notes.
     quantizer : Quantizer or HystereticQuantizer
         Uniform, mid-tread, logarithmic, none (from ``edgeagree.quantizers.make_quantizer``)
         or hysteretic (``edgeagree.events.hysteresis.make_hysteretic``).
@@ -641,12 +674,6 @@ def integrate_events(
     N, d = graph.num_nodes, model.dim
     X = _states("x0", x0, N, d)
     V = _states("v0", v0, N, d)
-    if model.code < 0:
-        raise ConfigError(
-            "the event engine propagates the built-in models (double-integrator, chua, linear) "
-            f"exactly; user model {model.name!r} is not supported yet: use simulate_system",
-            field="agents.model",
-        )
     sys_ = build_system(graph, model, float(alpha), float(beta))
     grid = _grid_of(quantizer, log_floor)
     hyst = quantizer if isinstance(quantizer, HystereticQuantizer) else None
@@ -656,6 +683,7 @@ def integrate_events(
             f"expected a positive period, got {sample_period!r}", field="sample_period"
         )
     eng = _Engine(sys_, grid, h_s is not None, hyst, quantizer, rtol, atol)
+    eng.user = model if model.code < 0 else None
     loop = _Loop(
         eng,
         np.concatenate([X.ravel(), V.ravel()]),
@@ -711,7 +739,7 @@ class _Loop:
 
     def _save(self, i: int, mode: _Mode) -> None:
         self.out_z[i] = self.z
-        self.out_q[i] = mode.q_G @ self.z + mode.q_h
+        self.out_q[i] = self.eng.qvals(mode, self.z, float(self.ts[i]))
 
     def run(self) -> EventRun:
         eng, ts = self.eng, self.ts
@@ -740,11 +768,14 @@ class _Loop:
                     raise _Stop("interrupted", "should_stop() returned True")
                 stop = min(float(ts[i_save]), next_sample)
                 h = min(_THETA / max(mode.norm, 1e-300), stop - t)
-                Zc, Pg = taylor_rows(mode.A, mode.b, self.z, mode.G, mode.g0, _K)
-                hit = _first_zero(Pg, h, depart, eng.xtol(t + h))
-                s = hit[0] if hit is not None else h
+                if eng.user is None:
+                    Zc, Pg = taylor_rows(mode.A, mode.b, self.z, mode.G, mode.g0, _K)
+                    hit = _first_zero(Pg, h, depart, eng.xtol(t + h))
+                    s = hit[0] if hit is not None else h
+                    z_new = _at(Zc, s)
+                else:
+                    s, z_new, hit = self._user_step(mode, t, h, depart)
                 self._account(st, s)
-                z_new = _at(Zc, s)
                 t_new = stop if hit is None and h == stop - t else t + s
                 self.z = z_new
                 if not np.all(np.abs(z_new) <= self.max_state):
@@ -775,8 +806,8 @@ class _Loop:
                     mode, depart = self._relocate(
                         st, eng.cache.get(eng.sys, eng.grid, st, eng.sampled), t
                     )
-                elif Pg.shape[1]:
-                    depart = np.zeros(Pg.shape[1], dtype=bool)
+                elif depart.any():
+                    depart = np.zeros(depart.size, dtype=bool)
                 while i_save < ts.size and hit is None and t >= ts[i_save]:
                     self._save(i_save, mode)
                     i_save += 1
@@ -787,13 +818,52 @@ class _Loop:
             status, message = stop_exc.status, stop_exc.message
         return self._result(status, message, t)
 
+    def _user_step(
+        self, mode: _Mode, t: float, h: float, depart: NDArray[np.bool_]
+    ) -> tuple[float, Array, tuple[float, int] | None]:
+        """One step of a user model: DOP853 with the first switching zero as terminal event.
+
+        Rows leaving their bound at the start of the step are left out of the event for this
+        step (at most ``1 / ||A||`` long; they are back in the next one).
+        """
+        eng = self.eng
+        keep = ~depart
+
+        def rhs(tt: float, zz: Array) -> Array:
+            return eng.rate(mode, zz, tt)
+
+        def first(tt: float, zz: Array) -> float:
+            g = eng.gvals(mode, zz, tt)[keep]
+            return float(g.min()) if g.size else 1.0
+
+        first.terminal = True  # type: ignore[attr-defined]
+        first.direction = -1  # type: ignore[attr-defined]
+        sol = solve_ivp(
+            rhs,
+            (t, t + h),
+            self.z,
+            method="DOP853",
+            events=first,
+            rtol=max(eng.rtol, 1e-12),
+            atol=max(eng.atol, 1e-14),
+        )
+        if sol.status < 0:
+            raise _Stop("diverged", f"DOP853 failed at t = {t:.17g}: {sol.message}")
+        if sol.t_events[0].size:
+            te = float(sol.t_events[0][0])
+            z_new = np.asarray(sol.y_events[0][0], dtype=np.float64)
+            g = eng.gvals(mode, z_new, te)
+            g[~keep] = np.inf
+            return te - t, z_new, (te - t, int(np.argmin(g)))
+        return h, np.asarray(sol.y[:, -1], dtype=np.float64), None
+
     def _relocate(self, st: _State, mode: _Mode, t: float) -> tuple[_Mode, NDArray[np.bool_]]:
         """Channels found beyond a bound of their cell (crossings closer together than the
         event tolerance, e.g. logarithmic cells near 0) are moved to the cell of their value.
 
         Returns the mode and the rows that start on their bound (leaving it)."""
         eng = self.eng
-        g = mode.G @ self.z + mode.g0
+        g = self.eng.gvals(mode, self.z, t)
         tol = self._vtol(mode, self.z, t)
         over = np.flatnonzero(g < -tol)
         chans = {int(mode.index[r]) for r in over if mode.kind[r] in (_CH_LO, _CH_HI)}
@@ -815,11 +885,11 @@ class _Loop:
         return mode, self._departing(mode, self.z, t)
 
     def _departing(self, mode: _Mode, z: Array, t: float) -> NDArray[np.bool_]:
-        g = mode.G @ z + mode.g0
+        g = self.eng.gvals(mode, z, t)
         return np.asarray(g <= self._vtol(mode, z, t), dtype=bool)
 
     def _vtol(self, mode: _Mode, z: Array, t: float) -> Array:
-        rate = np.abs(mode.G @ _rate(mode, z))
+        rate = np.abs(mode.G @ self.eng.rate(mode, z, t))
         scale = np.abs(mode.g0) + np.abs(mode.G) @ np.abs(z)
         out: Array = 4.0 * rate * self.eng.xtol(t) + _EPS16 * scale
         return out
@@ -827,7 +897,7 @@ class _Loop:
     def _on_bounds(
         self, st: _State, mode: _Mode, t: float, row: int | None
     ) -> tuple[dict[int, bool], dict[int, bool]]:
-        g = mode.G @ self.z + mode.g0
+        g = self.eng.gvals(mode, self.z, t)
         near = g <= self._vtol(mode, self.z, t)
         if row is not None:
             near[row] = True
