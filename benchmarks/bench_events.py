@@ -10,7 +10,7 @@ Run ``python benchmarks/bench_events.py [--quick]``. Prints, for the initial sta
 2. the Table 1 limit: 5 x 100 runs of 1000 s (delta_u = 0.01, 0.1, 1, 2, 3; initial states of
    ``load_scenario("paper-uniform")`` with ``initial.seed = 0..99``) and its time (``--quick``:
    4 runs per delta, time extrapolated to 100);
-3. the fixed-step RK4 step (edgeagree.simulate) needed to come within 1 % of the engine's
+3. the fixed-step RK4 step (edgeagree.simulation) needed to come within 1 % of the engine's
    |x_e(300)| at delta_u = 1, and its time.
 
 CPU seconds (``time.process_time``) are given beside wall seconds because the machine is

@@ -2,7 +2,7 @@
 
 References: hand-solved piecewise-quadratic trajectories (the double integrator with constant
 quantized inputs), the matrix exponential of the linear closed loop, the twisting algorithm's
-finite-time (Zeno) convergence, fixed-step RK4 of edgeagree.simulate, and a tanh boundary-layer
+finite-time (Zeno) convergence, fixed-step RK4 of edgeagree.simulation, and a tanh boundary-layer
 regularisation integrated by scipy's Radau.
 """
 
@@ -163,7 +163,7 @@ def test_unquantized_equals_expm() -> None:
 def test_paper_case_tolerance_independent() -> None:
     """paper-uniform (Sec. 4.1): |x_e| at 20/100/300 s moves < 1e-5 from event_tol 1e-8 to 1e-11.
 
-    The continuous-time system slides on v_e = 0 in every channel from t ~ 15 s: the positions
+    The continuous-time system slides on v_e = 0 in every channel from t = 7.63 s: the positions
     freeze at |x_e| = 1.57372..., which the slow test checks against the eps -> 0 limit of a
     tanh boundary layer (Radau).
     """
@@ -186,7 +186,9 @@ def test_paper_case_tolerance_independent() -> None:
         out.append(r.x_e_norm(g.tails, g.heads))
     assert np.max(np.abs(out[0] - out[1])) < 1e-5
     np.testing.assert_allclose(out[1], 1.573723, atol=2e-6)
-    assert r.channel_sliding.min() > 0.9  # every velocity channel slides ~ from t = 20 s on
+    assert r.channel_sliding.min() > 0.9  # every velocity channel slides from t = 7.63 s on
+    last = r.events[-1]
+    assert abs(last["time"] - 7.634) < 1e-3 and last["kind"] == "slide_start"
 
 
 def _tanh_q(a: np.ndarray, eps: float) -> np.ndarray:
@@ -406,3 +408,29 @@ def test_bad_input_messages() -> None:
         integrate_events(g, m, q, X0[:2], V0, alpha=1.0, beta=1.0, t_save=[1.0])
     with pytest.raises(ea.ConfigError, match="t_save"):
         integrate_events(g, m, q, X0, V0, alpha=1.0, beta=1.0, t_save=[2.0, 1.0])
+
+
+# ------------------------------------------------------------------ user models
+def user_damping(x: np.ndarray, v: np.ndarray, t: float, a: float = 0.0) -> np.ndarray:
+    """A user model ``f = a v`` (resolved as ``"tests.test_events:user_damping"``)."""
+    return a * v
+
+
+def test_user_model_dop853_matches_exact_linear() -> None:
+    """A user f = -0.05 v goes through DOP853 with event location; the built-in linear model
+    with A_v = -0.05 I is propagated exactly: same events (sliding included), same states."""
+    g, _ = _paper()
+    q = make_quantizer("uniform", 1.0)
+    user = resolve_model("tests.test_events:user_damping", {"a": -0.05}, 3)
+    lin = resolve_model("linear", {f"Av_{i}_{i}": -0.05 for i in (1, 2, 3)}, 3)
+    kw = {"alpha": ALPHA, "beta": BETA, "t_save": [5.0, 20.0]}
+    ru = integrate_events(g, user, q, X0, V0, **kw)
+    rl = integrate_events(g, lin, q, X0, V0, **kw)
+    assert ru.status == rl.status == "ok" and rl.counts["slide_start"] > 10
+    assert np.array_equal(
+        ru.events[["edge", "component", "variable", "kind"]],
+        rl.events[["edge", "component", "variable", "kind"]],
+    )
+    np.testing.assert_allclose(ru.events["time"], rl.events["time"], rtol=0, atol=1e-7)
+    np.testing.assert_allclose(ru.x, rl.x, rtol=0, atol=1e-7)
+    np.testing.assert_allclose(ru.v, rl.v, rtol=0, atol=1e-7)
