@@ -102,6 +102,7 @@ nav:
   - Architecture: architecture.md
   - Engine guides:
       - Simulation engine: simulation.md
+      - Exact switching (event engine): events.md
       - Sweeps: sweeps.md
   - How-to:
       - howto/index.md

@@ -197,6 +197,11 @@ def graph_cmd(scenario: str, as_json: bool) -> None:
     help="Steady-state error of Table 1 as QUANTITY:REDUCTION, QUANTITY in z, x_e, "
     "z_T and REDUCTION in tail_mean, tail_max, final (see edgeagree.metrics).",
 )
+@click.option(
+    "--events/--no-events", default=True, show_default=True,
+    help="Also compute Table 1 in the continuous-time limit and Figs. 2-3 with the "
+    "event-driven Filippov engine.",
+)  # fmt: skip
 def reproduce_cmd(
     out: str,
     quick: bool,
@@ -206,11 +211,15 @@ def reproduce_cmd(
     t_end: float | None,
     table1_t_end: float | None,
     error: str,
+    events: bool,
 ) -> None:
     """Reproduce Sec. 4 of the paper: Table 1, Figs. 1-4, the certificate, the trends.
 
     Writes OUT/report.html (self-contained), OUT/report.md, OUT/summary.json (every number),
-    OUT/table1.csv and the figures as PNG and PDF. The folder is written atomically.
+    OUT/table1.csv and the figures as PNG and PDF. The folder is written atomically. Table 1
+    is computed twice: with the fixed RK4 step, and in the continuous-time limit with the
+    event-driven Filippov engine (--no-events skips that); the conservatism map sets the
+    certified delta_l and rates of Theorem 1 and of the LMI certificate beside the simulations.
     """
     from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
@@ -221,6 +230,7 @@ def reproduce_cmd(
         "seed": seed,
         "error_quantity": quantity,
         "error_definition": reduction or "tail_mean",
+        "events": events,
     }
     if runs is not None:
         overrides["runs"] = runs

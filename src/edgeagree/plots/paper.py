@@ -192,6 +192,7 @@ def plot_states(
     x_e: ArrayLike | None = None,
     v_e: ArrayLike | None = None,
     title: str = "",
+    sliding: ArrayLike | None = None,
 ) -> Figure:
     """The four panels of Figs. 2 and 3 of the paper.
 
@@ -207,11 +208,17 @@ def plot_states(
         Edge states, colour by edge.
     title : str
         Figure title.
+    sliding : (T,) array_like, optional
+        The number of sliding channels at each time (the event engine's
+        ``sliding_channels``); where it is positive the panels are shaded (a result from the
+        event engine is shaded by default).
     """
     if x is None:
         ds = getattr(t, "ds", t)
         ds = ds.isel(run=0) if "run" in ds.dims else ds
         t, x, v, x_e, v_e = (ds[k].values for k in ("time", "x", "v", "x_e", "v_e"))
+        if sliding is None and "sliding_channels" in ds:
+            sliding = ds["sliding_channels"].values
     t = np.asarray(t)
     fig = Figure(figsize=(FULL_WIDTH, 5.2), layout="constrained")
     axes = fig.subplots(2, 2, sharex=True)
@@ -226,9 +233,23 @@ def plot_states(
     legend_key(axes[1, 1], xe_arr.shape[1], "e", xe_arr.shape[2])
     for ax in axes[1]:
         ax.set_xlabel(LABELS["t"])
+    if sliding is not None:
+        _shade_sliding(list(axes.flat), t, np.asarray(sliding))
     if title:
         fig.suptitle(title, fontsize=10)
     return fig
+
+
+def _shade_sliding(axes: Any, t: Any, sliding: Any) -> None:
+    """Shade the intervals where some channel slides (a Filippov sliding mode)."""
+    on = sliding > 0
+    if not on.any():
+        return
+    edges = np.flatnonzero(np.diff(np.concatenate([[0], on.astype(int), [0]])))
+    for ax in axes:
+        for a, b in zip(edges[::2], edges[1::2], strict=True):
+            ax.axvspan(t[a], t[min(b, len(t) - 1)], color="0.85", zorder=0, lw=0)
+    axes[0].figure.text(0.01, 0.005, "shaded: a velocity channel slides (Filippov)", fontsize=7)
 
 
 def _single_axes() -> tuple[Figure, Any]:

@@ -73,6 +73,9 @@ class ReproduceConfig:
         error is set by the step.
     low, high : float
         Initial states uniform in ``[low, high)`` for every component.
+    events : bool
+        Also compute Table 1 in the continuous-time limit and Figs. 2-3 with the event-driven
+        Filippov engine (``simulation.method = "events"``).
     boundary_runs, boundary_t_end : int, float
         The conservatism map's empirical boundary: the largest ``delta_l`` for which every one
         of ``boundary_runs`` random starts converges (``|z_T|`` below ``1e-3`` of its start
@@ -98,6 +101,7 @@ class ReproduceConfig:
     figure_save_every: int = 10
     boundary_runs: int = 100
     boundary_t_end: float = 300.0
+    events: bool = True
 
     def __post_init__(self) -> None:
         for name in (
@@ -114,6 +118,8 @@ class ReproduceConfig:
                 f"expected integers >= 2, got {self.refinement_factors}", field="refinement_factors"
             )
         nonnegative_int("seed", self.seed)
+        if not isinstance(self.events, bool):
+            raise ConfigError(f"expected true or false, got {self.events!r}", field="events")
         for name in ("t_end", "table1_t_end", "dt", "boundary_t_end"):
             positive_number(name, getattr(self, name))
         if self.t_end < 10 * self.dt:

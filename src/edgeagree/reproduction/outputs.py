@@ -152,6 +152,16 @@ def write_figures(folder: Path, summary: dict[str, Any], series: dict[str, Any])
             plot_states(d["time"], d["x"], d["v"], d["x_e"], d["v_e"], title),
             folder / f"{key}_states",
         )
+    for key, title in (
+        ("fig2_events", "Fig. 2, event-driven (Filippov): uniform quantizer, delta_u = 1"),
+        ("fig3_events", "Fig. 3, event-driven (Filippov): logarithmic quantizer, delta_l = 0.01"),
+    ):
+        if key in series:
+            d = series[key]
+            save_figure(
+                plot_states(d["time"], d["x"], d["v"], d["x_e"], d["v_e"], title, d["sliding"]),
+                folder / f"{key}_states",
+            )
     d = series["fig3"]
     f4 = summary["fig4"]
     t = np.asarray(d["time"])

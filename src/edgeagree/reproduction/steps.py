@@ -44,6 +44,7 @@ from ..scenario import Scenario, load_scenario
 from ..theory import analyze
 from .config import QUANTITIES, Progress, ReproduceConfig, config_dict
 from .conservatism import conservatism_map
+from .limit import table1_limit
 from .trends import table1_checks, trends
 
 __all__ = ["STEP_NAMES", "VARIANT_LABELS", "compute_summary", "run_seeds"]
@@ -53,6 +54,7 @@ STEP_NAMES = (
     "setup",
     "certificate",
     "table 1",
+    "table 1, continuous time",
     "figures",
     "rate sweep",
     "conservatism",
@@ -427,10 +429,25 @@ def compute_summary(
     summary["theory"] = _theory()
     steps.tick("certificate")(1.0)
     summary["table1"] = _table1(cfg, summary["theory"], steps.tick("table 1"))
+    if cfg.events:
+        summary["table1_limit"] = table1_limit(
+            cfg, summary["table1"], steps.tick("table 1, continuous time")
+        )
     ds_u = _single_run("paper-uniform", cfg)
     ds_l = _single_run("paper-logarithmic", cfg)
     summary["fig2"] = _run_summary(ds_u)
     summary["fig3"] = _run_summary(ds_l)
+    series: dict[str, Any] = {"fig2": _series(ds_u), "fig3": _series(ds_l)}
+    if cfg.events:
+        for key, name in (("fig2_events", "paper-uniform"), ("fig3_events", "paper-logarithmic")):
+            ds_e = _single_run(name, cfg, **{"simulation.method": "events"})
+            summary[key] = {
+                **_run_summary(ds_e),
+                "sliding_fraction": float(ds_e["sliding_fraction"]),
+                "events": int(np.asarray(ds_e["event_count"]).sum()),
+                "x_e_norm_final": float(np.asarray(ds_e["x_e_norm"])[-1]),
+            }
+            series[key] = {**_series(ds_e), "sliding": np.asarray(ds_e["sliding_channels"])}
     summary["fig4"] = _fig4(ds_l)
     steps.tick("figures")(1.0)
     summary["rates"] = _rate_sweep(cfg, steps.tick("rate sweep"))
@@ -438,7 +455,7 @@ def compute_summary(
     summary["conservatism"] = conservatism_map(
         cfg, summary["theory"], summary["rates"], steps.tick("conservatism")
     )
-    return to_jsonable(summary), {"fig2": _series(ds_u), "fig3": _series(ds_l)}
+    return to_jsonable(summary), series
 
 
 def _run_summary(ds: Any) -> dict[str, Any]:

@@ -41,6 +41,8 @@ def build_report(s: dict[str, Any]) -> Document:
     _setup(doc, s["setup"])
     _certificate(doc, s["theory"])
     _table1(doc, s["table1"], cfg)
+    if "table1_limit" in s:
+        _table1_limit(doc, s)
     _figures23(doc, s)
     _fig4(doc, s["fig4"])
     _trends(doc, s["trends"], s["rates"])
@@ -481,3 +483,77 @@ def _conservatism(doc: Document, cm: dict[str, Any]) -> None:
             "and of a sector bound that lets every channel take its worst error at every instant."
         ),
     )
+
+
+# ------------------------------------------------------------------------------ 3b. the limit
+def _table1_limit(doc: Document, s: dict[str, Any]) -> None:
+    lim, fixed = s["table1_limit"], s["table1"]
+    rows = lim["rows"]
+    frozen = [r for r in rows if r["frozen_fraction"] == 1.0]
+    closer = {
+        "events": "closer to the printed row than the fixed-step figures",
+        "fixed step": "farther from the printed row than the fixed-step figures",
+        None: "not comparable with the fixed-step figures",
+    }[lim["closer"]]
+    fixed_rows = {r["delta_u"]: r for r in fixed["rows"]}
+    doc.add(
+        Heading("3b. Table 1 in the continuous-time limit"),
+        Paragraph(
+            f"The same {lim['runs']} initial states per delta_u, {fmt(lim['t_end'])} s, with the "
+            'event-driven Filippov engine (simulation.method = "events"): exact between '
+            "switching events, the sliding modes computed as Filippov's equivalent values "
+            f"({fmt(lim['seconds'], 3)} s on this machine)."
+        ),
+        Table(
+            [
+                "delta_u",
+                "paper",
+                "fixed step RK4",
+                "continuous time",
+                "q05 - q95",
+                "positions frozen",
+                "sliding fraction",
+                "events per run",
+            ],
+            [
+                [
+                    fmt(r["delta_u"]),
+                    fmt(r["paper_error"]),
+                    fmt(fixed_rows[r["delta_u"]]["error"]["mean"]),
+                    fmt(r["error"]["mean"]),
+                    f"{fmt(r['error']['q05'])} - {fmt(r['error']['q95'])}",
+                    f"{100 * r['frozen_fraction']:.0f} %",
+                    fmt(r["sliding_fraction"]["median"]),
+                    fmt(r["events"]["median"]),
+                ]
+                for r in rows
+            ],
+            caption=f"error: {fixed['definition']['label']}, mean over the runs; positions "
+            f"frozen: |x_e| moves by less than {lim['freeze_tol']:g} over the second half of "
+            "the horizon",
+        ),
+        Paragraph(
+            f"In the continuous-time limit the positions freeze in {len(frozen)} of "
+            f"{len(rows)} quantization steps for every run: the velocity differences slide on "
+            "their switching surfaces and the positions stop agreeing further, so the "
+            "steady-state error is set by the initial state and the step, not by a time "
+            "horizon or an integration step. Mean distance to the printed row "
+            f"(|ln(error / paper)| averaged over delta_u): {fmt(lim['distance_to_paper'], 3)} "
+            f"in continuous time against {fmt(lim['distance_to_paper_fixed_step'], 3)} with the "
+            f"fixed step: {closer}."
+        ),
+    )
+    for key, caption in (
+        ("fig2_events", "Fig. 2 from the event engine (uniform, delta_u = 1)"),
+        ("fig3_events", "Fig. 3 from the event engine (logarithmic, delta_l = 0.01)"),
+    ):
+        if key in s:
+            e = s[key]
+            doc.add(
+                Figure(
+                    f"{key}_states.png",
+                    f"{caption}; shaded where a velocity channel slides. Sliding fraction "
+                    f"{fmt(e['sliding_fraction'], 3)}, {e['events']} events, final |x_e| "
+                    f"{fmt(e['x_e_norm_final'])}.",
+                )
+            )
