@@ -47,7 +47,7 @@ from .conservatism import conservatism_map
 from .limit import table1_limit
 from .trends import table1_checks, trends
 
-__all__ = ["STEP_NAMES", "VARIANT_LABELS", "compute_summary", "run_seeds"]
+__all__ = ["EVENT_FIG3_T_END", "STEP_NAMES", "VARIANT_LABELS", "compute_summary", "run_seeds"]
 
 #: The steps reported to the ``progress`` callback, in order.
 STEP_NAMES = (
@@ -63,6 +63,10 @@ STEP_NAMES = (
 
 
 # ============================================================================ helpers
+#: Horizon of Fig. 3 from the event engine [s] (see compute_summary).
+EVENT_FIG3_T_END = 30.0
+
+
 def run_seeds(cfg: ReproduceConfig, n_runs: int) -> list[int]:
     """The seeds of the first ``n_runs`` Monte-Carlo runs: ``cfg.seed + r``."""
     return [cfg.seed + r for r in range(n_runs)]
@@ -439,8 +443,14 @@ def compute_summary(
     summary["fig3"] = _run_summary(ds_l)
     series: dict[str, Any] = {"fig2": _series(ds_u), "fig3": _series(ds_l)}
     if cfg.events:
-        for key, name in (("fig2_events", "paper-uniform"), ("fig3_events", "paper-logarithmic")):
-            ds_e = _single_run(name, cfg, **{"simulation.method": "events"})
+        # the logarithmic run switches about rate / delta_u times a second per channel all the
+        # way down to the fine zone (~4,000 events/s here): its horizon is capped
+        for key, name, t_end in (
+            ("fig2_events", "paper-uniform", cfg.t_end),
+            ("fig3_events", "paper-logarithmic", min(cfg.t_end, EVENT_FIG3_T_END)),
+        ):
+            over = {"simulation.method": "events", "simulation.t_end": t_end}
+            ds_e = _single_run(name, cfg, **over)
             summary[key] = {
                 **_run_summary(ds_e),
                 "sliding_fraction": float(ds_e["sliding_fraction"]),

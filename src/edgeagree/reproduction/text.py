@@ -552,8 +552,8 @@ def _table1_limit(doc: Document, s: dict[str, Any]) -> None:
             doc.add(
                 Figure(
                     f"{key}_states.png",
-                    f"{caption}; shaded where a velocity channel slides. Sliding fraction "
-                    f"{fmt(e['sliding_fraction'], 3)}, {e['events']} events, final |x_e| "
-                    f"{fmt(e['x_e_norm_final'])}.",
+                    f"{caption}, over {fmt(e['t_end'])} s; shaded where a velocity channel "
+                    f"slides. Sliding fraction {fmt(e['sliding_fraction'], 3)}, {e['events']} "
+                    f"events, final |x_e| {fmt(e['x_e_norm_final'])}.",
                 )
             )

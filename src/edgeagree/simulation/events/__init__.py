@@ -11,6 +11,7 @@ The engine behind the simulation interface (``simulation.method = "events"``) is
 
 from __future__ import annotations
 
+from .adapter import STATUS_CODES, EventEngine
 from .cells import CellGrid
 from .engine import integrate_events, integrate_events_batch
 from .result import EVENT_DTYPE, EVENT_KINDS, STATUSES, EventRun
@@ -19,7 +20,9 @@ __all__ = [
     "EVENT_DTYPE",
     "EVENT_KINDS",
     "STATUSES",
+    "STATUS_CODES",
     "CellGrid",
+    "EventEngine",
     "EventRun",
     "integrate_events",
     "integrate_events_batch",
