@@ -23,7 +23,7 @@ from ._cf import DOCS_URL
 from ._files import dump_json
 from .edgespace import EdgeSpace, edge_space_report
 from .errors import EdgeAgreeError
-from .scenario import BUILTIN_SCENARIOS, Scenario, as_scenario
+from .scenario import BUILTIN_SCENARIOS, SIMULATION_METHODS, Scenario, as_scenario
 
 __all__ = ["cli", "main"]
 
@@ -211,6 +211,11 @@ def graph_cmd(scenario: str, as_json: bool) -> None:
     help="Steady-state error of Table 1 as QUANTITY:REDUCTION, QUANTITY in z, x_e, "
     "z_T and REDUCTION in tail_mean, tail_max, final (see edgeagree.metrics).",
 )
+@click.option(
+    "--events/--no-events", default=True, show_default=True,
+    help="Also compute Table 1 in the continuous-time limit and Figs. 2-3 with the "
+    "event-driven Filippov engine.",
+)  # fmt: skip
 def reproduce_cmd(
     out: str,
     quick: bool,
@@ -220,11 +225,15 @@ def reproduce_cmd(
     t_end: float | None,
     table1_t_end: float | None,
     error: str,
+    events: bool,
 ) -> None:
     """Reproduce Sec. 4 of the paper: Table 1, Figs. 1-4, the certificate, the trends.
 
     Writes OUT/report.html (self-contained), OUT/report.md, OUT/summary.json (every number),
-    OUT/table1.csv and the figures as PNG and PDF. The folder is written atomically.
+    OUT/table1.csv and the figures as PNG and PDF. The folder is written atomically. Table 1
+    is computed twice: with the fixed RK4 step, and in the continuous-time limit with the
+    event-driven Filippov engine (--no-events skips that); the conservatism map sets the
+    certified delta_l and rates of Theorem 1 and of the LMI certificate beside the simulations.
     """
     from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
@@ -235,6 +244,7 @@ def reproduce_cmd(
         "seed": seed,
         "error_quantity": quantity,
         "error_definition": reduction or "tail_mean",
+        "events": events,
     }
     if runs is not None:
         overrides["runs"] = runs
@@ -630,6 +640,11 @@ def design_cmd(scenario: str, as_json: bool, delta_l: float | None, method: str)
 @click.option("--seed", type=int, default=None, help="Override initial.seed.")
 @click.option("--dt", type=float, default=None, help="Override simulation.dt.")
 @click.option(
+    "--method", type=click.Choice(SIMULATION_METHODS), default=None,
+    help="Override simulation.method: a fixed-step tableau, or 'events' for the event-driven "
+    "Filippov engine (exact switching and sliding).",
+)  # fmt: skip
+@click.option(
     "--save-every", "save_every", type=int, default=None, help="Override simulation.save_every."
 )
 @click.option(
@@ -655,6 +670,7 @@ def simulate_cmd(
     t_end: float | None,
     seed: int | None,
     dt: float | None,
+    method: str | None,
     save_every: int | None,
     max_state: float | None,
     max_bytes: float | None,
@@ -680,6 +696,7 @@ def simulate_cmd(
         "simulation.t_end": t_end,
         "initial.seed": seed,
         "simulation.dt": dt,
+        "simulation.method": method,
         "simulation.save_every": save_every,
         "simulation.max_state": max_state,
         "simulation.max_bytes": max_bytes,

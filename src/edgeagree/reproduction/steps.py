@@ -44,15 +44,17 @@ from ..scenario import Scenario, load_scenario
 from ..theory import analyze
 from .config import QUANTITIES, Progress, ReproduceConfig, config_dict
 from .conservatism import conservatism_map
+from .limit import table1_limit
 from .trends import table1_checks, trends
 
-__all__ = ["STEP_NAMES", "VARIANT_LABELS", "compute_summary", "run_seeds"]
+__all__ = ["EVENT_FIG3_T_END", "STEP_NAMES", "VARIANT_LABELS", "compute_summary", "run_seeds"]
 
 #: The steps reported to the ``progress`` callback, in order.
 STEP_NAMES = (
     "setup",
     "certificate",
     "table 1",
+    "table 1, continuous time",
     "figures",
     "rate sweep",
     "conservatism",
@@ -61,6 +63,10 @@ STEP_NAMES = (
 
 
 # ============================================================================ helpers
+#: Horizon of Fig. 3 from the event engine [s] (see compute_summary).
+EVENT_FIG3_T_END = 30.0
+
+
 def run_seeds(cfg: ReproduceConfig, n_runs: int) -> list[int]:
     """The seeds of the first ``n_runs`` Monte-Carlo runs: ``cfg.seed + r``."""
     return [cfg.seed + r for r in range(n_runs)]
@@ -427,10 +433,31 @@ def compute_summary(
     summary["theory"] = _theory()
     steps.tick("certificate")(1.0)
     summary["table1"] = _table1(cfg, summary["theory"], steps.tick("table 1"))
+    if cfg.events:
+        summary["table1_limit"] = table1_limit(
+            cfg, summary["table1"], steps.tick("table 1, continuous time")
+        )
     ds_u = _single_run("paper-uniform", cfg)
     ds_l = _single_run("paper-logarithmic", cfg)
     summary["fig2"] = _run_summary(ds_u)
     summary["fig3"] = _run_summary(ds_l)
+    series: dict[str, Any] = {"fig2": _series(ds_u), "fig3": _series(ds_l)}
+    if cfg.events:
+        # the logarithmic run switches about rate / delta_u times a second per channel all the
+        # way down to the fine zone (~4,000 events/s here): its horizon is capped
+        for key, name, t_end in (
+            ("fig2_events", "paper-uniform", cfg.t_end),
+            ("fig3_events", "paper-logarithmic", min(cfg.t_end, EVENT_FIG3_T_END)),
+        ):
+            over = {"simulation.method": "events", "simulation.t_end": t_end}
+            ds_e = _single_run(name, cfg, **over)
+            summary[key] = {
+                **_run_summary(ds_e),
+                "sliding_fraction": float(ds_e["sliding_fraction"]),
+                "events": int(np.asarray(ds_e["event_count"]).sum()),
+                "x_e_norm_final": float(np.asarray(ds_e["x_e_norm"])[-1]),
+            }
+            series[key] = {**_series(ds_e), "sliding": np.asarray(ds_e["sliding_channels"])}
     summary["fig4"] = _fig4(ds_l)
     steps.tick("figures")(1.0)
     summary["rates"] = _rate_sweep(cfg, steps.tick("rate sweep"))
@@ -438,7 +465,7 @@ def compute_summary(
     summary["conservatism"] = conservatism_map(
         cfg, summary["theory"], summary["rates"], steps.tick("conservatism")
     )
-    return to_jsonable(summary), {"fig2": _series(ds_u), "fig3": _series(ds_l)}
+    return to_jsonable(summary), series
 
 
 def _run_summary(ds: Any) -> dict[str, Any]:

@@ -43,6 +43,7 @@ stop hold NaN for that run only, and the time axis ends when the last run stops.
 from __future__ import annotations
 
 from .engine import ENGINES, Engine, RawRun, engine_for, method_names
+from .events.adapter import EventEngine
 from .fixed_step import CSR_MIN_NODES, FixedStepEngine
 from .refinement import RefinementReport, step_refinement_check
 from .result import SimulationResult, load_result
@@ -52,6 +53,7 @@ __all__ = [
     "CSR_MIN_NODES",
     "ENGINES",
     "Engine",
+    "EventEngine",
     "FixedStepEngine",
     "RawRun",
     "RefinementReport",
