@@ -15,6 +15,11 @@ from edgeagree.integrators import METHODS, rk_step
 from edgeagree.models import resolve_model
 from edgeagree.quantizers import QUANTIZERS, make_quantizer
 
+#: The memoryless kinds the numpy reference below can follow (the hysteretic quantizer keeps a
+#: level per channel: its compiled coupling is checked against Quantizer.update in
+#: tests/test_hysteretic.py).
+MEMORYLESS = sorted(k for k in QUANTIZERS if k != "hysteretic")
+
 # The paper's graph of Sec. 4 (tree e1..e4, co-tree e5)
 G = Digraph.from_edges([(1, 2), (2, 3), (3, 4), (3, 5), (5, 1)], [0.12, 0.24, 0.44, 0.43, 0.09])
 MODELS = {
@@ -60,7 +65,7 @@ def _initial(dim, seed=0):
     return rng.uniform(-3, 3, (5, dim)), rng.uniform(-3, 3, (5, dim))
 
 
-@pytest.mark.parametrize("kind", sorted(QUANTIZERS))
+@pytest.mark.parametrize("kind", MEMORYLESS)
 @pytest.mark.parametrize("name", sorted(MODELS))
 def test_batch_kernel_matches_numpy_reference(kind, name):
     params, dim = MODELS[name]
@@ -73,7 +78,7 @@ def test_batch_kernel_matches_numpy_reference(kind, name):
 
 
 @pytest.mark.parametrize("method", sorted(METHODS))
-@pytest.mark.parametrize("kind", sorted(QUANTIZERS))
+@pytest.mark.parametrize("kind", MEMORYLESS)
 def test_single_run_kernels_equal_a_batch_member_bitwise(monkeypatch, method, kind):
     # one run goes through the serial CSR loop (and, from CSR_MIN_NODES agents on, the
     # threaded CSR step); inside a batch through the batch-innermost kernel: same bits
@@ -116,7 +121,7 @@ def test_compiled_quantizers_equal_the_numpy_maps_bitwise():
         -2.2250738585072014e-308,
         1.7976931348623157e308,
     ]
-    for kind in sorted(QUANTIZERS):
+    for kind in MEMORYLESS:
         for d in (0.01, 0.3, 1.0, 5.0, 1e-300):
             grid = d * np.arange(-50, 51) * 0.5  # cell boundaries and centres of the uniform grid
             logs = np.exp(d * np.arange(-40, 41) * 0.5)  # ... and of the logarithmic one
@@ -197,7 +202,7 @@ def _misaligned_zeros(n):
 
 
 @pytest.mark.parametrize("dim", [1, 2, 3, 4, 5])
-@pytest.mark.parametrize("kind", sorted(QUANTIZERS))
+@pytest.mark.parametrize("kind", MEMORYLESS)
 def test_threaded_csr_step_equals_the_serial_loop_for_every_width_alignment_and_split(dim, kind):
     # the threaded step runs lines of 8 with non-temporal stores where the arrays are
     # line-aligned and scalar loops elsewhere (rows of D = 2, 4, 8, 8, 16 entries; chunk

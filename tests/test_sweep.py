@@ -108,7 +108,7 @@ def test_bad_axis_specs(spec: str, match: str) -> None:
 
 def test_unknown_field_lists_valid_ones(sc: Any, tmp_path: Path) -> None:
     with pytest.raises(
-        ConfigError, match=r"quantizer.step: unknown grid field.*\['delta', 'kind'\]"
+        ConfigError, match=r"quantizer.step: unknown grid field.*\['delta', 'eta', 'kind'\]"
     ):
         sweep(sc, tmp_path / "o", grid=["quantizer.step=1,2"])
     assert not (tmp_path / "o").exists()  # nothing ran
