@@ -51,10 +51,10 @@ def test_a_stopped_run_says_what_was_exceeded_and_how_to_continue(tmp_path):
     args = ["simulate", "paper-uniform", "--t-end", "30", "--sigma", "0.05", "--no-progress"]
     res = CliRunner().invoke(cli, [*args, "--out", str(tmp_path / "a.nc"), "--max-state", "5"])
     assert res.exit_code == 0, res.output
-    assert "diverged: node state magnitude" in res.output and "threshold = 5" in res.output
+    assert "diverged: node state magnitude" in res.output and "max_state = 5" in res.output
     assert "--max-state" in res.output
     back = load_result(str(tmp_path / "a.nc"))
     assert str(back["stop_reason"].values).startswith("node state magnitude")
-    assert back.ds.attrs["threshold"] == 5.0
+    assert back.ds.attrs["max_state"] == 5.0
     res = CliRunner().invoke(cli, [*args, "--out", str(tmp_path / "b.nc")])  # default 1e8
     assert res.exit_code == 0 and "diverged" not in res.output and "hint" not in res.output

@@ -172,8 +172,8 @@ def test_user_model_numpy_path_matches_reference(tmp_path, monkeypatch):
 @pytest.mark.parametrize(
     ("params", "thr", "reason"),
     [
-        ({"Ax_1_1": 1.0}, 50.0, "node state magnitude |x_i| > threshold = 50"),
-        ({"Av_1_1": 3.0}, 50.0, "node state magnitude |v_i| > threshold = 50"),
+        ({"Ax_1_1": 1.0}, 50.0, "node state magnitude |x_i| > max_state = 50"),
+        ({"Av_1_1": 3.0}, 50.0, "node state magnitude |v_i| > max_state = 50"),
         ({"Ax_1_1": 1e6}, 1.7976931348623157e308, "non-finite node state"),
     ],
 )
@@ -182,7 +182,7 @@ def test_every_layout_stops_at_the_same_step_agent_and_reason(monkeypatch, param
     g = Digraph.from_edges([(0, 1), (1, 2), (2, 0)])
     model, q = resolve_model("linear", params, 1), make_quantizer("uniform", 0.1)
     x0, v0 = np.array([[1.0], [2.0], [-3.0]]), np.array([[0.5], [0.0], [0.0]])
-    kw = {"t_end": 10.0, "dt": 0.01, "threshold": thr}
+    kw = {"t_end": 10.0, "dt": 0.01, "max_state": thr}
     serial = S.simulate_system(g, model, q, x0, v0, **kw)
     batch = S.simulate_system(g, model, q, np.stack([x0, x0]), np.stack([v0, v0]), **kw)
     monkeypatch.setattr(S, "CSR_MIN_NODES", 1)

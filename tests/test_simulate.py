@@ -81,7 +81,7 @@ def test_uniform_neighbourhood_shrinks_with_delta():
 
 def test_divergence_stops_with_status_time_and_agent():
     sc = load_scenario("paper-uniform").with_overrides({"simulation.t_end": 30.0})
-    r = S.simulate(sc, sigma=0.05, threshold=5.0)  # the positions leave |x| <= 5
+    r = S.simulate(sc, sigma=0.05, max_state=5.0)  # the positions leave |x| <= 5
     assert str(r["status"].values) == "diverged"
     stop = float(r["stop_time"])
     assert 0 < stop < 30 and str(r["stop_agent"].values) in {"1", "2", "3", "4", "5"}
@@ -95,7 +95,7 @@ def test_batch_with_one_diverging_run_masks_only_that_run():
     x0 = np.zeros((2, 5, 1))
     x0[1, 0, 0] = 1.0
     rb = S.simulate_system(G, m, make_quantizer("none", 1.0), x0, np.zeros((2, 5, 1)),
-                           t_end=20.0, dt=0.01, threshold=1e3, save_every=10)  # fmt: skip
+                           t_end=20.0, dt=0.01, max_state=1e3, save_every=10)  # fmt: skip
     assert rb["status"].values.tolist() == ["ok", "diverged"]
     assert 5.0 < float(rb["stop_time"][1]) < 12.0
     assert not np.isnan(rb["x"].isel(run=0).values).any()
@@ -143,7 +143,7 @@ def no_integration(monkeypatch):
         ({"t_end": 0.001}, r"simulation\.t_end.*t_end >= dt"),
         ({"x0": np.full((5, 2), np.nan)}, r"initial\.x.*must be finite"),
         ({"x0": np.zeros((4, 2))}, r"initial\.x.*\(5, 2\)"),
-        ({"method": "rk45"}, "valid methods are euler, heun, rk4"),
+        ({"method": "rk45"}, "valid methods are euler, events, heun, rk4"),
         ({"sample_period": 0.015}, "multiple of dt"),
         ({"quantizer": "uniform"}, r"quantizer: expected a Quantizer or a sequence of 1"),
         ({"quantizer": [make_quantizer("uniform", 1.0)] * 2}, r"sequence of 1 Quantizers"),
@@ -207,7 +207,7 @@ def test_simulate_batch_sizes_that_agree_are_accepted():
 @pytest.mark.parametrize(
     "kw",
     [{"dt": True}, {"t_end": True}, {"delta": True}, {"sigma": True}, {"seed": True},
-     {"save_every": True}, {"threshold": True}],
+     {"save_every": True}, {"max_state": True}],
 )  # fmt: skip
 def test_simulate_refuses_booleans_for_numbers(no_integration, kw):
     name = next(iter(kw))
@@ -218,7 +218,7 @@ def test_simulate_refuses_booleans_for_numbers(no_integration, kw):
 @pytest.mark.parametrize(
     "kw",
     [{"dt": True}, {"t_end": True}, {"alpha": True}, {"sigma": np.True_},
-     {"threshold": True}, {"beta": [True, False]}],
+     {"max_state": True}, {"beta": [True, False]}],
 )  # fmt: skip
 def test_simulate_system_refuses_booleans_for_numbers(no_integration, kw):
     x0, v0 = _x0()
@@ -232,8 +232,8 @@ def test_simulate_system_refuses_booleans_for_numbers(no_integration, kw):
 def test_simulate_batch_refuses_boolean_gains(no_integration):
     with pytest.raises(ConfigError, match=r"sigma: expected a number"):
         S.simulate_batch("paper-uniform", sigma=[True, 2.0])
-    with pytest.raises(ConfigError, match=r"threshold: expected a number"):
-        S.simulate_batch("paper-uniform", n_runs=2, threshold=True)
+    with pytest.raises(ConfigError, match=r"max_state: expected a number"):
+        S.simulate_batch("paper-uniform", n_runs=2, max_state=True)
     with pytest.raises(ConfigError, match=r"quantizer\.delta: expected a number"):
         S.simulate_batch("paper-uniform", delta=[True, 2.0])
 
@@ -256,14 +256,14 @@ def test_divergence_says_which_bound_was_exceeded():
     assert str(r["status"].values) == "diverged"
     assert 19.0 < float(r["stop_time"]) < 20.5
     reason = str(r["stop_reason"].values)
-    assert "node state" in reason and "> threshold = 1e+08" in reason, reason
+    assert "node state" in reason and "> max_state = 1e+08" in reason, reason
     assert float(r["z_norm"][0]) == pytest.approx(np.sqrt(9 + 49 + 16))  # x_e = (-3, 7, -4)
     assert float(r["z_norm"][-1]) < 0.5  # the agents agree
-    assert "threshold" in r.ds.attrs["divergence_rule"]
+    assert "max_state" in r.ds.attrs["divergence_rule"]
 
 
 def test_a_higher_threshold_lets_the_agreeing_run_finish():
-    r = _unstable_agreeing(threshold=1e15)
+    r = _unstable_agreeing(max_state=1e15)
     assert str(r["status"].values) == "ok" and str(r["stop_reason"].values) == ""
     assert float(r["time"][-1]) == 25.0 and float(r["z_norm"][-1]) < 0.01
 
@@ -274,7 +274,7 @@ def test_overflow_is_reported_as_non_finite():
     x0 = np.array([[1.0], [2.0], [3.0]])
     for xs, vs in ((x0, np.zeros((3, 1))), (np.stack([x0, 0 * x0]), np.zeros((2, 3, 1)))):
         r = S.simulate_system(TRIANGLE, m, make_quantizer("uniform", 0.1), xs, vs, t_end=5.0,
-                              dt=0.01, threshold=1.7976931348623157e308)  # fmt: skip
+                              dt=0.01, max_state=1.7976931348623157e308)  # fmt: skip
         reasons = np.atleast_1d(r["stop_reason"].values).tolist()
         assert reasons[0].startswith("non-finite node state"), reasons
 
@@ -284,8 +284,8 @@ def test_scenario_max_state_is_the_default_threshold():
         {"simulation.t_end": 30.0, "simulation.max_state": 5.0}
     )
     r = S.simulate(sc, sigma=0.05)  # as test_divergence_stops_with_status_time_and_agent
-    assert str(r["status"].values) == "diverged" and r.ds.attrs["threshold"] == 5.0
-    assert "> threshold = 5" in str(r["stop_reason"].values)
+    assert str(r["status"].values) == "diverged" and r.ds.attrs["max_state"] == 5.0
+    assert "> max_state = 5" in str(r["stop_reason"].values)
     rb = S.simulate_batch(sc, sigma=[0.05, 0.05])
     assert rb["status"].values.tolist() == ["diverged", "diverged"]
-    assert S.simulate(sc, sigma=0.05, threshold=1e8).ok  # an explicit threshold wins
+    assert S.simulate(sc, sigma=0.05, max_state=1e8).ok  # an explicit max_state wins

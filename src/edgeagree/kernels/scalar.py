@@ -54,8 +54,8 @@ __all__ = [
 
 #: What a kernel's ``status`` code means (0: the run finished).
 STOP_REASONS = {
-    1: "node state magnitude |x_i| > threshold",
-    2: "node state magnitude |v_i| > threshold",
+    1: "node state magnitude |x_i| > max_state",
+    2: "node state magnitude |v_i| > max_state",
     3: "non-finite node state (overflow to inf, or NaN)",
 }
 

@@ -32,7 +32,7 @@ The ``run`` dimension is present for batches only. ``edge`` follows the graph's 
 [EdgeSpace][edgeagree.edgespace.EdgeSpace]. The saved times are ``0, dt save_every, ...`` and
 the horizon, whatever the engine.
 
-Divergence: a run with a node state entry above ``threshold`` in magnitude or not finite is
+Divergence: a run with a node state entry above ``max_state`` in magnitude or not finite is
 stopped there (``status = "diverged"``, ``stop_time``, ``stop_agent``, ``stop_reason``;
 attribute ``divergence_rule``). The bound is on the node states, so a run can stop while its
 edge states still converge; for a scenario it is ``simulation.max_state``. A single run's

@@ -146,7 +146,7 @@ def _integrate(
             n,
             p.save_every,
             p.sample_steps,
-            p.threshold,
+            p.max_state,
             block,
             ox,
             ov,
@@ -239,7 +239,7 @@ def _integrate_csr(
             p.dt,
             n,
             p.save_every,
-            p.threshold,
+            p.max_state,
             out_x,
             out_v,
             parallel=N >= CSR_MIN_NODES,
@@ -353,17 +353,17 @@ def _integrate_numpy(
         x = x + dt * sum((tab.b[i] * kx[i] for i in range(tab.stages)), np.zeros_like(x))
         v = v + dt * sum((tab.b[i] * kv[i] for i in range(tab.stages)), np.zeros_like(v))
         bad = ~(
-            np.all(np.abs(x) <= p.threshold, axis=(0, 1))
-            & np.all(np.abs(v) <= p.threshold, axis=(0, 1))
+            np.all(np.abs(x) <= p.max_state, axis=(0, 1))
+            & np.all(np.abs(v) <= p.max_state, axis=(0, 1))
         )
         for b in np.flatnonzero(bad & alive):
             alive[b] = False
             rows = ~(
-                np.all(np.abs(x[:, :, b]) <= p.threshold, axis=1)
-                & np.all(np.abs(v[:, :, b]) <= p.threshold, axis=1)
+                np.all(np.abs(x[:, :, b]) <= p.max_state, axis=1)
+                & np.all(np.abs(v[:, :, b]) <= p.max_state, axis=1)
             )
             n = int(np.flatnonzero(rows)[0])
-            code = kernels.agent_stop_code(x[n, :, b].copy(), v[n, :, b].copy(), p.threshold)
+            code = kernels.agent_stop_code(x[n, :, b].copy(), v[n, :, b].copy(), p.max_state)
             status[b], stop_step[b], stop_agent[b] = code, step + 1, n
         x[:, :, ~alive] = 0.0
         v[:, :, ~alive] = 0.0

@@ -52,7 +52,7 @@ class Problem:
     save_every : int
     sample_steps : int
         Zero-order-hold period in steps (0: measure continuously).
-    threshold : float
+    max_state : float
         Divergence bound on every node state entry.
     options : mapping
         Engine options (the event engine's ``event_tol``).
@@ -67,7 +67,7 @@ class Problem:
     n_steps: int
     save_every: int
     sample_steps: int
-    threshold: float
+    max_state: float
     options: Mapping[str, Any] = field(default_factory=dict)
 
     @property

@@ -180,7 +180,7 @@ def build_dataset(
     per_run: dict[str, tuple[Any, Mapping[str, Any]]] = {
         "status": (_status_names(status, engine), {"long_name": "run status"}),
         "stop_reason": (
-            _stop_reasons(status, p.threshold, engine)
+            _stop_reasons(status, p.max_state, engine)
             if raw.stop_messages is None
             else np.array(raw.stop_messages, dtype=str),
             {"long_name": "stop reason"},
@@ -248,15 +248,15 @@ def _status_names(status: NDArray[np.int64], engine: Engine) -> NDArray[np.str_]
 
 def _stop_reasons(status: NDArray[np.int64], thr: float, engine: Engine) -> NDArray[np.str_]:
     """Per run: ``""`` if it finished, else what stopped it (``kernels.STOP_REASONS``)."""
-    text = {c: r.replace("threshold", f"threshold = {thr:g}") for c, r in STOP_REASONS.items()}
+    text = {c: r.replace("max_state", f"max_state = {thr:g}") for c, r in STOP_REASONS.items()}
     text.update(engine.status_names)
     return np.array([text.get(int(c), "") for c in status], dtype=str)
 
 
 _DIVERGENCE_RULE = (
     "a run stops, status 'diverged', at the first step where an entry of a node state x_i or "
-    "v_i exceeds threshold in magnitude or is not finite (see stop_reason); the edge states "
-    "may still converge: raise simulation.max_state (or threshold) if the node states "
+    "v_i exceeds max_state in magnitude or is not finite (see stop_reason); the edge states "
+    "may still converge: raise simulation.max_state (max_state=) if the node states "
     "legitimately grow"
 )
 
@@ -273,7 +273,7 @@ def _problem_attrs(p: Problem, engine: Engine) -> dict[str, Any]:
         "save_every": p.save_every,
         "sample_period": p.sample_period,
         **engine.attrs(p),
-        "threshold": p.threshold,
+        "max_state": p.max_state,
         "divergence_rule": _DIVERGENCE_RULE,
         "equation": "Eq. (dyn1) / (quantizedpro) of Zeng, Wang, Zheng",
     }

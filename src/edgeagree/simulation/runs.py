@@ -63,7 +63,7 @@ def simulate_system(
     sample_period: float | None = None,
     event_tol: float = 1e-10,
     edge_space: EdgeSpace | None = None,
-    threshold: float = 1e8,
+    max_state: float = 1e8,
     attrs: Mapping[str, Any] | None = None,
     progress: Callable[[float], None] | None = None,
     max_bytes: float | None = None,
@@ -98,7 +98,7 @@ def simulate_system(
         ``max(event_tol, event_tol |t|)`` (relative and absolute).
     edge_space : EdgeSpace, optional
         Spanning tree for ``z_T`` (default: [`decompose()`][edgeagree.edgespace.decompose]).
-    threshold : float
+    max_state : float
         Divergence bound on every entry of ``x_i`` and ``v_i`` (see the module docstring).
     attrs : mapping, optional
         Extra dataset attributes (a scenario's JSON goes here).
@@ -178,7 +178,7 @@ def simulate_system(
         n_steps,
         every,
         sample_steps(sample_period, dt),
-        positive_number("threshold", threshold),
+        positive_number("max_state", max_state),
         {"event_tol": positive_number("simulation.event_tol", event_tol)},
     )
     es = edge_space if edge_space is not None else decompose(graph)
@@ -216,11 +216,11 @@ def _scenario_args(sc: Scenario, overrides: Mapping[str, Any]) -> Scenario:
 _INT_FIELDS = ("initial.seed", "simulation.save_every")
 
 
-def _threshold(sc: Scenario, threshold: float | None) -> float:
-    """The divergence bound: ``threshold`` if given, else ``simulation.max_state``."""
-    if threshold is None:
+def _max_state(sc: Scenario, max_state: float | None) -> float:
+    """The divergence bound: ``max_state`` if given, else ``simulation.max_state``."""
+    if max_state is None:
         return float(sc.simulation.max_state)
-    return positive_number("threshold", threshold)
+    return positive_number("max_state", max_state)
 
 
 def simulate(
@@ -232,7 +232,7 @@ def simulate(
     dt: float | None = None,
     seed: int | None = None,
     save_every: int | None = None,
-    threshold: float | None = None,
+    max_state: float | None = None,
     progress: Callable[[float], None] | None = None,
 ) -> SimulationResult:
     """Simulate one run of a scenario (overrides are validated through the scenario).
@@ -246,7 +246,7 @@ def simulate(
         Override ``quantizer.delta``, ``protocol.sigma`` (and drop explicit ``alpha``/``beta``
         only if they were not given), ``simulation.t_end``, ``simulation.dt``,
         ``initial.seed``, ``simulation.save_every``. Booleans are refused.
-    threshold : float, optional
+    max_state : float, optional
         Divergence bound on every node state entry (default: the scenario's
         ``simulation.max_state``).
     progress : callable, optional
@@ -257,7 +257,7 @@ def simulate(
     SimulationResult
         Its ``scenario`` attribute holds the scenario as JSON.
     """
-    not_bool("threshold", threshold)
+    not_bool("max_state", max_state)
     sc = as_scenario(scenario)
     sc = _scenario_args(
         sc,
@@ -271,7 +271,7 @@ def simulate(
         },
     )
     x0, v0 = sc.initial_state()
-    return run_scenario(sc, x0, v0, threshold=_threshold(sc, threshold), progress=progress)
+    return run_scenario(sc, x0, v0, max_state=_max_state(sc, max_state), progress=progress)
 
 
 def run_scenario(
@@ -281,7 +281,7 @@ def run_scenario(
     *,
     delta: ArrayLike | None = None,
     sigma: ArrayLike | None = None,
-    threshold: float | None = None,
+    max_state: float | None = None,
     progress: Callable[[float], None] | None = None,
 ) -> SimulationResult:
     """The one scenario-to-arguments adapter: run ``sc`` from the given initial states.
@@ -292,7 +292,7 @@ def run_scenario(
     x0, v0 : (N, dim) or (B, N, dim) array_like
     delta, sigma : float or (B,) array_like, optional
         Per-run quantizer steps and ``sigma`` (default: the scenario's).
-    threshold : float, optional
+    max_state : float, optional
         Default: ``simulation.max_state``.
     progress : callable, optional
     """
@@ -303,7 +303,7 @@ def run_scenario(
         sigma = pr.sigma
     B = np.shape(x0)[0] if np.ndim(x0) == 3 else 1
     try:
-        return _run_scenario(sc, x0, v0, delta, sigma, alpha, beta, threshold, B, progress)
+        return _run_scenario(sc, x0, v0, delta, sigma, alpha, beta, max_state, B, progress)
     except ConfigError as exc:
         if exc.source is not None or sc.source is None:
             raise
@@ -318,7 +318,7 @@ def _run_scenario(
     sigma: ArrayLike | None,
     alpha: float | None,
     beta: float | None,
-    threshold: float | None,
+    max_state: float | None,
     B: int,
     progress: Callable[[float], None] | None,
 ) -> SimulationResult:
@@ -339,7 +339,7 @@ def _run_scenario(
         sample_period=sim.sample_period,
         event_tol=sim.event_tol,
         edge_space=sc.edge_space(),
-        threshold=_threshold(sc, threshold),
+        max_state=_max_state(sc, max_state),
         attrs={"scenario": json.dumps(sc.to_dict()), "scenario_name": sc.name},
         progress=progress,
         max_bytes=sim.max_bytes,
@@ -363,7 +363,7 @@ def simulate_batch(
     sigma: ArrayLike | None = None,
     seeds: ArrayLike | None = None,
     n_runs: int | None = None,
-    threshold: float | None = None,
+    max_state: float | None = None,
     progress: Callable[[float], None] | None = None,
 ) -> SimulationResult:
     """Simulate ``B`` runs of a scenario that share its graph, model and quantizer kind.
@@ -387,7 +387,7 @@ def simulate_batch(
         (not together with ``x0``, ``v0``).
     n_runs : int, optional
         ``B``, an integer >= 1.
-    threshold : float, optional
+    max_state : float, optional
         Divergence bound (default: the scenario's ``simulation.max_state``).
     progress : callable, optional
         See [`simulate_system()`][edgeagree.simulation.runs.simulate_system].
@@ -404,11 +404,11 @@ def simulate_batch(
         ``n_runs < 1``, only one of ``x0``/``v0``, ``x0``/``v0`` not ``(B, N, dim)``, or
         ``seeds`` together with ``x0``/``v0``.
     """
-    not_bool("threshold", threshold)
+    not_bool("max_state", max_state)
     sc = as_scenario(scenario)
     X, V = _batch_states(sc, x0, v0, delta, sigma, seeds, n_runs)
     return run_scenario(
-        sc, X, V, delta=delta, sigma=sigma, threshold=_threshold(sc, threshold), progress=progress
+        sc, X, V, delta=delta, sigma=sigma, max_state=_max_state(sc, max_state), progress=progress
     )
 
 

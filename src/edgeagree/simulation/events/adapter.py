@@ -66,7 +66,7 @@ class EventEngine(Engine):
                     t_save=t_save,
                     event_tol=(tol, tol),
                     sample_period=problem.sample_period or None,
-                    max_state=problem.threshold,
+                    max_state=problem.max_state,
                     progress=tick,
                 )
             )
