@@ -30,8 +30,9 @@ from .config import QUANTITIES, ReproduceConfig
 
 __all__ = ["FREEZE_TOL", "table1_limit"]
 
-#: ``|x_e|`` moving by less than this (absolute) over the second half of the horizon: frozen.
-FREEZE_TOL = 1e-9
+#: ``|x_e|`` moving by less than this (absolute) over the second half of the horizon: frozen
+#: (the event location tolerance and the slow common drift move it by up to ~1e-8 in 1000 s).
+FREEZE_TOL = 1e-7
 
 
 def _runs(scenario: dict[str, Any], seeds: Sequence[int]) -> dict[str, Any]:
