@@ -42,7 +42,10 @@ NO_API_PAGE = {"kernels", "cli", "scenarios"}
 def _modules() -> list[str]:
     """Every module of the package, subpackages walked (``"sweep.plan"``), packages included."""
     found = pkgutil.walk_packages(edgeagree.__path__, prefix="edgeagree.")
-    return sorted(m.name.removeprefix("edgeagree.") for m in found)
+    # a __main__ module runs its program when imported (python -m edgeagree.cli)
+    return sorted(
+        m.name.removeprefix("edgeagree.") for m in found if not m.name.endswith(".__main__")
+    )
 
 
 def _documented_roots() -> list[str]:

@@ -16,7 +16,6 @@ from __future__ import annotations
 import math
 from collections import deque
 from collections.abc import Callable
-from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -26,530 +25,28 @@ from ...errors import ConfigError
 from ...graph import Digraph
 from ...models import AgentModel
 from ...quantizers import Quantizer
-from ._roots import first_zero, taylor_rows
+from ._roots import taylor_rows
 from .cells import CellGrid
+from .modes import (
+    CH_HI,
+    CH_LO,
+    EPS16,
+    KINK_HI,
+    KINK_LO,
+    STEP_NORM,
+    TAYLOR_DEGREE,
+    Array,
+    Mode,
+    State,
+    Stop,
+    first_zero_of,
+    taylor_at,
+)
+from .resolution import Resolver
 from .result import EVENT_DTYPE, EVENT_KINDS, EventRun
-from .system import LoopSystem, build_system
+from .system import build_system
 
 __all__ = ["integrate_events", "integrate_events_batch"]
-
-Array = NDArray[np.float64]
-
-_K = 20  # Taylor degree; with h ||A|| <= _THETA the remainder is below _THETA**21 / 21!
-_THETA = 1.0
-_SUB = 8  # subintervals per step for bracketing zeros
-_POW = np.arange(_K + 1, dtype=np.float64)
-_EPS16 = 16.0 * float(np.finfo(np.float64).eps)  # rounding scale of a channel value
-
-# row kinds of the switching functions
-_CH_LO, _CH_HI, _KINK_LO, _KINK_HI, _BOX_LO, _BOX_HI = range(6)
-
-
-@dataclass
-class _Mode:
-    A: Array
-    b: Array
-    q_G: Array  # q = q_G z + q_h (all channels)
-    q_h: Array
-    G: Array  # switching functions g = G z + g0 >= 0
-    g0: Array
-    kind: NDArray[np.int64]
-    index: NDArray[np.int64]
-    norm: float
-    # what the mode was built from, for deriving a neighbour by a change of levels
-    s: NDArray[np.int64] = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
-    k: NDArray[np.int64] = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
-    regions: NDArray[np.int64] = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
-    sliding: NDArray[np.bool_] = field(default_factory=lambda: np.zeros(0, dtype=bool))
-    b0: Array = field(default_factory=lambda: np.zeros(0))
-    K_S: Array = field(default_factory=lambda: np.zeros((0, 0)))  # M^+ C_S
-    lo_row: NDArray[np.int64] = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
-    hi_row: NDArray[np.int64] = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
-    box_row: NDArray[np.int64] = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
-
-
-@dataclass
-class _State:
-    """The discrete state of a run: cells, model regions, sliding set."""
-
-    s: NDArray[np.int64]
-    k: NDArray[np.int64]
-    regions: NDArray[np.int64]
-    sliding: NDArray[np.bool_]
-    below: dict[int, tuple[int, int]] = field(default_factory=dict)
-    above: dict[int, tuple[int, int]] = field(default_factory=dict)
-    bnd: dict[int, float] = field(default_factory=dict)
-    held: Array | None = None
-    hyst_k: NDArray[np.int64] | None = None
-
-
-class _Stop(Exception):
-    def __init__(self, status: str, message: str) -> None:
-        super().__init__(message)
-        self.status = status
-        self.message = message
-
-
-# ----------------------------------------------------------------------------- the mode
-def _levels(grid: CellGrid, st: _State, ch: int) -> tuple[float, float]:
-    b = st.bnd[ch]
-    return grid.level_at(*st.below[ch], b), grid.level_at(*st.above[ch], b)
-
-
-def _mode_key(st: _State) -> tuple[bytes, ...]:
-    held = b"" if st.held is None else st.held.tobytes()
-    return (st.s.tobytes(), st.k.tobytes(), st.regions.tobytes(), st.sliding.tobytes(), held)
-
-
-class _ModeCache:
-    """The last few modes by discrete state (an event often rebuilds the same one)."""
-
-    def __init__(self, size: int = 16) -> None:
-        self.size = size
-        self.store: dict[tuple[bytes, ...], _Mode] = {}
-        self.last: _Mode | None = None
-
-    def get(self, sys_: LoopSystem, grid: CellGrid, st: _State, sampled: bool) -> _Mode:
-        key = _mode_key(st)
-        mode = self.store.get(key)
-        if mode is None:
-            parents = [] if sampled else [self.last, *self.store.values()]
-            for parent in parents:
-                if parent is not None:
-                    mode = _derive(sys_, grid, parent, st)
-                    if mode is not None:
-                        break
-            if mode is None:
-                mode = _build_mode(sys_, grid, st, sampled)
-            if len(self.store) >= self.size:
-                self.store.pop(next(iter(self.store)))
-            self.store[key] = mode
-        self.last = mode
-        return mode
-
-
-def _derive(sys_: LoopSystem, grid: CellGrid, parent: _Mode, st: _State) -> _Mode | None:
-    """The mode of ``st`` from ``parent`` when only a few non-sliding levels differ.
-
-    A crossing changes the constant level of one channel: ``A`` and the switching rows stay,
-    ``b`` moves by ``B dq``, and on a sliding set the equivalent values by ``-M^+ C_S B dq``
-    (the same formulas as [_build_mode][], updated instead of rebuilt).
-    """
-    if not (
-        np.array_equal(parent.sliding, st.sliding) and np.array_equal(parent.regions, st.regions)
-    ):
-        return None
-    diff = np.flatnonzero((parent.s != st.s) | (parent.k != st.k))
-    if diff.size == 0 or diff.size > 4 or st.sliding[diff].any():
-        return None
-    lo, hi, lev = grid.bounds_arrays(st.s[diff], st.k[diff])
-    old = parent.q_h[diff]
-    if np.isnan(lev).any() or np.isnan(grid.bounds_arrays(parent.s[diff], parent.k[diff])[2]).any():
-        return None  # an identity cell changes A
-    db = sys_.B[:, diff] @ (lev - old)
-    b0 = parent.b0 + db
-    q_h = parent.q_h.copy()
-    q_h[diff] = lev
-    g0 = parent.g0.copy()
-    has_lo, has_hi = parent.lo_row[diff] >= 0, parent.hi_row[diff] >= 0
-    g0[parent.lo_row[diff][has_lo]] = -lo[has_lo]
-    g0[parent.hi_row[diff][has_hi]] = hi[has_hi]
-    b = b0
-    S = np.flatnonzero(st.sliding)
-    if S.size:
-        dh = -(parent.K_S @ db)
-        q_h[S] += dh
-        b = b0 + sys_.B[:, S] @ q_h[S]
-        g0[parent.box_row] += dh
-        g0[parent.box_row + 1] -= dh
-    return _Mode(
-        parent.A,
-        b,
-        parent.q_G,
-        q_h,
-        parent.G,
-        g0,
-        parent.kind,
-        parent.index,
-        parent.norm,
-        st.s.copy(),
-        st.k.copy(),
-        parent.regions,
-        parent.sliding,
-        b0,
-        parent.K_S,
-        parent.lo_row,
-        parent.hi_row,
-        parent.box_row,
-    )
-
-
-def _build_mode(sys_: LoopSystem, grid: CellGrid, st: _State, sampled: bool) -> _Mode:
-    """Assemble ``z' = A z + b``, the quantized inputs and the switching functions."""
-    A_f, c_f = sys_.field(st.regions)
-    m, n = sys_.C.shape
-    q_G = np.zeros((m, n))
-    q_h = np.zeros(m)
-    free = ~st.sliding
-    G_parts: list[Array] = []
-    g0_parts: list[Array] = []
-    kind_parts: list[NDArray[np.int64]] = []
-    idx_parts: list[NDArray[np.int64]] = []
-    if sampled:
-        assert st.held is not None
-        q_h[:] = st.held
-    else:
-        lo, hi, lev = grid.bounds_arrays(st.s, st.k)
-        ident = np.isnan(lev) & free
-        q_G[ident] = sys_.C[ident]
-        q_h[free & ~ident] = lev[free & ~ident]
-        for bound, sign, row_kind in ((lo, 1.0, _CH_LO), (hi, -1.0, _CH_HI)):
-            sel = np.flatnonzero(free & np.isfinite(bound))
-            G_parts.append(sign * sys_.C[sel])
-            g0_parts.append(-sign * bound[sel])
-            kind_parts.append(np.full(sel.size, row_kind, dtype=np.int64))
-            idx_parts.append(sel)
-    A = A_f + sys_.B[:, ident] @ q_G[ident] if not sampled and ident.any() else A_f.copy()
-    b = c_f + sys_.B[:, free] @ q_h[free]
-    b0 = b.copy()
-    S = np.flatnonzero(st.sliding)
-    rows: list[tuple[Array, float, int, int]] = []
-    K_S = np.zeros((0, n))
-    if S.size:
-        A, b, K_S = _equivalent(sys_, grid, st, S, A, b, q_G, q_h, rows)
-    _kink_rows(sys_, st, rows)
-    if rows:
-        G_parts.append(np.array([r[0] for r in rows]))
-        g0_parts.append(np.array([r[1] for r in rows]))
-        kind_parts.append(np.array([r[2] for r in rows], dtype=np.int64))
-        idx_parts.append(np.array([r[3] for r in rows], dtype=np.int64))
-    if G_parts:
-        G = np.concatenate(G_parts)
-        g0 = np.concatenate(g0_parts)
-        kind = np.concatenate(kind_parts)
-        index = np.concatenate(idx_parts)
-    else:
-        G, g0 = np.zeros((0, n)), np.zeros(0)
-        kind = index = np.zeros(0, dtype=np.int64)
-    norm = float(np.max(np.sum(np.abs(A), axis=1)))
-    lo_row = np.full(m, -1, dtype=np.int64)
-    hi_row = np.full(m, -1, dtype=np.int64)
-    ch_rows = np.flatnonzero((kind == _CH_LO) | (kind == _CH_HI))
-    lo_sel = ch_rows[kind[ch_rows] == _CH_LO]
-    hi_sel = ch_rows[kind[ch_rows] == _CH_HI]
-    lo_row[index[lo_sel]] = lo_sel
-    hi_row[index[hi_sel]] = hi_sel
-    box_row = np.flatnonzero(kind == _BOX_LO)  # each followed by its _BOX_HI row
-    return _Mode(
-        A,
-        b,
-        q_G,
-        q_h,
-        np.ascontiguousarray(G),
-        g0,
-        kind,
-        index,
-        norm,
-        st.s.copy(),
-        st.k.copy(),
-        st.regions.copy(),
-        st.sliding.copy(),
-        b0,
-        K_S,
-        lo_row,
-        hi_row,
-        box_row,
-    )
-
-
-def _equivalent(
-    sys_: LoopSystem,
-    grid: CellGrid,
-    st: _State,
-    S: NDArray[np.int64],
-    A0: Array,
-    b0: Array,
-    q_G: Array,
-    q_h: Array,
-    rows: list[tuple[Array, float, int, int]],
-) -> tuple[Array, Array, Array]:
-    """Filippov's equivalent values on the sliding channels ``S`` (affine in ``z``).
-
-    ``C_S z' = 0`` reads ``M q_S = -C_S (A0 z + b0)`` with ``M = C_S B_S`` (``-beta (L_e)_{S,S}``
-    per component, possibly singular on cycles but consistent on the surface). The selection
-    is the minimum-norm deviation from the interval midpoints ``m``:
-    ``q_S = m + M^+ (r - M m)``.
-    """
-    C_S = sys_.C[S]
-    B_S = sys_.B[:, S]
-    M = C_S @ B_S
-    Mp = np.linalg.pinv(M, rcond=1e-10)
-    lev = np.array([_levels(grid, st, int(ch)) for ch in S])
-    mid = lev.mean(axis=1)
-    G_S = -Mp @ (C_S @ A0)
-    h_S = mid - Mp @ (M @ mid) - Mp @ (C_S @ b0)
-    q_G[S] = G_S
-    q_h[S] = h_S
-    for j, ch in enumerate(S):
-        rows.append((G_S[j], h_S[j] - lev[j, 0], _BOX_LO, int(ch)))
-        rows.append((-G_S[j], lev[j, 1] - h_S[j], _BOX_HI, int(ch)))
-    return A0 + B_S @ G_S, b0 + B_S @ h_S, Mp @ C_S
-
-
-def _kink_rows(sys_: LoopSystem, st: _State, rows: list[tuple[Array, float, int, int]]) -> None:
-    if not sys_.kinks:
-        return
-    N, d = sys_.N, sys_.dim
-    for i in range(N):
-        e = np.zeros(sys_.n)
-        e[N * d + i * d] = 1.0
-        r = int(st.regions[i])
-        if r >= 1:
-            rows.append((e, 1.0 if r == 1 else -1.0, _KINK_LO, i))  # v1 - (-1 or 1) >= 0
-        if r <= 1:
-            rows.append((-e, 1.0 if r == 1 else -1.0, _KINK_HI, i))  # (1 or -1) - v1 >= 0
-
-
-# ------------------------------------------------------------------------- propagation
-def _at(Zc: Array, s: float) -> Array:
-    out: Array = (s**_POW) @ Zc
-    return out
-
-
-def _first_zero(
-    Pg: Array, h: float, depart: NDArray[np.bool_], xtol: float
-) -> tuple[float, int] | None:
-    """First zero in ``(0, h]`` of the polynomials ``Pg[:, r]`` (ascending coefficients)."""
-    if Pg.shape[1] == 0:
-        return None
-    s, row = first_zero(Pg, h, depart, xtol, _SUB)
-    return None if row < 0 else (float(s), int(row))
-
-
-# ---------------------------------------------------------------------- event resolution
-def _side_cells(grid: CellGrid, st: _State, ch: int, at_hi: bool) -> None:
-    cell = (int(st.s[ch]), int(st.k[ch]))
-    lo, hi, _ = grid.bounds(*cell)
-    if at_hi:
-        st.below[ch], st.above[ch], st.bnd[ch] = cell, grid.step(*cell, up=True), hi
-    else:
-        st.below[ch], st.above[ch], st.bnd[ch] = grid.step(*cell, up=False), cell, lo
-
-
-class _Engine:
-    def __init__(
-        self,
-        sys_: LoopSystem,
-        grid: CellGrid,
-        sampled: bool,
-        hyst: Quantizer | None,
-        quantizer: Quantizer,
-        rtol: float,
-        atol: float,
-    ) -> None:
-        self.sys = sys_
-        self.grid = grid
-        self.sampled = sampled
-        self.hyst = hyst
-        self.quantizer = quantizer
-        self.rtol, self.atol = rtol, atol
-        self.log: list[tuple[float, int, int, str, str, float]] = []
-        self.cache = _ModeCache()
-        self.user: AgentModel | None = None
-
-    # --- the field, with a user model's f (zero for the built-in models, inside A and b)
-    def _user_terms(self, mode: _Mode, z: Array, t: float) -> tuple[Array, Array]:
-        """``(P F(z), M^+ C_S F(z))``: the user ``f`` projected by the sliding constraints."""
-        assert self.user is not None
-        N, d, n = self.sys.N, self.sys.dim, self.sys.n
-        F = np.zeros(n)
-        F[N * d :] = self.user.f(z[: N * d].reshape(N, d), z[N * d :].reshape(N, d), t).ravel()
-        if not mode.K_S.shape[0]:
-            return F, np.zeros(0)
-        kf = mode.K_S @ F
-        return F - self.sys.B[:, np.flatnonzero(mode.sliding)] @ kf, kf
-
-    def rate(self, mode: _Mode, z: Array, t: float) -> Array:
-        """``z'`` in this mode."""
-        out = mode.A @ z + mode.b
-        if self.user is not None:
-            out = out + self._user_terms(mode, z, t)[0]
-        return out
-
-    def gvals(self, mode: _Mode, z: Array, t: float) -> Array:
-        """The switching functions at ``z``."""
-        g = mode.G @ z + mode.g0
-        if self.user is not None and mode.box_row.size:
-            kf = self._user_terms(mode, z, t)[1]
-            g[mode.box_row] -= kf
-            g[mode.box_row + 1] += kf
-        return g
-
-    def qvals(self, mode: _Mode, z: Array, t: float) -> Array:
-        """The quantized channels (equivalent values on the sliding set) at ``z``."""
-        q = mode.q_G @ z + mode.q_h
-        if self.user is not None and mode.K_S.shape[0]:
-            q[np.flatnonzero(mode.sliding)] -= self._user_terms(mode, z, t)[1]
-        return q
-
-    # --- bookkeeping
-    def _ch_name(self, ch: int) -> tuple[int, int, str]:
-        L, d = self.sys.L, self.sys.dim
-        var = "x" if ch < L * d else "v"
-        r = ch % (L * d)
-        return r // d, r % d, var
-
-    def _log(self, t: float, ch: int, kind: str, where: float) -> None:
-        k, c, var = self._ch_name(ch)
-        self.log.append((t, k, c, var, kind, where))
-
-    def xtol(self, t: float) -> float:
-        return max(self.atol, self.rtol * abs(t))
-
-    # --- the initial discrete state
-    def initial(self, z: Array) -> _State:
-        y = self.sys.C @ z
-        m = y.size
-        s = np.zeros(m, dtype=np.int64)
-        k = np.zeros(m, dtype=np.int64)
-        for ch in range(m):
-            s[ch], k[ch] = self.grid.locate(float(y[ch]))
-        regions = np.array(
-            [
-                self.sys.region_of(float(z[self.sys.N * self.sys.dim + i * self.sys.dim]))
-                for i in range(self.sys.N)
-            ],
-            dtype=np.int64,
-        )
-        st = _State(s, k, regions, np.zeros(m, dtype=bool))
-        if self.sampled:
-            self.sample(st, z, 0.0)
-        return st
-
-    def sample(self, st: _State, z: Array, t: float) -> None:
-        y = self.sys.C @ z
-        if self.hyst is not None:
-            if st.hyst_k is None:
-                st.hyst_k = self.hyst.initial_state(y)
-            st.held, st.hyst_k = self.hyst.update(y, st.hyst_k)
-        else:
-            assert isinstance(self.quantizer, Quantizer)
-            st.held = self.quantizer(y)
-        self.log.append((t, -1, -1, "", "sample", math.nan))
-
-    # --- at an event
-    def resolve(
-        self, st: _State, z: Array, t: float, hits: dict[int, bool], kinks: dict[int, bool]
-    ) -> _State:
-        """New discrete state at a switching point (``hits``: channel -> at upper bound)."""
-        L, d = self.sys.L, self.sys.dim
-        y = self.sys.C @ z
-        mode = self.cache.get(self.sys, self.grid, st, self.sampled)
-        rate = self.sys.C @ self.rate(mode, z, t)
-        vhits: dict[int, bool] = {}
-        for ch, at_hi in hits.items():
-            if ch < L * d or not self.grid.slides:
-                r = float(rate[ch]) if ch >= L * d else float(y[ch + L * d])
-                if (r > 0.0) == at_hi and r != 0.0:
-                    cell = (int(st.s[ch]), int(st.k[ch]))
-                    where = self.grid.bounds(*cell)[1 if at_hi else 0]
-                    st.s[ch], st.k[ch] = self.grid.step(*cell, up=at_hi)
-                    self._log(t, ch, "crossing", where)
-            else:
-                vhits[ch] = at_hi
-        if vhits or st.sliding.any():
-            self._slide(st, z, t, vhits)
-        if kinks:
-            mode = self.cache.get(self.sys, self.grid, st, self.sampled)
-            dz = self.rate(mode, z, t)
-            N = self.sys.N
-            for i, at_hi in kinks.items():
-                r = float(dz[N * d + i * d])
-                if r != 0.0 and (r > 0.0) == at_hi:
-                    st.regions[i] += 1 if at_hi else -1
-                    where = 1.0 if int(st.regions[i]) == (2 if at_hi else 1) else -1.0
-                    self.log.append((t, i, 0, "a", "kink", where))
-        return st
-
-    def _cross_one(self, st: _State, z: Array, t: float, vhits: dict[int, bool]) -> bool:
-        """One velocity channel on a boundary: decide from the two neighbouring fields.
-
-        With the channel in the cell below, its rate ``r_-``; in the cell above, ``r_+``
-        (both with the current sliding set's equivalent values, modes derived by a level
-        change). ``r_+ > 0``: it moves up; ``r_- < 0``: down; ``r_- > 0 > r_+``: a sliding
-        candidate, left to the greedy choice (False is returned). Where the sliding set is
-        non-empty its box is re-checked by the caller's greedy loop as well.
-        """
-        ch, at_hi = next(iter(vhits.items()))
-        cell = (int(st.s[ch]), int(st.k[ch]))
-        other = self.grid.step(*cell, up=at_hi)
-        below, above = (cell, other) if at_hi else (other, cell)
-        rates = []
-        for c in (below, above):
-            st.s[ch], st.k[ch] = c
-            mode = self.cache.get(self.sys, self.grid, st, self.sampled)
-            rates.append(float(self.sys.C[ch] @ self.rate(mode, z, t)))
-        st.s[ch], st.k[ch] = cell
-        r_lo, r_hi = rates
-        if r_hi > 0.0:
-            new = above
-        elif r_lo < 0.0:
-            new = below
-        elif r_lo == 0.0 and r_hi == 0.0:
-            new = cell
-        else:
-            return False
-        st.s[ch], st.k[ch] = new
-        if new != cell:
-            self._log(t, ch, "crossing", self.grid.bounds(*cell)[1 if at_hi else 0])
-        if st.sliding.any():
-            self._slide(st, z, t, {})
-        return True
-
-    def _slide(self, st: _State, z: Array, t: float, vhits: dict[int, bool]) -> None:
-        """Greedy choice of the sliding set among the velocity channels on a boundary."""
-        was = st.sliding.copy()
-        cells0 = {ch: (int(st.s[ch]), int(st.k[ch])) for ch in vhits}
-        if len(vhits) == 1 and self._cross_one(st, z, t, vhits):
-            return
-        for ch, at_hi in vhits.items():
-            _side_cells(self.grid, st, ch, at_hi)
-            st.sliding[ch] = True
-            st.s[ch], st.k[ch] = st.above[ch]  # a sliding channel is filed under its upper cell
-        while st.sliding.any():
-            mode = self.cache.get(self.sys, self.grid, st, self.sampled)
-            S = np.flatnonzero(st.sliding)
-            q = self.qvals(mode, z, t)[S]
-            dq = mode.q_G[S] @ self.rate(mode, z, t)  # (a user f's own rate is neglected here)
-            worst, pick, up = -np.inf, -1, False
-            for j, sc in enumerate(S):
-                lo, hi = _levels(self.grid, st, int(sc))
-                tol = 1e-9 * (hi - lo)
-                for score, going_up, moving in (
-                    (q[j] - hi, True, dq[j] > 0),
-                    (lo - q[j], False, dq[j] < 0),
-                ):
-                    if (score > tol or (score > -tol and moving)) and score > worst:
-                        worst, pick, up = score, int(sc), going_up
-            if pick < 0:
-                break
-            st.sliding[pick] = False
-            st.s[pick], st.k[pick] = st.above[pick] if up else st.below[pick]
-        for flipped in np.flatnonzero(st.sliding != was):
-            kind = "slide_start" if st.sliding[flipped] else "slide_end"
-            self._log(t, int(flipped), kind, st.bnd[int(flipped)])
-        for ch in vhits:
-            if not st.sliding[ch] and (int(st.s[ch]), int(st.k[ch])) != cells0[ch]:
-                self._log(t, ch, "crossing", st.bnd[ch])
-
-    def project(self, st: _State, z: Array) -> Array:
-        """Put the sliding channels back on their surfaces (minimum-norm change of ``v``)."""
-        S = np.flatnonzero(st.sliding)
-        if not S.size:
-            return z
-        C_S = self.sys.C[S]
-        err = np.array([st.bnd[int(ch)] for ch in S]) - C_S @ z
-        return z + np.linalg.lstsq(C_S, err, rcond=None)[0]
 
 
 # --------------------------------------------------------------------------- main loop
@@ -681,7 +178,7 @@ def integrate_events(
         raise ConfigError(
             f"expected a positive period, got {sample_period!r}", field="sample_period"
         )
-    eng = _Engine(sys_, grid, h_s is not None, hyst, quantizer, rtol, atol)
+    eng = Resolver(sys_, grid, h_s is not None, hyst, quantizer, rtol, atol)
     eng.user = model if model.code < 0 else None
     loop = _Loop(
         eng,
@@ -700,7 +197,7 @@ def integrate_events(
 class _Loop:
     def __init__(
         self,
-        eng: _Engine,
+        eng: Resolver,
         z0: Array,
         ts: Array,
         h_s: float | None,
@@ -736,7 +233,7 @@ class _Loop:
         self.n_events = 0
         self.idle = 0
 
-    def _save(self, i: int, mode: _Mode) -> None:
+    def _save(self, i: int, mode: Mode) -> None:
         self.out_z[i] = self.z
         self.out_q[i] = self.eng.qvals(mode, self.z, float(self.ts[i]))
 
@@ -764,23 +261,21 @@ class _Loop:
             while i_save < ts.size:
                 self.steps += 1
                 if self.should_stop is not None and self.steps % 64 == 0 and self.should_stop():
-                    raise _Stop("interrupted", "should_stop() returned True")
+                    raise Stop("interrupted", "should_stop() returned True")
                 stop = min(float(ts[i_save]), next_sample)
-                h = min(_THETA / max(mode.norm, 1e-300), stop - t)
+                h = min(STEP_NORM / max(mode.norm, 1e-300), stop - t)
                 if eng.user is None:
-                    Zc, Pg = taylor_rows(mode.A, mode.b, self.z, mode.G, mode.g0, _K)
-                    hit = _first_zero(Pg, h, depart, eng.xtol(t + h))
+                    Zc, Pg = taylor_rows(mode.A, mode.b, self.z, mode.G, mode.g0, TAYLOR_DEGREE)
+                    hit = first_zero_of(Pg, h, depart, eng.xtol(t + h))
                     s = hit[0] if hit is not None else h
-                    z_new = _at(Zc, s)
+                    z_new = taylor_at(Zc, s)
                 else:
                     s, z_new, hit = self._user_step(mode, t, h, depart)
                 self._account(st, s)
                 t_new = stop if hit is None and h == stop - t else t + s
                 self.z = z_new
                 if not np.all(np.abs(z_new) <= self.max_state):
-                    raise _Stop(
-                        "diverged", f"a state entry exceeded max_state = {self.max_state:g}"
-                    )
+                    raise Stop("diverged", f"a state entry exceeded max_state = {self.max_state:g}")
                 t = t_new
                 changed = False
                 if hit is not None:
@@ -792,7 +287,7 @@ class _Loop:
                     # a switching point that changes nothing (a touch) must not recur forever
                     self.idle = 0 if len(eng.log) > n0 or s > eng.xtol(t) else self.idle + 1
                     if self.idle > 1000:
-                        raise _Stop("zeno", f"the event logic stalls at t = {t:.17g}")
+                        raise Stop("zeno", f"the event logic stalls at t = {t:.17g}")
                 if hit is None and t == next_sample:
                     assert self.h_s is not None
                     eng.sample(st, self.z, t)
@@ -813,12 +308,12 @@ class _Loop:
                 if self.progress is not None and t >= next_report * t_end:
                     self.progress(t / t_end)
                     next_report = math.floor(100 * t / t_end + 1) / 100
-        except _Stop as stop_exc:
+        except Stop as stop_exc:
             status, message = stop_exc.status, stop_exc.message
         return self._result(status, message, t)
 
     def _user_step(
-        self, mode: _Mode, t: float, h: float, depart: NDArray[np.bool_]
+        self, mode: Mode, t: float, h: float, depart: NDArray[np.bool_]
     ) -> tuple[float, Array, tuple[float, int] | None]:
         """One step of a user model: DOP853 with the first switching zero as terminal event.
 
@@ -847,7 +342,7 @@ class _Loop:
             atol=max(eng.atol, 1e-14),
         )
         if sol.status < 0:
-            raise _Stop("diverged", f"DOP853 failed at t = {t:.17g}: {sol.message}")
+            raise Stop("diverged", f"DOP853 failed at t = {t:.17g}: {sol.message}")
         if sol.t_events[0].size:
             te = float(sol.t_events[0][0])
             z_new = np.asarray(sol.y_events[0][0], dtype=np.float64)
@@ -856,7 +351,7 @@ class _Loop:
             return te - t, z_new, (te - t, int(np.argmin(g)))
         return h, np.asarray(sol.y[:, -1], dtype=np.float64), None
 
-    def _relocate(self, st: _State, mode: _Mode, t: float) -> tuple[_Mode, NDArray[np.bool_]]:
+    def _relocate(self, st: State, mode: Mode, t: float) -> tuple[Mode, NDArray[np.bool_]]:
         """Channels found beyond a bound of their cell (crossings closer together than the
         event tolerance, e.g. logarithmic cells near 0) are moved to the cell of their value.
 
@@ -865,7 +360,7 @@ class _Loop:
         g = self.eng.gvals(mode, self.z, t)
         tol = self._vtol(mode, self.z, t)
         over = np.flatnonzero(g < -tol)
-        chans = {int(mode.index[r]) for r in over if mode.kind[r] in (_CH_LO, _CH_HI)}
+        chans = {int(mode.index[r]) for r in over if mode.kind[r] in (CH_LO, CH_HI)}
         if not chans:
             return mode, g <= tol
         y = eng.sys.C @ self.z
@@ -883,18 +378,18 @@ class _Loop:
         mode = eng.cache.get(eng.sys, eng.grid, st, eng.sampled)
         return mode, self._departing(mode, self.z, t)
 
-    def _departing(self, mode: _Mode, z: Array, t: float) -> NDArray[np.bool_]:
+    def _departing(self, mode: Mode, z: Array, t: float) -> NDArray[np.bool_]:
         g = self.eng.gvals(mode, z, t)
         return np.asarray(g <= self._vtol(mode, z, t), dtype=bool)
 
-    def _vtol(self, mode: _Mode, z: Array, t: float) -> Array:
+    def _vtol(self, mode: Mode, z: Array, t: float) -> Array:
         rate = np.abs(mode.G @ self.eng.rate(mode, z, t))
         scale = np.abs(mode.g0) + np.abs(mode.G) @ np.abs(z)
-        out: Array = 4.0 * rate * self.eng.xtol(t) + _EPS16 * scale
+        out: Array = 4.0 * rate * self.eng.xtol(t) + EPS16 * scale
         return out
 
     def _on_bounds(
-        self, st: _State, mode: _Mode, t: float, row: int | None
+        self, st: State, mode: Mode, t: float, row: int | None
     ) -> tuple[dict[int, bool], dict[int, bool]]:
         g = self.eng.gvals(mode, self.z, t)
         near = g <= self._vtol(mode, self.z, t)
@@ -904,13 +399,13 @@ class _Loop:
         kinks: dict[int, bool] = {}
         for r in np.flatnonzero(near):
             kind, idx = int(mode.kind[r]), int(mode.index[r])
-            if kind in (_CH_LO, _CH_HI):
-                hits[idx] = kind == _CH_HI
-            elif kind in (_KINK_LO, _KINK_HI):
-                kinks[idx] = kind == _KINK_HI
+            if kind in (CH_LO, CH_HI):
+                hits[idx] = kind == CH_HI
+            elif kind in (KINK_LO, KINK_HI):
+                kinks[idx] = kind == KINK_HI
         return hits, kinks
 
-    def _account(self, st: _State, s: float) -> None:
+    def _account(self, st: State, s: float) -> None:
         if st.sliding.any():
             self.slide_time[st.sliding] += s
             self.any_slide += s
@@ -920,7 +415,7 @@ class _Loop:
         for _ in range(n):
             self.recent.append(t)
         if self.n_events >= self.max_events:
-            raise _Stop(
+            raise Stop(
                 "interrupted",
                 f"max_events = {self.max_events} reached at t = {t:.17g}; raise max_events "
                 "(the run is not Zeno unless the zeno_window test says so)",
@@ -931,14 +426,14 @@ class _Loop:
         tt = list(self.recent)
         spans = [tt[(b + 1) * n] - tt[b * n] for b in range(4)]
         if spans[-1] + sum(spans) <= self.eng.atol:
-            raise _Stop(
+            raise Stop(
                 "zeno", f"{4 * n} events at one instant t = {t:.17g}: the event logic stalls"
             )
         r = self.zeno_ratio
         if all(spans[b + 1] <= r * spans[b] for b in range(3)):
             rho = spans[3] / spans[2] if spans[2] > 0 else 0.0
             t_acc = t + spans[3] * rho / (1.0 - rho) if rho < 1 else t
-            raise _Stop(
+            raise Stop(
                 "zeno",
                 f"switching times accumulate: four blocks of {n} events each shrink by "
                 f"<= {r:g} (last ratio {rho:.3g}); stopped at t = {t:.17g}, accumulation point "

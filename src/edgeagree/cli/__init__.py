@@ -1,0 +1,80 @@
+"""The ``edgeagree`` command line: a thin shell over the Python API (parse, call, print).
+
+Every subcommand reads a scenario (a TOML file or a built-in name such as ``paper-uniform``).
+Bad input never ends in a traceback: any [`EdgeAgreeError`][edgeagree.errors.EdgeAgreeError] (and an
+unreadable or unwritable file) is printed as one line on stderr and the exit status is 2.
+
+One module per command (`graph`, `simulate`, `theory` for ``analyze`` and ``design``, `sweep`,
+`reproduce`), each registered on the group of `app`, which holds what they share.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+import click
+
+from ..errors import EdgeAgreeError
+from . import graph, reproduce, simulate, sweep, theory
+from .app import cli
+
+__all__ = ["cli", "main"]
+
+#: The command modules, imported for the commands they register on the group.
+COMMANDS = (graph, reproduce, simulate, sweep, theory)
+
+
+def _terminated(signum: int, frame: Any) -> None:
+    """SIGTERM becomes an exception, so that the cleanup of every write (``except
+    BaseException``: remove the temporary file) and of the Dask cluster runs."""
+    raise SystemExit(128 + signum)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the command line; bad input gives one line on stderr and exit status 2.
+
+    Ctrl-C (SIGINT) ends with status 130 and SIGTERM with 143, both after the cleanup: an
+    interrupted write leaves the old file as it was and no temporary file.
+    """
+    import signal
+    import threading
+
+    main_thread = threading.current_thread() is threading.main_thread()
+    previous = signal.signal(signal.SIGTERM, _terminated) if main_thread else None
+    try:
+        return _run(argv)
+    finally:
+        if main_thread:
+            signal.signal(signal.SIGTERM, previous)
+
+
+def _run(argv: Sequence[str] | None) -> int:
+    import signal
+
+    try:
+        status = cli.main(
+            args=list(argv) if argv is not None else None,
+            prog_name="edgeagree",
+            standalone_mode=False,
+        )  # a command's click.exceptions.Exit(n) comes back as n (--check)
+    except click.exceptions.Abort:
+        click.echo("edgeagree: interrupted", err=True)
+        return 130
+    except SystemExit as exc:
+        if exc.code == 128 + signal.SIGTERM:
+            click.echo("edgeagree: terminated", err=True)
+        raise
+    except click.exceptions.Exit as exc:
+        return int(exc.exit_code)
+    except click.ClickException as exc:
+        exc.show()
+        return exc.exit_code
+    except (EdgeAgreeError, OSError) as exc:
+        click.echo(f"edgeagree: error: {_one_line(exc)}", err=True)
+        return 2
+    return status if isinstance(status, int) else 0
+
+
+def _one_line(exc: BaseException) -> str:
+    return " ".join(str(exc).split())
