@@ -121,6 +121,7 @@ nav:
       - models: api/models.md
       - integrators: api/integrators.md
       - simulation: api/simulation.md
+      - reorder: api/reorder.md
       - metrics: api/metrics.md
       - theory: api/theory.md
       - sweep: api/sweep.md
