@@ -330,3 +330,59 @@ def test_csr_step_takes_python_ints_for_dt_and_threshold():
         assert bad == -1
         out.append(Y)
     assert np.array_equal(out[0], out[1])
+
+
+def test_logarithmic_batch_through_the_cell_tables_equals_ln_exp_bitwise(monkeypatch):
+    # the batch kernel's logarithmic coupling reads the tables of edgeagree.kernels.logcells, eight
+    # runs at a time, and falls back to ln/exp for a group with a difference near a cell bound,
+    # for the runs past the last group of eight, and for a block with a step that has no
+    # tables; all of it must give the ln/exp map's bits. Runs 0-2 start with x_1 - x_2 exactly on,
+    # and one double either side of, a transition of the map (the fallback's case).
+    from edgeagree.kernels import logcells
+
+    model = resolve_model("chua", {}, 3)
+    B = 27  # blocks of 14 and 13 runs: one group of eight and a scalar rest each
+    x0, v0 = _initial(3, seed=3)
+    X, V = np.repeat(x0[None], B, 0), np.repeat(v0[None], B, 0)
+    X += np.random.default_rng(4).normal(0, 0.5, X.shape)
+    t = logcells.cells_for(0.01).bound[70_000]  # a transition's key (a normal double's bits)
+    for r, du in enumerate((0, -1, 1)):
+        X[r, 1, 0], X[r, 0, 0] = 0.0, np.int64(t + du).view(np.float64)
+    near = np.empty(3, dtype=np.bool_)
+    c = logcells.cells_for(0.01)
+    logcells._quantize_cells(X[:3, 0, 0] - X[:3, 1, 0], np.empty(3), near, c.bucket, c.bound,
+                             c.level, c.offset, c.shift)  # fmt: skip
+    assert near.all()  # the edge (1, 2) of those runs takes the fallback at the first stage
+    delta = np.full(B, 0.01)
+    delta[5], delta[20] = 0.37, 0.001  # 0.001: no tables, its block takes ln/exp throughout
+    qs = [make_quantizer("logarithmic", float(d)) for d in delta]
+
+    def run():
+        return S.simulate_system(
+            G, model, qs, X, V, t_end=0.3, dt=0.01, sigma=1.64, save_every=3
+        ).ds
+
+    fast = run()
+    monkeypatch.setattr(logcells, "batch_cells", lambda de, nq=0: logcells.NO_CELLS)
+    slow = run()
+    for name in ("x", "v"):
+        assert fast[name].values.tobytes() == slow[name].values.tobytes()
+
+
+def test_logarithmic_single_run_through_the_cell_tables_equals_ln_exp_bitwise(monkeypatch):
+    # the serial CSR loop looks the logarithmic map up in edgeagree.kernels.logcells' tables (ln/exp
+    # for an entry near a cell bound: agent 1's x_1 - x_2 starts exactly on a transition)
+    from edgeagree.kernels import csr, logcells
+
+    model, q = resolve_model("chua", {}, 3), make_quantizer("logarithmic", 0.01)
+    x0, v0 = _initial(3, seed=5)
+    x0[1, 0], x0[0, 0] = 0.0, np.int64(logcells.cells_for(0.01).bound[70_000]).view(np.float64)
+
+    def run():
+        return S.simulate_system(G, model, q, x0, v0, t_end=0.3, dt=0.01, sigma=1.64).ds
+
+    fast = run()
+    monkeypatch.setattr(csr, "cells_for", lambda d: None)
+    slow = run()
+    for name in ("x", "v"):
+        assert fast[name].values.tobytes() == slow[name].values.tobytes()

@@ -10,6 +10,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
+from .logcells import term8
 from .scalar import q_log, q_midtread, q_uniform, stop_code
 
 __all__ = [
@@ -70,20 +71,35 @@ def _couple_uniform(X, V, KV, tails, heads, w, al, be, de):
 
 
 @njit(cache=True, error_model="numpy")
-def _couple_log(X, V, KV, tails, heads, w, al, be, de, qx, qv):
+def _couple_log(X, V, KV, tails, heads, w, al, be, de, qx, qv, cells):
     """`couple_block()` for the logarithmic quantizer, ``qx``, ``qv`` ``(nb,)`` scratch:
     one loop per quantized difference (two ``ln``/``exp`` in one loop body spilled registers;
-    this is 20 % faster), then the sum."""
+    this is 20 % faster), then the sum. With every run's tables in ``cells`` (see
+    `edgeagree.kernels.logcells.batch_cells`) the map is a table lookup instead, eight runs at
+    a time (``term8``: the same bits, 3.4x faster); a group of eight with an entry near a cell
+    bound, and the runs after the last group, go through ``ln``/``exp``."""
     dim, nb = X.shape[1], X.shape[2]
+    bucket, bound, level, boff, shift = cells
+    tab = shift.size == nb
+    for b in range(shift.size):
+        tab = tab and shift[b] >= 0
     for k in range(tails.size):
         j, i, wk = tails[k], heads[k], w[k]
         for c in range(dim):
             xj, xi, vj, vi, kv = X[j, c], X[i, c], V[j, c], V[i, c], KV[i, c]
-            for b in range(nb):
+            b0 = 0
+            if tab:
+                for b in range(0, nb - 7, 8):
+                    if term8(kv, xj, xi, vj, vi, b, wk, al, be, bucket, bound, level, boff, shift):
+                        for r in range(b, b + 8):
+                            qx1, qv1 = q_log(xj[r] - xi[r], de[r]), q_log(vj[r] - vi[r], de[r])
+                            kv[r] += wk * (al[r] * qx1 + be[r] * qv1)
+                b0 = nb // 8 * 8
+            for b in range(b0, nb):
                 qx[b] = q_log(xj[b] - xi[b], de[b])
-            for b in range(nb):
+            for b in range(b0, nb):
                 qv[b] = q_log(vj[b] - vi[b], de[b])
-            for b in range(nb):
+            for b in range(b0, nb):
                 kv[b] += wk * (al[b] * qx[b] + be[b] * qv[b])
 
 
@@ -106,12 +122,13 @@ def _couple_other(X, V, KV, tails, heads, w, al, be, de, qcode):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _couple_any(X, V, KV, tails, heads, w, al, be, de, qcode, qx, qv):
-    """`couple_block()` with the scratch of the logarithmic one supplied (the hot loop)."""
+def _couple_any(X, V, KV, tails, heads, w, al, be, de, qcode, qx, qv, cells):
+    """`couple_block()` with the scratch and tables of the logarithmic one supplied (the hot
+    loop)."""
     if qcode == 1:
         _couple_uniform(X, V, KV, tails, heads, w, al, be, de)
     elif qcode == 3:
-        _couple_log(X, V, KV, tails, heads, w, al, be, de, qx, qv)
+        _couple_log(X, V, KV, tails, heads, w, al, be, de, qx, qv, cells)
     else:
         _couple_other(X, V, KV, tails, heads, w, al, be, de, qcode)
 
@@ -124,7 +141,9 @@ def couple_block(X, V, KV, tails, heads, w, al, be, de, qcode):
     outside it), so the compiler vectorises it.
     """
     nb = X.shape[2] if qcode == 3 else 0  # scratch only the logarithmic coupling uses
-    _couple_any(X, V, KV, tails, heads, w, al, be, de, qcode, np.empty(nb), np.empty(nb))
+    i0 = np.empty(0, dtype=np.int64)
+    cells = (np.empty(0, dtype=np.int32), i0, np.empty(0), i0, i0)  # no tables: ln/exp
+    _couple_any(X, V, KV, tails, heads, w, al, be, de, qcode, np.empty(nb), np.empty(nb), cells)
 
 
 @njit(cache=True, error_model="numpy")
@@ -154,6 +173,7 @@ def _block(
     stop_agent,
     b0,
     s0,
+    cells,
 ):
     """Integrate one block of runs over the whole horizon (the hot loop; long by necessity).
 
@@ -186,7 +206,7 @@ def _block(
     for step in range(n_steps):
         if sample_steps > 0 and step % sample_steps == 0:
             U[:] = 0.0
-            _couple_any(X, V, U, tails, heads, w, al, be, de, qcode, QX, QV)
+            _couple_any(X, V, U, tails, heads, w, al, be, de, qcode, QX, QV, cells)
         for i in range(s):
             if i == 0:
                 Xi, Vi = X, V
@@ -218,7 +238,7 @@ def _block(
                 for m in range(M):
                     kvi[m] = kvi[m] + uf[m]
             else:
-                _couple_any(Xi, Vi, KV[i], tails, heads, w, al, be, de, qcode, QX, QV)
+                _couple_any(Xi, Vi, KV[i], tails, heads, w, al, be, de, qcode, QX, QV, cells)
         # X += h (b_0 k_0 + b_1 k_1 + ...), the sum left to right; the check fused in
         for i in range(s):
             bi = bw[i]
@@ -313,6 +333,7 @@ def integrate_batch(
     stop_step,
     stop_agent,
     skip_first,
+    cells,
 ):
     """Integrate ``B`` runs sharing one graph; batch innermost.
 
@@ -342,6 +363,9 @@ def integrate_batch(
     skip_first : int
         1 to not save the initial state (a continuation chunk: saves start at index 0 with
         the first saved step), else 0.
+    cells : tuple
+        The logarithmic map's tables, `edgeagree.kernels.logcells.batch_cells` of ``de``
+        (``NO_CELLS``: none, the ``ln``/``exp`` map).
     """
     B = X0.shape[2]
     nblocks = (B + block - 1) // block
@@ -376,6 +400,7 @@ def integrate_batch(
             stop_agent,
             b0,
             skip_first,
+            (cells[0], cells[1], cells[2], cells[3][b0:b1], cells[4][b0:b1]),
         )
         X0[:, :, b0:b1] = X
         V0[:, :, b0:b1] = V

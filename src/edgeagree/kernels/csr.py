@@ -13,6 +13,7 @@ import numpy as np
 from numba import njit, prange
 
 from .llvm import PREFETCH, addr, prefetch, rows_first, rows_last, rows_stage, sfence
+from .logcells import cells_for, q_cells, worth_building
 from .scalar import agent_stop_code, q_log, q_midtread, q_none, q_uniform, stop_code
 
 __all__ = [
@@ -78,6 +79,23 @@ def _edge_terms(qf, G, ne, dim, w, q0, al, be, de):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
+def _edge_terms_cells(G, ne, dim, w, al, be, de, cells):
+    """`_edge_terms()` of the logarithmic map through the tables ``cells``
+    ``(bucket, bound, level, offset, shift)`` of ``de`` (scalar: the lookup does not
+    vectorise; an entry near a cell bound takes ``ln``/``exp``)."""
+    bucket, bound, level, off, sh = cells
+    for c in range(dim):
+        gx = G[c * ne : (c + 1) * ne]
+        gv = G[(dim + c) * ne : (dim + c + 1) * ne]
+        for t in range(ne):
+            qx, nx = q_cells(gx[t], bucket, bound, level, off, sh)
+            qx = q_log(gx[t], de) if nx else qx
+            qv, nv = q_cells(gv[t], bucket, bound, level, off, sh)
+            qv = q_log(gv[t], de) if nv else qv
+            gx[t] = w[t] * (al * qx + be * qv)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
 def _slope_row(mcode, mp, Ys, o, K, ko, dim, dp):
     """``K[ko : ko + 2 dp] = [v, f(x, v)]`` for the node row at ``Ys[o]`` (the v pads copied as
     0; the f pads left alone, 0)."""
@@ -118,7 +136,7 @@ def _csr_terms(qcode, Ys, tails, heads, w, q0, q1, al, be, de, G, dim, dp, D):
         _edge_terms(q_midtread, G, ne, dim, w, q0, al, be, de)
     elif qcode == 3:
         _edge_terms(q_log, G, ne, dim, w, q0, al, be, de)
-    else:
+    elif qcode != -1:  # (qcode -1: only the differences, for the caller's own map)
         _edge_terms(q_none, G, ne, dim, w, q0, al, be, de)
 
 
@@ -197,7 +215,7 @@ def _csr_chunk(
 @njit(cache=True, error_model="numpy")
 def _csr_serial(
     Y2, dim_tag, B1, B2, ACC, indptr, tails, heads, w, al, be, de, qcode, mcode, mp, A, bw, dt,
-    n_steps, save_every, thr, out_x, out_v, s_idx,
+    n_steps, save_every, thr, out_x, out_v, s_idx, cells,
 ):  # fmt: skip
     """The whole horizon of one small-graph run in one serial compiled loop.
 
@@ -238,6 +256,10 @@ def _csr_serial(
                         qx = q_midtread(cur[oj + c] - cur[oi + c], de)
                         qv = q_midtread(cur[oj + dp + c] - cur[oi + dp + c], de)
                         K[oi + dp + c] += wp * (al * qx + be * qv)
+            elif qcode == 3 and cells[4] >= 0:  # the map by table lookup (logcells)
+                _csr_terms(-1, cur, tails, heads, w, 0, L, al, be, de, G, dim, dp, D)
+                _edge_terms_cells(G, L, dim, w, al, be, de, cells)
+                _csr_scatter(K, heads, 0, L, 0, G, dim, dp, D)
             elif qcode == 3:  # the vectorised passes (scalar ln/exp were 4x slower)
                 _csr_terms(qcode, cur, tails, heads, w, 0, L, al, be, de, G, dim, dp, D)
                 _csr_scatter(K, heads, 0, L, 0, G, dim, dp, D)
@@ -434,9 +456,14 @@ def integrate_csr(
         out_x[0], out_v[0] = X, V
     res = (0, -1, -1, s_idx)
     if not parallel:
+        nq = 2 * tails.size * dim * bw.size * n_steps  # evaluations of the map
+        c = cells_for(de) if qcode == 3 and worth_building(de, nq) else None  # tables, if any
+        i0 = np.zeros(0, dtype=np.int64)
+        none = (i0.astype(np.int32), i0, np.zeros(0), 0, -1)
+        cells = (c.bucket, c.bound, c.level, c.offset, c.shift) if c else none
         res = _csr_serial(
             Y, tag, B1, B2, ACC, indptr, tails, heads, w, al, be, de, qcode, mcode, mp, A, bw, dt,
-            n_steps, save_every, thr, out_x, out_v, s_idx,
+            n_steps, save_every, thr, out_x, out_v, s_idx, cells,
         )  # fmt: skip
     else:
         nt = numba.get_num_threads()

@@ -26,6 +26,7 @@ from numpy.typing import NDArray
 
 from .. import kernels
 from ..integrators import ButcherTableau
+from ..kernels import logcells
 from ..quantizers import QUANTIZER_CODES
 from .engine import ENGINES, Engine, Progress, RawRun
 from .problem import Gains, Problem
@@ -114,6 +115,8 @@ def _integrate(
     V0 = np.moveaxis(V, 0, -1).copy(order="C")
     block = max(1, min(64, -(-B // 2)))
     chunk = p.n_steps if progress is None else _chunk_steps(p)
+    nq = 2 * g.tails.size * dim * tab.b.size * p.n_steps  # map evaluations per run
+    cells = logcells.batch_cells(de, nq) if qcode == 3 else logcells.NO_CELLS
     done, s0 = 0, 0
     while done < p.n_steps:
         n = min(chunk, p.n_steps - done)
@@ -146,6 +149,7 @@ def _integrate(
             stop_step,
             stop_agent,
             1 if done else 0,
+            cells,
         )
         stop_step[(status != 0) & (before == 0)] += done  # the kernel counts from the chunk
         done += n
