@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 from typing import Any
 
 import click
@@ -93,6 +94,7 @@ def reproduce_cmd(
         "error_quantity": quantity,
         "error_definition": reduction or "tail_mean",
         "events": events,
+        "workers": min(8, os.cpu_count() or 1),
     }
     if runs is not None:
         overrides["runs"] = runs

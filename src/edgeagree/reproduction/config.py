@@ -73,6 +73,11 @@ class ReproduceConfig:
         error is set by the step.
     low, high : float
         Initial states uniform in ``[low, high)`` for every component.
+    conservatism : bool
+        Also compute the conservatism map (the LMI certificate and the empirical boundary).
+    workers : int
+        Processes for the continuous-time Table 1 (``edgeagree reproduce`` uses the cores; 1
+        runs in this process, and the result does not depend on it).
     events : bool
         Also compute Table 1 in the continuous-time limit and Figs. 2-3 with the event-driven
         Filippov engine (``simulation.method = "events"``).
@@ -102,6 +107,8 @@ class ReproduceConfig:
     boundary_runs: int = 100
     boundary_t_end: float = 300.0
     events: bool = True
+    conservatism: bool = True
+    workers: int = 1
 
     def __post_init__(self) -> None:
         for name in (
@@ -111,6 +118,7 @@ class ReproduceConfig:
             "save_every",
             "figure_save_every",
             "boundary_runs",
+            "workers",
         ):
             positive_int(name, getattr(self, name))
         if any(not (isinstance(f, int) and f >= 2) for f in self.refinement_factors):
@@ -118,8 +126,11 @@ class ReproduceConfig:
                 f"expected integers >= 2, got {self.refinement_factors}", field="refinement_factors"
             )
         nonnegative_int("seed", self.seed)
-        if not isinstance(self.events, bool):
-            raise ConfigError(f"expected true or false, got {self.events!r}", field="events")
+        for name in ("events", "conservatism"):
+            if not isinstance(getattr(self, name), bool):
+                raise ConfigError(
+                    f"expected true or false, got {getattr(self, name)!r}", field=name
+                )
         for name in ("t_end", "table1_t_end", "dt", "boundary_t_end"):
             positive_number(name, getattr(self, name))
         if self.t_end < 10 * self.dt:

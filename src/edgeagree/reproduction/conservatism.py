@@ -137,7 +137,7 @@ def conservatism_map(
 
     pub = theory["published_xi"]["logarithmic_delta_l_0.01"]
     comp = theory["computed_xi"]["logarithmic_delta_l_0.01"]
-    lmi = analyze_lmi("paper-logarithmic", delta_l=0.01)
+    lmi = _untimed(analyze_lmi("paper-logarithmic", delta_l=0.01))
     boundary = empirical_boundary(cfg, tick)
     measured = next((r["measured_rate"]["median"] for r in rates["rows"]
                      if math.isclose(r["delta_l"], 0.01)), None)  # fmt: skip
@@ -157,3 +157,12 @@ def conservatism_map(
 
 def _row(name: str, delta_l_max: float | None, rate: float | None) -> dict[str, Any]:
     return {"certificate": name, "delta_l_max": delta_l_max, "rate": rate}
+
+
+def _untimed(obj: Any) -> Any:
+    """``obj`` without its solve times (the summary is the same bytes on every run)."""
+    if isinstance(obj, dict):
+        return {k: _untimed(v) for k, v in obj.items() if k != "solve_time"}
+    if isinstance(obj, list):
+        return [_untimed(v) for v in obj]
+    return obj

@@ -15,7 +15,6 @@ depend on the number of processes.
 from __future__ import annotations
 
 import math
-import os
 from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from multiprocessing import get_context
@@ -120,7 +119,9 @@ def table1_limit(
     tick : callable, optional
         Progress, the finished fraction.
     workers : int, optional
-        Processes (default: the cores, at most 8).
+        Processes (default: ``cfg.workers``); 1 runs in this process. More use a pool of
+        spawned processes, which re-imports the caller's main module: a script that asks for
+        more than one must guard its work with ``if __name__ == "__main__":``.
 
     Returns
     -------
@@ -129,16 +130,16 @@ def table1_limit(
         ``frozen_fraction``, ``x_e_final``, ``sliding_fraction``, ``events``, ``stopped``),
         ``distance_to_paper`` (the mean over ``delta_u`` of ``|ln(error / paper)|``) and the
         fixed-step one at the same step (``distance_to_paper_fixed_step``), ``closer`` (which
-        is closer to the printed row), ``runs``, ``t_end``, ``seconds``.
+        is closer to the printed row), ``runs``, ``t_end`` (no timings: the summary is
+        deterministic).
     """
-    import time
-
-    t0 = time.perf_counter()
     seeds = [cfg.seed + r for r in range(cfg.runs)]
-    n = workers or min(8, os.cpu_count() or 1)
+    n = workers or cfg.workers
     rows = []
     base = load_scenario("paper-uniform")
-    with ProcessPoolExecutor(max_workers=n, mp_context=get_context("spawn")) as pool:
+    pool = ProcessPoolExecutor(max_workers=n, mp_context=get_context("spawn")) if n > 1 else None
+    run_map = pool.map if pool is not None else map
+    try:
         for k, delta in enumerate(cfg.deltas):
             sc = base.with_overrides(
                 {
@@ -151,10 +152,13 @@ def table1_limit(
                     "quantizer.delta": delta,
                 }
             ).to_dict()
-            parts = list(pool.map(_runs, [sc] * n, _chunks(seeds, n)))
+            parts = list(run_map(_runs, [sc] * n, _chunks(seeds, n)))
             rows.append(_row(cfg, delta, _gather(parts)))
             if tick is not None:
                 tick((k + 1) / len(cfg.deltas))
+    finally:
+        if pool is not None:
+            pool.shutdown()
     logs = [r["log_distance_to_paper"] for r in rows if r["log_distance_to_paper"] is not None]
     dist = float(np.mean(logs)) if logs else None
     fixed = fixed_step.get("distance_to_paper", {}).get("dt")
@@ -167,6 +171,5 @@ def table1_limit(
         else ("events" if dist < fixed else "fixed step"),
         "runs": cfg.runs,
         "t_end": cfg.table1_t_end,
-        "seconds": time.perf_counter() - t0,
         "freeze_tol": FREEZE_TOL,
     }

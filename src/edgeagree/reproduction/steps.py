@@ -462,9 +462,10 @@ def compute_summary(
     steps.tick("figures")(1.0)
     summary["rates"] = _rate_sweep(cfg, steps.tick("rate sweep"))
     summary["trends"] = trends(summary["table1"], summary["rates"])
-    summary["conservatism"] = conservatism_map(
-        cfg, summary["theory"], summary["rates"], steps.tick("conservatism")
-    )
+    if cfg.conservatism:
+        summary["conservatism"] = conservatism_map(
+            cfg, summary["theory"], summary["rates"], steps.tick("conservatism")
+        )
     return to_jsonable(summary), series
 
 

@@ -501,8 +501,7 @@ def _table1_limit(doc: Document, s: dict[str, Any]) -> None:
         Paragraph(
             f"The same {lim['runs']} initial states per delta_u, {fmt(lim['t_end'])} s, with the "
             'event-driven Filippov engine (simulation.method = "events"): exact between '
-            "switching events, the sliding modes computed as Filippov's equivalent values "
-            f"({fmt(lim['seconds'], 3)} s on this machine)."
+            "switching events, the sliding modes computed as Filippov's equivalent values."
         ),
         Table(
             [

@@ -216,6 +216,8 @@ def build_dataset(
     for k, (vals, meta) in per_run.items():
         variables[k] = ((R,), vals, meta) if batch else ((), vals[0], meta)
     for k, (dims, vals, meta) in raw.extra.items():
+        if "time" in dims:  # the time axis ends with the last run's last saved time
+            vals = np.take(np.asarray(vals), np.arange(keep), axis=1 + dims.index("time"))
         variables[k] = ((R, *dims), vals, meta) if batch else (dims, vals[0], meta)
     variables.update(raw.tables)
     ds = xr.Dataset(
