@@ -16,7 +16,9 @@ import numba
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["first_zero"]
+_F = NDArray[np.float64]
+
+__all__ = ["derive_levels", "first_zero", "step_to_event", "switch_values", "taylor_rows"]
 
 
 @numba.njit(cache=True)
@@ -118,13 +120,32 @@ def first_zero(
 ) -> tuple[float, int]:
     """First zero in ``(0, h]`` over the columns of ``P``: ``(s, column)`` or ``(-1, -1)``."""
     ne = P.shape[1]
+    K = P.shape[0] - 1
+    # rows that cannot reach zero on [0, h]: p(0) above the bound sum_k |P_k| h^k of the
+    # change (with a margin far above the rounding of Horner's scheme) need no search
+    live = np.empty(ne, dtype=np.int64)
+    nl = 0
+    for r in range(ne):
+        if not depart[r]:
+            var = 0.0
+            hk = 1.0
+            for k in range(1, K + 1):
+                hk *= h
+                var += abs(P[k, r]) * hk
+            if P[0, r] - var > 1e-12 * (abs(P[0, r]) + var):
+                continue
+        live[nl] = r
+        nl += 1
     for j in range(sub):
         a = h * j / sub
         b = h * (j + 1) / sub
         best = np.inf
         row = -1
-        for r in range(ne):
-            s = _row_zero(P, r, a, b, depart[r] and j == 0, xtol)
+        for ir in range(nl):
+            r = live[ir]
+            # only a zero before the best so far matters: search (a, best] (fewer refinements)
+            # only a zero before the best so far matters: search (a, best] (fewer refinements)
+            s = _row_zero(P, r, a, min(b, best), depart[r] and j == 0, xtol)
             if s >= 0.0 and s < best:
                 best = s
                 row = r
@@ -148,20 +169,212 @@ def taylor_rows(
     ``(K+1, rows)``, the coefficients of ``G z(t0 + s) + g0``.
     """
     n = z.size
+    # the nonzeros of A (a few per row): the same sums in the same order as the dense loop
+    a_ptr, a_col, a_val = _rows_of(A)
     Zc = np.empty((K + 1, n))
     Zc[0] = z
     for i in range(n):
         acc = b[i]
-        for j in range(n):
-            acc += A[i, j] * z[j]
+        for p in range(a_ptr[i], a_ptr[i + 1]):
+            acc += a_val[p] * z[a_col[p]]
         Zc[1, i] = acc
     for k in range(2, K + 1):
         for i in range(n):
             acc = 0.0
-            for j in range(n):
-                acc += A[i, j] * Zc[k - 1, j]
+            for p in range(a_ptr[i], a_ptr[i + 1]):
+                acc += a_val[p] * Zc[k - 1, a_col[p]]
             Zc[k, i] = acc / k
+    # (BLAS, as before: the rounding of these coefficients decides near-ties of events)
     Pg = Zc @ G.T
     for r in range(g0.size):
         Pg[0, r] += g0[r]
     return Zc, Pg
+
+
+@numba.njit(cache=True)
+def _rows_of(
+    M: NDArray[np.float64],
+) -> tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.float64]]:
+    """Compressed rows (pointers, columns, values) of the nonzeros of ``M``."""
+    rows, cols = M.shape
+    ptr = np.zeros(rows + 1, dtype=np.int64)
+    col = np.empty(rows * cols, dtype=np.int64)
+    val = np.empty(rows * cols)
+    nz = 0
+    for i in range(rows):
+        for j in range(cols):
+            if M[i, j] != 0.0:
+                col[nz] = j
+                val[nz] = M[i, j]
+                nz += 1
+        ptr[i + 1] = nz
+    return ptr, col, val
+
+
+@numba.njit(cache=True)
+def step_to_event(
+    A: NDArray[np.float64],
+    b: NDArray[np.float64],
+    z: NDArray[np.float64],
+    G: NDArray[np.float64],
+    g0: NDArray[np.float64],
+    K: int,
+    h: float,
+    depart: NDArray[np.bool_],
+    xtol: float,
+    sub: int,
+) -> tuple[float, int, NDArray[np.float64]]:
+    """One propagation step: Taylor coefficients, the first switching zero in ``(0, h]``
+    and the state there (``(s, row, z(t0 + s))``; ``row = -1`` and ``s = h`` when none)."""
+    Zc, Pg = taylor_rows(A, b, z, G, g0, K)
+    s = h
+    row = -1
+    if Pg.shape[1] > 0:
+        s0, r0 = first_zero(Pg, h, depart, xtol, sub)
+        if r0 >= 0:
+            s, row = s0, r0
+    n = z.size
+    out = np.empty(n)
+    sk = np.empty(K + 1)
+    sk[0] = 1.0
+    for k in range(1, K + 1):
+        sk[k] = s**k
+    for i in range(n):
+        acc = 0.0
+        for k in range(K + 1):
+            acc += sk[k] * Zc[k, i]
+        out[i] = acc
+    return s, row, out
+
+
+@numba.njit(cache=True)
+def switch_values(
+    G: NDArray[np.float64],
+    g0: NDArray[np.float64],
+    A: NDArray[np.float64],
+    b: NDArray[np.float64],
+    z: NDArray[np.float64],
+    xtol: float,
+    eps: float,
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """The switching functions ``g = G z + g0`` at ``z`` and their rounding tolerance
+    ``4 |G (A z + b)| xtol + eps (|g0| + |G| |z|)`` (the engine's ``_vtol``)."""
+    n = z.size
+    rate = np.empty(n)
+    for i in range(n):
+        acc = b[i]
+        for j in range(n):
+            acc += A[i, j] * z[j]
+        rate[i] = acc
+    m = g0.size
+    g = np.empty(m)
+    tol = np.empty(m)
+    for r in range(m):
+        gv = g0[r]
+        dr = 0.0
+        sc = abs(g0[r])
+        for j in range(n):
+            c = G[r, j]
+            if c != 0.0:
+                gv += c * z[j]
+                dr += c * rate[j]
+                sc += abs(c) * abs(z[j])
+        g[r] = gv
+        tol[r] = 4.0 * abs(dr) * xtol + eps * sc
+    return g, tol
+
+
+@numba.njit(cache=True)
+def _cell(code: int, delta: float, eta: float, k: int) -> tuple[float, float, float]:
+    """``(lo, hi, level)`` of cell ``(1, k)`` of a uniform (1), mid-tread (2) or hysteretic
+    (4) grid, the formulas of ``CellGrid.bounds_arrays``."""
+    kf = float(k)
+    if code == 1:
+        return kf * delta, (kf + 1.0) * delta, (kf + 0.5) * delta
+    if code == 2:
+        return (kf - 0.5) * delta, (kf + 0.5) * delta, kf * delta
+    lev = (kf + 0.5) * delta
+    w = delta * (0.5 + eta)
+    return lev - w, lev + w, lev
+
+
+@numba.njit(cache=True)
+def derive_levels(
+    code: int,
+    delta: float,
+    eta: float,
+    B: NDArray[np.float64],
+    K_S: NDArray[np.float64],
+    p_s: NDArray[np.int64],
+    p_k: NDArray[np.int64],
+    p_regions: NDArray[np.int64],
+    p_sliding: NDArray[np.bool_],
+    s: NDArray[np.int64],
+    k: NDArray[np.int64],
+    regions: NDArray[np.int64],
+    sliding: NDArray[np.bool_],
+    p_q_h: NDArray[np.float64],
+    p_b0: NDArray[np.float64],
+    p_g0: NDArray[np.float64],
+    lo_row: NDArray[np.int64],
+    hi_row: NDArray[np.int64],
+    box_row: NDArray[np.int64],
+) -> tuple[bool, _F, _F, _F, _F]:
+    """The compiled core of ``modes.derive_mode`` for the grids with a closed-form level.
+
+    Returns ``(ok, b, b0, q_h, g0)``; ``ok`` is False where the mode must be built instead
+    (other sliding set or regions, no or more than 4 changed levels, a sliding one changed).
+    """
+    m = s.size
+    n = p_b0.size
+    empty = np.empty(0)
+    for i in range(regions.size):
+        if regions[i] != p_regions[i]:
+            return False, empty, empty, empty, empty
+    diff = np.empty(m, dtype=np.int64)
+    nd = 0
+    for ch in range(m):
+        if sliding[ch] != p_sliding[ch]:
+            return False, empty, empty, empty, empty
+        if s[ch] != p_s[ch] or k[ch] != p_k[ch]:
+            if sliding[ch] or nd == 4:
+                return False, empty, empty, empty, empty
+            diff[nd] = ch
+            nd += 1
+    if nd == 0:
+        return False, empty, empty, empty, empty
+    b0 = p_b0.copy()
+    q_h = p_q_h.copy()
+    g0 = p_g0.copy()
+    db = np.zeros(n)
+    for j in range(nd):
+        ch = diff[j]
+        lo, hi, lev = _cell(code, delta, eta, k[ch])
+        dl = lev - p_q_h[ch]
+        for i in range(n):
+            db[i] += B[i, ch] * dl
+        q_h[ch] = lev
+        if lo_row[ch] >= 0:
+            g0[lo_row[ch]] = -lo
+        if hi_row[ch] >= 0:
+            g0[hi_row[ch]] = hi
+    for i in range(n):
+        b0[i] = p_b0[i] + db[i]
+    b = b0.copy()
+    ns = K_S.shape[0]
+    if ns > 0:
+        j = 0
+        for ch in range(m):
+            if sliding[ch]:
+                dh = 0.0
+                for i in range(n):
+                    dh -= K_S[j, i] * db[i]
+                q_h[ch] += dh
+                g0[box_row[j]] += dh
+                g0[box_row[j] + 1] -= dh
+                j += 1
+        for ch in range(m):
+            if sliding[ch]:
+                for i in range(n):
+                    b[i] += B[i, ch] * q_h[ch]
+    return True, b, b0, q_h, g0

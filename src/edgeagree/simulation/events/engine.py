@@ -25,7 +25,7 @@ from ...errors import ConfigError
 from ...graph import Digraph
 from ...models import AgentModel
 from ...quantizers import Quantizer
-from ._roots import taylor_rows
+from ._roots import step_to_event, switch_values
 from .cells import CellGrid
 from .modes import (
     CH_HI,
@@ -34,13 +34,12 @@ from .modes import (
     KINK_HI,
     KINK_LO,
     STEP_NORM,
+    SUBINTERVALS,
     TAYLOR_DEGREE,
     Array,
     Mode,
     State,
     Stop,
-    first_zero_of,
-    taylor_at,
 )
 from .resolution import Resolver
 from .result import EVENT_DTYPE, EVENT_KINDS, EventRun
@@ -265,10 +264,19 @@ class _Loop:
                 stop = min(float(ts[i_save]), next_sample)
                 h = min(STEP_NORM / max(mode.norm, 1e-300), stop - t)
                 if eng.user is None:
-                    Zc, Pg = taylor_rows(mode.A, mode.b, self.z, mode.G, mode.g0, TAYLOR_DEGREE)
-                    hit = first_zero_of(Pg, h, depart, eng.xtol(t + h))
-                    s = hit[0] if hit is not None else h
-                    z_new = taylor_at(Zc, s)
+                    s, row, z_new = step_to_event(
+                        mode.A,
+                        mode.b,
+                        self.z,
+                        mode.G,
+                        mode.g0,
+                        TAYLOR_DEGREE,
+                        h,
+                        depart,
+                        eng.xtol(t + h),
+                        SUBINTERVALS,
+                    )
+                    hit = (s, row) if row >= 0 else None
                 else:
                     s, z_new, hit = self._user_step(mode, t, h, depart)
                 self._account(st, s)
@@ -357,8 +365,7 @@ class _Loop:
 
         Returns the mode and the rows that start on their bound (leaving it)."""
         eng = self.eng
-        g = self.eng.gvals(mode, self.z, t)
-        tol = self._vtol(mode, self.z, t)
+        g, tol = self._g_tol(mode, self.z, t)
         over = np.flatnonzero(g < -tol)
         chans = {int(mode.index[r]) for r in over if mode.kind[r] in (CH_LO, CH_HI)}
         if not chans:
@@ -379,20 +386,26 @@ class _Loop:
         return mode, self._departing(mode, self.z, t)
 
     def _departing(self, mode: Mode, z: Array, t: float) -> NDArray[np.bool_]:
-        g = self.eng.gvals(mode, z, t)
-        return np.asarray(g <= self._vtol(mode, z, t), dtype=bool)
+        g, tol = self._g_tol(mode, z, t)
+        return np.asarray(g <= tol, dtype=bool)
 
-    def _vtol(self, mode: Mode, z: Array, t: float) -> Array:
-        rate = np.abs(mode.G @ self.eng.rate(mode, z, t))
+    def _g_tol(self, mode: Mode, z: Array, t: float) -> tuple[Array, Array]:
+        """The switching functions at ``z`` and the tolerance within which a row counts as
+        on its bound: ``4 |g'| xtol(t) + EPS16 (|g0| + |G| |z|)``."""
+        eng = self.eng
+        if eng.user is None:
+            return switch_values(mode.G, mode.g0, mode.A, mode.b, z, eng.xtol(t), EPS16)
+        g = eng.gvals(mode, z, t)
+        rate = np.abs(mode.G @ eng.rate(mode, z, t))
         scale = np.abs(mode.g0) + np.abs(mode.G) @ np.abs(z)
-        out: Array = 4.0 * rate * self.eng.xtol(t) + EPS16 * scale
-        return out
+        tol: Array = 4.0 * rate * eng.xtol(t) + EPS16 * scale
+        return g, tol
 
     def _on_bounds(
         self, st: State, mode: Mode, t: float, row: int | None
     ) -> tuple[dict[int, bool], dict[int, bool]]:
-        g = self.eng.gvals(mode, self.z, t)
-        near = g <= self._vtol(mode, self.z, t)
+        g, tol = self._g_tol(mode, self.z, t)
+        near = g <= tol
         if row is not None:
             near[row] = True
         hits: dict[int, bool] = {}

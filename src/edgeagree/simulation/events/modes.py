@@ -8,7 +8,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
-from ._roots import first_zero
+from ._roots import derive_levels, first_zero
 from .cells import CellGrid
 from .system import LoopSystem
 
@@ -46,6 +46,9 @@ STEP_NORM = 1.0
 SUBINTERVALS = 8  # subintervals per step for bracketing zeros
 POWERS = np.arange(TAYLOR_DEGREE + 1, dtype=np.float64)
 EPS16 = 16.0 * float(np.finfo(np.float64).eps)  # rounding scale of a channel value
+
+#: grid kinds whose levels derive_levels computes in closed form (its codes)
+_CLOSED_FORM = {"uniform": 1, "midtread": 2, "hysteretic": 4}
 
 # row kinds of the switching functions
 CH_LO, CH_HI, KINK_LO, KINK_HI, BOX_LO, BOX_HI = range(6)
@@ -149,6 +152,32 @@ def derive_mode(sys_: LoopSystem, grid: CellGrid, parent: Mode, st: State) -> Mo
     ``b`` moves by ``B dq``, and on a sliding set the equivalent values by ``-M^+ C_S B dq``
     (the same formulas as [build_mode][], updated instead of rebuilt).
     """
+    code = _CLOSED_FORM.get(grid.kind, 0)
+    if code:
+        ok, b, b0, q_h, g0 = derive_levels(
+            code,
+            grid.delta,
+            grid.eta,
+            sys_.B,
+            parent.K_S,
+            parent.s,
+            parent.k,
+            parent.regions,
+            parent.sliding,
+            st.s,
+            st.k,
+            st.regions,
+            st.sliding,
+            parent.q_h,
+            parent.b0,
+            parent.g0,
+            parent.lo_row,
+            parent.hi_row,
+            parent.box_row,
+        )
+        if not ok:
+            return None
+        return _derived(parent, st, b, b0, q_h, g0)
     if not (
         np.array_equal(parent.sliding, st.sliding) and np.array_equal(parent.regions, st.regions)
     ):
@@ -176,6 +205,10 @@ def derive_mode(sys_: LoopSystem, grid: CellGrid, parent: Mode, st: State) -> Mo
         b = b0 + sys_.B[:, S] @ q_h[S]
         g0[parent.box_row] += dh
         g0[parent.box_row + 1] -= dh
+    return _derived(parent, st, b, b0, q_h, g0)
+
+
+def _derived(parent: Mode, st: State, b: Array, b0: Array, q_h: Array, g0: Array) -> Mode:
     return Mode(
         parent.A,
         b,
