@@ -100,3 +100,61 @@ def test_a_sweep_runs_the_event_engine(tmp_path: Path):
         from edgeagree.metrics import metrics_from_result
 
         assert metrics_from_result(one)[key] == pytest.approx(res.runs.iloc[3][key], rel=0, abs=0)
+
+
+# ------------------------------------------------------------- the logarithmic fine zone
+def test_log_floor_is_validated_and_names_the_field():
+    sc = ea.load_scenario("paper-logarithmic")
+    g, m, q = sc.digraph(), sc.model(), sc.make_quantizer()
+    for bad in (0.0, -1e-6, 1.0, 2.0, float("nan"), float("inf"), True, "1e-6"):
+        with pytest.raises(ea.ConfigError, match="log_floor") as err:
+            integrate_events(
+                g,
+                m,
+                q,
+                X0,
+                V0,
+                alpha=1.0,
+                beta=1.0,
+                t_save=[1.0],
+                log_floor=bad,  # type: ignore[arg-type]
+            )
+        assert err.value.field == "log_floor"
+    with pytest.raises(ea.ConfigError, match="log_floor"):
+        sc.with_overrides({"simulation.log_floor": 2.0})
+
+
+def test_the_fine_zone_is_the_only_difference_from_the_exact_map():
+    """Outside |a| < r_0 the engine's cells give edgeagree.quantizers' logarithmic map (that
+    of the fixed-step engines); inside, q(a) = a, within rel_bound |a| < rel_bound r_0 of it."""
+    from edgeagree.quantizers import make_quantizer
+    from edgeagree.simulation.events.cells import CellGrid
+
+    rng = np.random.default_rng(3)
+    for delta, floor in ((0.1, 1e-6), (1.0, 1e-4), (3.0, 1e-6)):
+        q = make_quantizer("logarithmic", delta)
+        grid = CellGrid("logarithmic", delta, 0.0, floor)
+        r0 = float(np.exp(grid.k0 * delta))
+        assert floor * np.exp(-delta) < r0 <= floor
+        # outside the fine zone, away from the cell bounds (where the two logarithms may round
+        # to different sides): the same level
+        t = rng.uniform(grid.k0 + 0.01, 3.0 / delta, 2000)
+        t = t[np.abs(t - np.round(t)) > 1e-6]
+        a = np.exp(t * delta) * rng.choice([-1.0, 1.0], t.size)
+        np.testing.assert_allclose(grid.quantize(a), q(a), rtol=1e-12)
+        # inside: the identity, within the stated bound of the exact map
+        a = rng.uniform(-r0, r0, 2000)
+        a = a[np.abs(a) < r0]
+        assert np.array_equal(grid.quantize(a), a)
+        assert np.all(np.abs(grid.quantize(a) - q(a)) <= q.rel_bound * np.abs(a) * (1 + 1e-12))
+
+
+def test_the_scenario_carries_log_floor_to_the_engine():
+    sc = ea.load_scenario("paper-logarithmic").with_overrides(
+        {"simulation.method": "events", "simulation.t_end": 2.0, "simulation.save_every": 100}
+    )
+    coarse = ea.simulate(sc.with_overrides({"simulation.log_floor": 1e-2})).ds
+    fine = ea.simulate(sc).ds
+    assert float(coarse.attrs["log_floor"]) == 1e-2 and float(fine.attrs["log_floor"]) == 1e-6
+    # a larger fine zone: fewer cells near 0, so fewer crossings
+    assert coarse["event_kind"].size < fine["event_kind"].size

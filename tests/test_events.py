@@ -333,6 +333,28 @@ def test_zeno_twisting_stops() -> None:
     assert r.counts["slide_start"] == 0  # v_e = 0 is crossed, not slid on (a > b)
 
 
+def test_logarithmic_burst_through_zero_is_not_zeno() -> None:
+    """A logarithmic channel crossing 0 is a finite burst, not a Zeno point.
+
+    paper-uniform with the logarithmic quantizer, delta_l = 3: near t = 37.442 s the position
+    channel x_e5[0] passes the cells e^{-6}, e^{-9}, ..., e^{-15} and the fine zone, each
+    crossing toggling the slides of coupled velocity channels at the same instant. The
+    detector counted events, so these bursts (several events per switching point, intervals
+    shrinking by e^{-3}) stopped the run as "zeno" at 37.44 s; it counts switching instants
+    now, and the run passes the point (one channel crosses about ln(1/r_0)/delta cells, so
+    the burst is finite). At t = 20.849 s two velocity channels tied by the cycle
+    (v_e4 = -v_e5 while e1, e2 slide) reach their bounds together with a third; the greedy
+    resolution may return the state it started from, which now leads to the exhaustive one.
+    """
+    g, m = _paper()
+    q = make_quantizer("logarithmic", 3.0)
+    r = integrate_events(g, m, q, X0, V0, alpha=ALPHA, beta=BETA, t_save=[20.0, 40.0, 60.0])
+    assert r.status == "ok", r.message
+    burst = r.events[(r.events["time"] > 37.40) & (r.events["time"] < 37.45)]
+    assert burst.size >= 20  # the burst that used to be taken for an accumulation point
+    assert np.all(np.isfinite(r.x))
+
+
 # ------------------------------------------------------------------ 6. logarithmic
 def test_logarithmic_agrees_with_rk4() -> None:
     """paper-logarithmic over 1 s: RK4 at dt -> 0 approaches the engine (error O(dt))."""

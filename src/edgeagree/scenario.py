@@ -256,7 +256,10 @@ class SimulationConfig(_Section):
     ``method``: a fixed-step tableau (``"euler"``, ``"heun"``, ``"rk4"``) or ``"events"``, the
     event-driven Filippov engine (exact between switching events, sliding modes computed; ``dt``
     is then only the unit of the save grid, ``dt * save_every``). ``event_tol``: the events
-    engine locates every switching time to ``max(event_tol, event_tol |t|)``. ``max_state``: a
+    engine locates every switching time to ``max(event_tol, event_tol |t|)``. ``log_floor``: the
+    events engine's fine zone of the logarithmic quantizer, ``q(a) = a`` for
+    ``|a| < r_0 <= log_floor``, ``0 < log_floor < 1`` (see
+    [integrate_events][edgeagree.simulation.events.engine.integrate_events]). ``max_state``: a
     run stops, marked diverged, when a node state's magnitude exceeds it or is not finite (edge
     agreement does not need bounded node states, but states near the float range make the edge
     states meaningless).
@@ -273,6 +276,7 @@ class SimulationConfig(_Section):
     sample_period: PosFloat | None = None
     max_state: PosFloat = 1e8
     event_tol: Annotated[float, BeforeValidator(_no_bool), Field(gt=0, lt=1e-2)] = 1e-10
+    log_floor: Annotated[float, BeforeValidator(_no_bool), Field(gt=0, lt=1)] = 1e-6
     max_bytes: PosFloat | None = None
 
     def n_steps(self) -> int:

@@ -62,6 +62,7 @@ def simulate_system(
     save_every: int = 1,
     sample_period: float | None = None,
     event_tol: float = 1e-10,
+    log_floor: float = 1e-6,
     edge_space: EdgeSpace | None = None,
     max_state: float = 1e8,
     attrs: Mapping[str, Any] | None = None,
@@ -96,6 +97,10 @@ def simulate_system(
     event_tol : float
         ``method = "events"``: every switching time is located to
         ``max(event_tol, event_tol |t|)`` (relative and absolute).
+    log_floor : float
+        ``method = "events"`` with the logarithmic quantizer: its fine zone, ``q(a) = a`` for
+        ``|a| < r_0 <= log_floor`` (``0 < log_floor < 1``; the fixed-step engines use the
+        map down to the smallest subnormal).
     edge_space : EdgeSpace, optional
         Spanning tree for ``z_T`` (default: [`decompose()`][edgeagree.edgespace.decompose]).
     max_state : float
@@ -179,7 +184,10 @@ def simulate_system(
         every,
         sample_steps(sample_period, dt),
         positive_number("max_state", max_state),
-        {"event_tol": positive_number("simulation.event_tol", event_tol)},
+        {
+            "event_tol": positive_number("simulation.event_tol", event_tol),
+            "log_floor": positive_number("simulation.log_floor", log_floor),
+        },
     )
     es = edge_space if edge_space is not None else decompose(graph)
     gains = Gains(al, be, sg, qs)
@@ -338,6 +346,7 @@ def _run_scenario(
         save_every=sim.save_every,
         sample_period=sim.sample_period,
         event_tol=sim.event_tol,
+        log_floor=sim.log_floor,
         edge_space=sc.edge_space(),
         max_state=_max_state(sc, max_state),
         attrs={"scenario": json.dumps(sc.to_dict()), "scenario_name": sc.name},

@@ -67,6 +67,7 @@ class EventEngine(Engine):
                     event_tol=(tol, tol),
                     sample_period=problem.sample_period or None,
                     max_state=problem.max_state,
+                    log_floor=float(problem.options.get("log_floor", 1e-6)),
                     progress=tick,
                 )
             )
@@ -77,6 +78,7 @@ class EventEngine(Engine):
         return {
             "method": "events",
             "event_tol": float(problem.options.get("event_tol", 1e-10)),
+            "log_floor": float(problem.options.get("log_floor", 1e-6)),
             "dt": problem.dt,
             "integration": "event-driven Filippov solution (exact between events)",
         }

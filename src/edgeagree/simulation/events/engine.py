@@ -47,6 +47,10 @@ from .system import build_system
 
 __all__ = ["integrate_events", "integrate_events_batch"]
 
+#: zero-length steps at one switching point, resolved to no change, before the combinations
+#: of the channels on their bounds are searched (``Resolver.resolve_exhaustive``)
+STALL_RETRIES = 2
+
 
 # --------------------------------------------------------------------------- main loop
 def _check_times(t_save: ArrayLike) -> Array:
@@ -60,6 +64,19 @@ def _check_times(t_save: ArrayLike) -> Array:
 
 
 def _grid_of(quantizer: Quantizer, log_floor: float) -> CellGrid:
+    if quantizer.kind == "logarithmic" and not (
+        isinstance(log_floor, int | float)
+        and not isinstance(log_floor, bool)
+        and math.isfinite(log_floor)
+        and 0.0 < log_floor < 1.0
+        and math.floor(math.log(log_floor) / quantizer.delta) > -(2**31)
+    ):
+        raise ConfigError(
+            f"expected a number with 0 < log_floor < 1 (the radius below which the logarithmic "
+            f"map is replaced by q(a) = a; default 1e-6), got {log_floor!r}; lower it for a "
+            "smaller error, raise it for fewer events",
+            field="log_floor",
+        )
     if quantizer.kind == "hysteretic":
         return CellGrid("hysteretic", quantizer.delta, quantizer.eta)
     return CellGrid(quantizer.kind, quantizer.delta, 0.0, log_floor)
@@ -120,18 +137,26 @@ def integrate_events(
         Event budget; exhausting it stops the run with status ``"interrupted"``.
     zeno_window : (int, float)
         ``(n, rho)``: the run stops with status ``"zeno"`` when four consecutive blocks of
-        ``n`` events each last at most ``rho`` times the previous block (switching times
-        accumulating geometrically; the message estimates the accumulation point), or when
-        ``4 n`` events fall on one instant. ``n = 0`` disables both tests. For the
+        ``n`` switching instants each last at most ``rho`` times the previous block
+        (switching times accumulating geometrically; the message estimates the accumulation
+        point), or when more than ``4 n`` events fall on one instant. Events within the event
+        tolerance of each other are one instant (a crossing and the slide starts and ends it
+        causes). ``n = 0`` disables both tests. For the
         logarithmic quantizer ``n`` is raised to the number of cells above the fine zone
         (``-k_0 + 1``), since a channel crossing 0 makes a finite burst of that many shrinking
         intervals.
     max_state : float
         A state entry above this in magnitude stops the run with status ``"diverged"``.
     log_floor : float
-        Logarithmic quantizer only: below ``|a| < r_0 <= log_floor`` the map is replaced by
-        ``q(a) = a`` (the cells accumulate at ``0``; the change of ``q`` is at most
-        ``rel_bound * r_0``).
+        Logarithmic quantizer only, ``0 < log_floor < 1``: below ``|a| < r_0`` the map is
+        replaced by ``q(a) = a`` (the cells accumulate at ``0``), where
+        ``r_0 = exp(k_0 delta)``, ``k_0 = floor(ln(log_floor) / delta)``, so
+        ``log_floor e^{-delta} < r_0 <= log_floor`` (a cell bound of the map). Outside the fine
+        zone the map is ``edgeagree.quantizers``' (that of the fixed-step engines, which apply
+        it down to the smallest subnormal); inside, ``|q(a) - q_l(a)| <= rel_bound |a| <
+        rel_bound r_0`` per channel, so each agent's input differs from the exact map's by at
+        most ``(alpha + beta) rel_bound r_0`` times its weighted in-degree. A channel
+        crossing 0 passes about ``ln(1 / r_0) / delta`` cells on each side.
     progress : callable, optional
         Called with the finished fraction of ``[0, t_save[-1]]`` about every 1 %.
     should_stop : callable, optional
@@ -231,6 +256,7 @@ class _Loop:
         self.steps = 0
         self.n_events = 0
         self.idle = 0
+        self.at_instant = 0
 
     def _save(self, i: int, mode: Mode) -> None:
         self.out_z[i] = self.z
@@ -289,7 +315,12 @@ class _Loop:
                 if hit is not None:
                     hits, kinks = self._on_bounds(st, mode, t, hit[1])
                     n0 = len(eng.log)
-                    st = eng.resolve(st, self.z, t, hits, kinks)
+                    if self.idle >= STALL_RETRIES and hits:
+                        # the same switching point resolved to no change again: the greedy
+                        # choice found no consistent set; search the combinations
+                        st = eng.resolve_exhaustive(st, self.z, t, hits)
+                    else:
+                        st = eng.resolve(st, self.z, t, hits, kinks)
                     self._count_events(len(eng.log) - n0, t)
                     changed = True
                     # a switching point that changes nothing (a touch) must not recur forever
@@ -425,8 +456,14 @@ class _Loop:
 
     def _count_events(self, n: int, t: float) -> None:
         self.n_events += n
-        for _ in range(n):
+        # the Zeno test is on switching *instants*: the events of one switching point (a
+        # crossing with the slide starts and ends it causes, or steps closer than the event
+        # tolerance) count once, else a finite burst of such points looks geometric
+        if self.recent and t - self.recent[-1] <= self.eng.xtol(t):
+            self.at_instant += n
+        else:
             self.recent.append(t)
+            self.at_instant = n
         if self.n_events >= self.max_events:
             raise Stop(
                 "interrupted",
@@ -434,21 +471,24 @@ class _Loop:
                 "(the run is not Zeno unless the zeno_window test says so)",
             )
         n = self.zeno_n
+        if n > 0 and self.at_instant > 4 * n:
+            raise Stop(
+                "zeno", f"{4 * n} events at one instant t = {t:.17g}: the event logic stalls"
+            )
         if n <= 0 or len(self.recent) < 4 * n + 1:
             return
         tt = list(self.recent)
         spans = [tt[(b + 1) * n] - tt[b * n] for b in range(4)]
-        if spans[-1] + sum(spans) <= self.eng.atol:
-            raise Stop(
-                "zeno", f"{4 * n} events at one instant t = {t:.17g}: the event logic stalls"
-            )
         r = self.zeno_ratio
         if all(spans[b + 1] <= r * spans[b] for b in range(3)):
             rho = spans[3] / spans[2] if spans[2] > 0 else 0.0
             t_acc = t + spans[3] * rho / (1.0 - rho) if rho < 1 else t
             raise Stop(
                 "zeno",
-                f"switching times accumulate: four blocks of {n} events each shrink by "
+                f"switching times accumulate (a Zeno point: infinitely many switches in "
+                f"finite time, which the Filippov solution cannot pass event by event; a "
+                f"hysteretic quantizer or sample_period removes it): four blocks of {n} "
+                f"switching instants each shrink by "
                 f"<= {r:g} (last ratio {rho:.3g}); stopped at t = {t:.17g}, accumulation point "
                 f"estimated at t = {t_acc:.17g}",
             )

@@ -3,6 +3,7 @@ surface), decided from the fields on both sides."""
 
 from __future__ import annotations
 
+import itertools
 import math
 
 import numpy as np
@@ -10,7 +11,7 @@ import numpy as np
 from ...models import AgentModel
 from ...quantizers import Quantizer
 from .cells import CellGrid
-from .modes import Array, Mode, ModeCache, State, levels
+from .modes import Array, Mode, ModeCache, State, Stop, levels
 from .system import LoopSystem
 
 __all__ = [
@@ -240,6 +241,79 @@ class Resolver:
         for ch in vhits:
             if not st.sliding[ch] and (int(st.s[ch]), int(st.k[ch])) != cells0[ch]:
                 self._log(t, ch, "crossing", st.bnd[ch])
+
+    def resolve_exhaustive(
+        self, st: State, z: Array, t: float, hits: dict[int, bool], limit: int = 6
+    ) -> State:
+        """A consistent discrete state at a switching point where the greedy choice stalls.
+
+        Several channels on their bounds at once (on a cycle of sliding edges two velocity
+        channels are tied, ``v_{e4} = -v_{e5}``, and reach their bounds together) can make
+        [resolve][edgeagree.simulation.events.resolution.Resolver.resolve] return the state
+        it started from while the field points out of it. Here each channel in ``hits`` is
+        put in the cell below, above or (a velocity channel of a sliding grid) on the surface,
+        combinations with fewer sliding channels first, and the first *consistent* one is
+        taken: every non-sliding channel's rate points into its cell (or is zero), every
+        sliding channel's equivalent value lies in its interval. None consistent, or more than
+        ``limit`` channels: ``Stop("zeno")`` naming the channels.
+        """
+        L, d = self.sys.L, self.sys.dim
+        chans = sorted(hits)
+        if len(chans) > limit:
+            raise Stop(
+                "zeno",
+                f"{len(chans)} channels on their bounds at t = {t:.17g} and the event logic "
+                "stalls; loosen simulation.event_tol or change the quantizer step",
+            )
+        was = st.sliding.copy()
+        cells0 = {ch: (int(st.s[ch]), int(st.k[ch])) for ch in chans}
+        for ch in chans:
+            side_cells(self.grid, st, ch, hits[ch])
+        options = [
+            ("below", "above", "slide") if ch >= L * d and self.grid.slides else ("below", "above")
+            for ch in chans
+        ]
+        combos = sorted(itertools.product(*options), key=lambda c: sum(o == "slide" for o in c))
+        for combo in combos:
+            for ch, o in zip(chans, combo, strict=True):
+                st.sliding[ch] = o == "slide"
+                st.s[ch], st.k[ch] = st.below[ch] if o == "below" else st.above[ch]
+            if all(st.sliding[ch] == was[ch] for ch in chans) and all(
+                (int(st.s[ch]), int(st.k[ch])) == cells0[ch] for ch in chans
+            ):
+                continue  # the state that stalled
+            if self._consistent(st, z, t, chans):
+                break
+        else:
+            names = ", ".join("{}_e{}[{}]".format(*reversed(self._ch_name(ch))) for ch in chans)
+            raise Stop(
+                "zeno",
+                f"no consistent Filippov resolution of the channels {names} on their bounds at "
+                f"t = {t:.17g}; the event logic stalls",
+            )
+        for ch in chans:
+            if st.sliding[ch] != was[ch]:
+                self._log(t, ch, "slide_start" if st.sliding[ch] else "slide_end", st.bnd[ch])
+            elif not st.sliding[ch] and (int(st.s[ch]), int(st.k[ch])) != cells0[ch]:
+                self._log(t, ch, "crossing", st.bnd[ch])
+        return st
+
+    def _consistent(self, st: State, z: Array, t: float, chans: list[int]) -> bool:
+        """Whether the field of ``st`` keeps each channel of ``chans`` in its cell or box."""
+        mode = self.cache.get(self.sys, self.grid, st, self.sampled)
+        rate = self.sys.C @ self.rate(mode, z, t)
+        q = self.qvals(mode, z, t)
+        for ch in chans:
+            if st.sliding[ch]:
+                lo, hi = levels(self.grid, st, ch)
+                tol = 1e-9 * (hi - lo)
+                if not lo - tol <= q[ch] <= hi + tol:
+                    return False
+            else:
+                up = (int(st.s[ch]), int(st.k[ch])) == st.above[ch]
+                if (rate[ch] < 0.0) if up else (rate[ch] > 0.0):
+                    return False
+        return True
 
     def project(self, st: State, z: Array) -> Array:
         """Put the sliding channels back on their surfaces (minimum-norm change of ``v``)."""
