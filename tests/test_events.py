@@ -299,6 +299,37 @@ def test_sampled_data_rk4_converges_chua() -> None:
     assert errs[2] < 1e-6 and errs[2] < errs[0] / 20
 
 
+# (seed, delta_u) -> events, |x_e(1000)|, times of the first, middle and last event: the
+# engine of commit bddb9a6 (before its hot path was compiled), paper-uniform, event_tol default
+PINNED = {
+    (1, 0.01): (10359, 0.014968847251210388, 0.0002106261736628864, 1.6493852969382443,
+                985.1367874667988),
+    (2, 0.1): (1270, 0.2589984338334013, 0.0005579982193635343, 1.2892543280831616,
+               153.31573100817138),
+    (3, 2.0): (84, 2.8299691341084423, 0.02281167932041731, 1.9035672249526467,
+               21.65887784342762),
+    (4, 3.0): (116, 4.640464324019453, 0.011169253654685159, 2.698513115135507,
+               571.4295809331869),
+}  # fmt: skip
+
+
+@pytest.mark.parametrize(("seed", "delta"), sorted(PINNED))
+def test_compiled_engine_matches_the_pinned_python_engine(seed: int, delta: float) -> None:
+    """Same events, event times within the event tolerance, |x_e(1000)| to 1e-8."""
+    n_ev, xe, t_first, t_mid, t_last = PINNED[(seed, delta)]
+    sc = ea.load_scenario("paper-uniform")
+    g, m = sc.digraph(), sc.model()
+    x0, v0 = sc.with_overrides({"initial.seed": seed}).initial_state()
+    r = integrate_events(
+        g, m, make_quantizer("uniform", delta), x0, v0, alpha=ALPHA, beta=BETA, t_save=[1000.0]
+    )
+    assert r.status == "ok" and r.n_events == n_ev
+    assert r.x_e_norm(g.tails, g.heads)[-1] == pytest.approx(xe, rel=1e-8)
+    times = r.events["time"]
+    got = [times[0], times[times.size // 2], times[-1]]
+    np.testing.assert_allclose(got, [t_first, t_mid, t_last], rtol=1e-9, atol=1e-10)
+
+
 # ------------------------------------------------------------------ 5. Zeno
 def _twisting_time(x: float, v: float, a: float, b: float, pieces: int = 400) -> float:
     """Finite convergence time of x'' = -a sign(x) - b sign(x'), a > b > 0, solved piecewise."""
