@@ -10,6 +10,9 @@ Run ``python benchmarks/bench_events.py [--quick]``. Prints, for the initial sta
 2. the Table 1 limit: 5 x 100 runs of 1000 s (delta_u = 0.01, 0.1, 1, 2, 3; initial states of
    ``load_scenario("paper-uniform")`` with ``initial.seed = 0..99``) and its time (``--quick``:
    4 runs per delta, time extrapolated to 100);
+2b. with ``--workers W``: the Table 1 limit as ``edgeagree reproduce`` runs it
+   (``reproduction.limit.table1_limit``, W spawned processes; ``--quick``: 20 runs per delta),
+   wall and CPU seconds of all processes;
 3. the fixed-step RK4 step (edgeagree.simulation) needed to come within 1 % of the engine's
    |x_e(300)| at delta_u = 1, and its time.
 
@@ -97,6 +100,29 @@ def table1(n_runs: int, t_end: float) -> None:
     )
 
 
+def table1_reproduce(n_runs: int, workers: int) -> None:
+    """The Table 1 limit as ``edgeagree reproduce`` runs it: ``table1_limit`` with a pool of
+    ``workers`` processes (spawned: their start and numba's cache load are included)."""
+    import os
+
+    from edgeagree.reproduction.config import ReproduceConfig
+    from edgeagree.reproduction.limit import table1_limit
+
+    c0 = os.times()
+    t0 = time.perf_counter()
+    out = table1_limit(ReproduceConfig(runs=n_runs), {}, workers=workers)
+    wall = time.perf_counter() - t0
+    c1 = os.times()
+    cpu = (c1.user - c0.user) + (c1.children_user - c0.children_user)
+    cpu += (c1.system - c0.system) + (c1.children_system - c0.children_system)
+    stopped = sum(int(r["stopped"]) for r in out["rows"])
+    print(
+        f"\n2b. Table 1 limit through reproduction.limit.table1_limit, {workers} processes: "
+        f"5 x {n_runs} runs of 1000 s in {wall:.1f} s wall, {cpu:.1f} s cpu (all processes); "
+        f"{stopped} runs stopped early"
+    )
+
+
 def rk4_needed(dts: list[float]) -> None:
     sc = ea.load_scenario("paper-uniform")
     g, m, q = sc.digraph(), sc.model(), sc.make_quantizer()
@@ -126,9 +152,18 @@ def rk4_needed(dts: list[float]) -> None:
 def main(argv: list[str] | None = None) -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--quick", action="store_true", help="fewer runs and a shorter RK4 ladder")
+    p.add_argument(
+        "--workers",
+        type=int,
+        default=0,
+        help="also time the Table 1 limit as `edgeagree reproduce` runs it, with this many "
+        "processes (0: skip)",
+    )
     a = p.parse_args(argv)
     single_runs(1000.0, 50_000 if a.quick else 2_000_000)
     table1(4 if a.quick else 100, 1000.0)
+    if a.workers > 0:
+        table1_reproduce(20 if a.quick else 100, a.workers)
     ladder = [1e-3, 2.5e-4, 1e-4] if a.quick else [1e-3, 5e-4, 2.5e-4, 1e-4, 5e-5, 2.5e-5, 1e-5]
     rk4_needed(ladder)
 
