@@ -57,6 +57,35 @@ def test_a_batch_equals_single_runs_bit_for_bit():
         assert np.array_equal(batch.ds["event_time"].values[owned], one.ds["event_time"].values)
 
 
+def test_a_batch_in_worker_processes_is_the_same_bit_for_bit():
+    sc = _events(t_end=10.0)
+    seeds, deltas = [0, 4, 7], [1.0, 0.5, 3.0]
+    here = ea.simulate_batch(sc, seeds=seeds, delta=deltas).ds
+    seen: list[float] = []
+    pooled = ea.simulate_batch(
+        sc.with_overrides({"simulation.workers": 2}), seeds=seeds, delta=deltas,
+        progress=seen.append,
+    ).ds  # fmt: skip
+    for var in ("x", "v", "event_time", "event_run", "event_kind", "sliding_channels"):
+        np.testing.assert_array_equal(pooled[var].values, here[var].values)
+    assert seen and seen[-1] == 1.0 and seen == sorted(seen)
+
+
+def test_workers_is_validated_and_a_model_that_does_not_pickle_is_refused():
+    from edgeagree.models import AgentModel
+    from edgeagree.quantizers import make_quantizer
+    from edgeagree.simulation.runs import simulate_system
+
+    with pytest.raises(ea.ConfigError, match=r"simulation\.workers"):
+        _events(t_end=5.0).with_overrides({"simulation.workers": 0})
+    closure = AgentModel("local", 1, {}, -1, np.zeros(0), lambda x, v, t: 0.0 * v)
+    g = ea.Digraph.from_edges([(0, 1), (1, 2), (2, 0)])
+    x0 = np.array([[[1.0], [0.0], [-1.0]]] * 2)
+    with pytest.raises(ea.ConfigError, match="does not pickle"):
+        simulate_system(g, closure, make_quantizer("uniform", 0.5), x0, np.zeros_like(x0),
+                        t_end=1.0, dt=0.01, method="events", workers=2)  # fmt: skip
+
+
 def test_the_event_log_round_trips_through_netcdf(tmp_path: Path):
     res = ea.simulate(_events(t_end=30.0))
     path = tmp_path / "run.nc"

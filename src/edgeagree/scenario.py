@@ -259,7 +259,10 @@ class SimulationConfig(_Section):
     engine locates every switching time to ``max(event_tol, event_tol |t|)``. ``log_floor``: the
     events engine's fine zone of the logarithmic quantizer, ``q(a) = a`` for
     ``|a| < r_0 <= log_floor``, ``0 < log_floor < 1`` (see
-    [integrate_events][edgeagree.simulation.events.engine.integrate_events]). ``max_state``: a
+    [integrate_events][edgeagree.simulation.events.engine.integrate_events]). ``workers``: the
+    events engine runs the runs of a batch in this many processes (default 1: in this process;
+    the fixed-step engine batches with numba's threads instead; a sweep is parallel through
+    Dask and runs each of its tasks with one). ``max_state``: a
     run stops, marked diverged, when a node state's magnitude exceeds it or is not finite (edge
     agreement does not need bounded node states, but states near the float range make the edge
     states meaningless).
@@ -277,6 +280,7 @@ class SimulationConfig(_Section):
     max_state: PosFloat = 1e8
     event_tol: Annotated[float, BeforeValidator(_no_bool), Field(gt=0, lt=1e-2)] = 1e-10
     log_floor: Annotated[float, BeforeValidator(_no_bool), Field(gt=0, lt=1)] = 1e-6
+    workers: Annotated[StrictInt, Field(ge=1, le=1024)] = 1
     max_bytes: PosFloat | None = None
 
     def n_steps(self) -> int:

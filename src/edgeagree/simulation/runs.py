@@ -63,6 +63,7 @@ def simulate_system(
     sample_period: float | None = None,
     event_tol: float = 1e-10,
     log_floor: float = 1e-6,
+    workers: int = 1,
     edge_space: EdgeSpace | None = None,
     max_state: float = 1e8,
     attrs: Mapping[str, Any] | None = None,
@@ -101,6 +102,12 @@ def simulate_system(
         ``method = "events"`` with the logarithmic quantizer: its fine zone, ``q(a) = a`` for
         ``|a| < r_0 <= log_floor`` (``0 < log_floor < 1``; the fixed-step engines use the
         map down to the smallest subnormal).
+    workers : int
+        ``method = "events"``: processes over which the runs of a batch are spread (1: this
+        process). Each run is a pure function of its inputs, so the result is the same bit for
+        bit; the graph and model must pickle (a model defined in ``__main__`` of a script
+        does not: define it in a module). The fixed-step engine ignores it (its batches use
+        numba's threads).
     edge_space : EdgeSpace, optional
         Spanning tree for ``z_T`` (default: [`decompose()`][edgeagree.edgespace.decompose]).
     max_state : float
@@ -187,6 +194,7 @@ def simulate_system(
         {
             "event_tol": positive_number("simulation.event_tol", event_tol),
             "log_floor": positive_number("simulation.log_floor", log_floor),
+            "workers": positive_int("simulation.workers", workers),
         },
     )
     es = edge_space if edge_space is not None else decompose(graph)
@@ -347,6 +355,7 @@ def _run_scenario(
         sample_period=sim.sample_period,
         event_tol=sim.event_tol,
         log_floor=sim.log_floor,
+        workers=sim.workers,
         edge_space=sc.edge_space(),
         max_state=_max_state(sc, max_state),
         attrs={"scenario": json.dumps(sc.to_dict()), "scenario_name": sc.name},

@@ -37,9 +37,15 @@ def default_runner(
     delta: NDArray[np.float64],
     sigma: NDArray[np.float64],
 ) -> Any:
-    """The batched kernel: [simulate_batch][edgeagree.simulation.simulate_batch] of the runs."""
+    """The batched kernel: [simulate_batch][edgeagree.simulation.simulate_batch] of the runs.
+
+    A sweep is parallel over its chunks (Dask), so each chunk runs in its task's process:
+    ``simulation.workers`` is set to 1 (worker processes of a pool cannot start pools).
+    """
     from ..simulation import simulate_batch
 
+    if sc.simulation.workers != 1:
+        sc = sc.with_overrides({"simulation.workers": 1})
     return simulate_batch(sc, x0=x0, v0=v0, delta=delta, sigma=sigma)
 
 

@@ -14,17 +14,24 @@ bit, whatever the order), at the problem's save times, and returns the same
 | `event_count` | (run,) event_kind | events of each kind |
 | `event_time`, `event_edge`, `event_component`, `event_variable`, `event_kind`, `event_where` | event | the event log (with `event_run` in a batch) |
 
-The fixed step ``dt`` is not used for integrating; it is the unit of the save grid.
+The fixed step ``dt`` is not used for integrating; it is the unit of the save grid. With
+``workers > 1`` (``simulation.workers``) the runs of a batch go to a pool of that many spawned
+processes, in contiguous chunks, and come back in order: the same bits as in this process.
 """
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+import pickle
+from collections.abc import Mapping, Sequence
+from concurrent.futures import Future, ProcessPoolExecutor
+from concurrent.futures.process import BrokenProcessPool
+from multiprocessing import get_context
 from typing import Any, ClassVar
 
 import numpy as np
 from numpy.typing import NDArray
 
+from ...errors import ConfigError
 from ..engine import ENGINES, Engine, Progress, RawRun
 from ..problem import Gains, Problem
 from .engine import integrate_events
@@ -50,27 +57,29 @@ class EventEngine(Engine):
         """Integrate each run with [integrate_events][edgeagree.simulation.events.engine.integrate_events]."""
         t_save = problem.save_times()
         tol = float(problem.options.get("event_tol", 1e-10))
-        runs: list[EventRun] = []
         B = X.shape[0]
-        for b in range(B):
-            tick = None if progress is None else _scaled(progress, b, B)
-            runs.append(
-                integrate_events(
-                    problem.graph,
-                    problem.model,
-                    gains.quantizers[b],
-                    X[b],
-                    V[b],
-                    alpha=float(gains.alpha[b]),
-                    beta=float(gains.beta[b]),
-                    t_save=t_save,
-                    event_tol=(tol, tol),
-                    sample_period=problem.sample_period or None,
-                    max_state=problem.max_state,
-                    log_floor=float(problem.options.get("log_floor", 1e-6)),
-                    progress=tick,
-                )
-            )
+        kw: list[dict[str, Any]] = [
+            {
+                "alpha": float(gains.alpha[b]),
+                "beta": float(gains.beta[b]),
+                "t_save": t_save,
+                "event_tol": (tol, tol),
+                "sample_period": problem.sample_period or None,
+                "max_state": problem.max_state,
+                "log_floor": float(problem.options.get("log_floor", 1e-6)),
+            }
+            for b in range(B)
+        ]
+        jobs = [(gains.quantizers[b], X[b], V[b], kw[b]) for b in range(B)]
+        workers = min(int(problem.options.get("workers", 1)), B)
+        if workers > 1:
+            runs = _in_pool(problem, jobs, workers, progress)
+        else:
+            runs = []
+            for b, (q, x, v, k) in enumerate(jobs):
+                tick = None if progress is None else _scaled(progress, b, B)
+                runs.append(integrate_events(problem.graph, problem.model, q, x, v, **k,
+                                             progress=tick))  # fmt: skip
         return _raw(runs, t_save, problem, B)
 
     def attrs(self, problem: Problem) -> dict[str, Any]:
@@ -85,6 +94,49 @@ class EventEngine(Engine):
 
 
 ENGINES["events"] = EventEngine()
+
+
+def _chunk(graph: Any, model: Any, jobs: Sequence[tuple[Any, ...]]) -> list[EventRun]:
+    """One pool task: consecutive runs of a batch (module level, so that it pickles)."""
+    return [integrate_events(graph, model, q, x, v, **k) for q, x, v, k in jobs]
+
+
+def _in_pool(
+    problem: Problem, jobs: list[tuple[Any, ...]], workers: int, progress: Progress
+) -> list[EventRun]:
+    """The runs in ``workers`` spawned processes, about four chunks per process, in order."""
+    try:
+        pickle.dumps((problem.graph, problem.model, jobs[0]))
+    except Exception as exc:  # a lambda, a class in __main__, an open file...
+        raise ConfigError(
+            f"simulation.workers = {workers} sends the runs to other processes, but the model "
+            f"or graph does not pickle ({type(exc).__name__}: {exc}); define the model in an "
+            "importable module, or set simulation.workers = 1",
+            field="simulation.workers",
+        ) from exc
+    B = len(jobs)
+    size = max(1, -(-B // (4 * workers)))
+    parts = [jobs[i : i + size] for i in range(0, B, size)]
+    pool = ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn"))
+    try:
+        futures: list[Future[list[EventRun]]] = [
+            pool.submit(_chunk, problem.graph, problem.model, part) for part in parts
+        ]
+        out: list[EventRun] = []
+        for i, fut in enumerate(futures):
+            try:
+                out.extend(fut.result())
+            except BrokenProcessPool as exc:
+                raise ConfigError(
+                    f"a process of the pool of simulation.workers = {workers} died ({exc}); "
+                    "rerun with simulation.workers = 1 to see the error in this process",
+                    field="simulation.workers",
+                ) from exc
+            if progress is not None:
+                progress(min(1.0, (i + 1) * size / B))
+        return out
+    finally:
+        pool.shutdown(wait=True, cancel_futures=True)
 
 
 def _scaled(progress: Any, b: int, B: int) -> Any:
