@@ -325,6 +325,65 @@ def test_too_large_graph_is_refused():
     g = Digraph.from_edges([(k, k + 1) for k in range(N - 1)])
     with pytest.raises(TooLargeError, match=rf"N = {N} agents.*LMI_MAX_NODES = {N - 1}"):
         lmi.lmi_system(g, (0.0, 0.0))
+    # a free P is refused above LMI_FULL_MAX_NODES; the structured family takes the graph
+    N = lmi.LMI_FULL_MAX_NODES + 1
+    g = Digraph.from_edges([(k, k + 1) for k in range(N - 1)])
+    with pytest.raises(TooLargeError, match=rf"N = {N} agents.*LMI_FULL_MAX_NODES = {N - 1}"):
+        lmi.lmi_system(g, (0.0, 0.0), p_family="full")
+    assert lmi.lmi_system(g, (0.0, 0.0)).p_family == "structured"
+    small = Digraph.from_edges([(k, k + 1) for k in range(lmi.FULL_P_MAX_NODES - 1)])
+    assert lmi.lmi_system(small, (0.0, 0.0)).p_family == "full"
+
+
+def test_unknown_p_family_is_refused_with_the_choices():
+    g = Digraph.from_edges([(1, 2), (2, 3)])
+    with pytest.raises(UnknownChoiceError, match=r"p_family: .*valid families are auto, full"):
+        lmi.lmi_system(g, (0.0, 0.0), p_family="diagonal")
+
+
+# ------------------------------------------------------------ the structured P (large graphs)
+def test_structured_p_on_the_paper_example(paper):
+    # The family holds Theorem 1's P = [[sigma H, H], [H, sigma H]], so the structured LMI
+    # certifies at least the corrected closed form (0.020239 and 0.01697 /s, E6), and at most
+    # what the free P does (0.27 and 0.35 /s, the tests above); measured 0.237 and 0.297.
+    _, es, xi = paper
+    d = lmi.max_delta_l(es, xi, sigma=SIGMA, p_family="structured", rtol=1e-2)
+    r = lmi.max_rate(es, xi, 0.01, sigma=SIGMA, p_family="structured", rtol=1e-2)
+    for res in (d, r):
+        cert = res.certificate
+        assert cert is not None and cert.certified and cert.solver == "barrier"
+        assert cert.p_family.startswith("structured") and res.to_dict()["certificate"]
+        # the independent check again, from the exported numbers alone
+        chk, _ = lmi.check_certificate(
+            es, cert.alpha, cert.beta, xi, cert.P, two_r=2 * cert.rate,
+            delta_sq=cert.delta_l**2, tau=cert.tau, a=cert.a, b=cert.b, lam=cert.lam,
+        )  # fmt: skip
+        assert chk.passed
+    assert 0.20 <= d.value <= 0.272 * (1 + 1e-3)
+    assert 0.25 <= r.value <= 0.352
+
+
+def _large_case(N, seed):
+    rng = np.random.default_rng(seed)
+    g, tree = random_qsc_digraph(rng, N, N // 2, weight_range=(0.3, 1.5))
+    return decompose(g, tree_edges=tree), (0.0, 0.01)
+
+
+@pytest.mark.slow
+def test_large_graph_structured_certifies_at_least_the_closed_form():
+    # N = 30 (the auto path is the structured P): the certificate passes the numpy check and
+    # certifies at least what the corrected closed form does at the same gain and xi.
+    es, xi = _large_case(30, 3)
+    sigma_min = analyze(es, 2.0, xi).corrected.sigma_min
+    sigma = 1.3 * max(sigma_min, 1.0)
+    cf = analyze(es, sigma, xi, delta_l=0.001).corrected
+    assert cf.hypotheses_hold and cf.delta_l_max is not None
+    d = 0.5 * cf.delta_l_max
+    cf_rate = analyze(es, sigma, xi, delta_l=d).corrected.decay_rate
+    res = lmi.max_rate(es, xi, d, sigma=sigma, rtol=1e-2)
+    cert = res.certificate
+    assert cert is not None and cert.certified and cert.p_family.startswith("structured")
+    assert res.value >= cf_rate
 
 
 @pytest.mark.slow

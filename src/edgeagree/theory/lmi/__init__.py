@@ -101,10 +101,22 @@ from .search import (
     scenario_summary,
     uniform_bound,
 )
-from .system import LMI_MAX_NODES, SOLVERS, LmiSystem, lmi_system, log_step
+from .system import (
+    FULL_P_MAX_NODES,
+    LMI_FULL_MAX_NODES,
+    LMI_MAX_NODES,
+    P_FAMILIES,
+    SOLVERS,
+    LmiSystem,
+    lmi_system,
+    log_step,
+)
 
 __all__ = [
+    "FULL_P_MAX_NODES",
+    "LMI_FULL_MAX_NODES",
     "LMI_MAX_NODES",
+    "P_FAMILIES",
     "SOLVERS",
     "CertificateCheck",
     "LmiCertificate",

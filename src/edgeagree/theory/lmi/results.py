@@ -57,6 +57,9 @@ class LmiCertificate:
         Agent dimension (only the uniform bound depends on it).
     space : EdgeSpace
         The decomposition it was computed on (not exported).
+    p_family : str
+        The family ``P`` was searched in: ``"full"`` (every symmetric ``P``) or the structured
+        one of [edgeagree.theory.lmi.structured][] (large graphs).
     """
 
     kind: Kind
@@ -79,6 +82,7 @@ class LmiCertificate:
     solve_time: float = 0.0
     n: int = 1
     space: EdgeSpace | None = field(default=None, repr=False)
+    p_family: str = "full"
 
     @property
     def certified(self) -> bool:
@@ -122,7 +126,7 @@ class LmiCertificate:
             "check_margin": self.check.margin, "check_tol": self.check.tol,
             "check_reason": self.check.reason, "lambda_min_P": self.check.lambda_min_P,
             "gain": self.gain, "ultimate_bound": self.ultimate_bound, "n": self.n,
-            "solve_time": self.solve_time,
+            "solve_time": self.solve_time, "p_family": self.p_family,
         }  # fmt: skip
         return dict(to_jsonable(d))
 

@@ -16,6 +16,7 @@ import scipy.linalg as sla
 from ...edgespace import EdgeSpace
 from .check import check_certificate, lmi_matrix
 from .results import LmiCertificate
+from .structured import P_FAMILY, solve_structured
 from .system import EPS_SOLVER, INFEASIBLE, SOLVERS, Array, Kind, LmiSystem, tree_matrices
 
 __all__ = [
@@ -48,7 +49,11 @@ def sdp(
     ``delta`` is ``delta_l`` (logarithmic) or ``None`` (uniform: no sector term). At
     ``delta = 0`` the channels carry no error and their rows are dropped (else the multipliers
     would be unbounded, ``lambda -> inf`` costing nothing, and the solution inaccurate).
+    With ``sysm.p_family == "structured"`` the structured family and its barrier method
+    ([edgeagree.theory.lmi.structured][]) replace cvxpy.
     """
+    if sysm.p_family == "structured":
+        return _sdp_structured(sysm, two_r, delta, objective)
     import cvxpy as cp
 
     m = sysm.m
@@ -88,6 +93,16 @@ def sdp(
         z if tau is None else np.asarray(_val(a, m)), z if tau is None else np.asarray(_val(b, m)),
         lam_v, status[0], status[1], status[2],
     )  # fmt: skip
+
+
+def _sdp_structured(
+    sysm: LmiSystem, two_r: float, delta: float | None, objective: str
+) -> _Solved | str:
+    res = solve_structured(sysm, two_r, delta, objective, warm=sysm.warm)
+    if isinstance(res, str):
+        return res
+    P, tau, a, b, lam, status, seconds = res
+    return _Solved(P, tau, a, b, lam, "barrier", status, seconds)
 
 
 def _channel_vars(sysm: LmiSystem) -> tuple[Any, Any, list[Any]]:
@@ -193,6 +208,7 @@ def make_certificate(
         sysm.xi, sysm.alpha, sysm.beta, _ro(tau), _ro(a), _ro(b), _ro(lam),
         tuple(int(e) + 1 for e in es.tree_edges), tuple(int(e) + 1 for e in es.order) * 2,
         sol.solver, sol.status, chk, sol.time, n, es,
+        P_FAMILY if sysm.p_family == "structured" else "full",
     )  # fmt: skip
 
 

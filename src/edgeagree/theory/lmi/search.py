@@ -79,6 +79,7 @@ def max_rate(
     alpha: float | None = None,
     beta: float | None = None,
     rtol: float = 1e-3,
+    p_family: str = "auto",
 ) -> LmiResult:
     """The largest certified decay rate ``r`` (``V' <= -2 r V``) under the sector ``delta_l``.
 
@@ -94,6 +95,10 @@ def max_rate(
         Gains (``alpha = sigma^2``, ``beta = sigma^3`` unless both are given).
     rtol : float
         Relative width of the final bisection bracket.
+    p_family : {"auto", "full", "structured"}
+        The family of ``P`` (``"auto"``: free up to
+        [FULL_P_MAX_NODES][edgeagree.theory.lmi.FULL_P_MAX_NODES] agents, structured above; see
+        [lmi_system][edgeagree.theory.lmi.lmi_system]).
 
     Returns
     -------
@@ -109,7 +114,7 @@ def max_rate(
     and those multipliers (``S + 2 r P <= 0`` with ``S`` the Schur complement of ``M``) and
     rechecked.
     """
-    sysm = lmi_system(space, xi, sigma=sigma, alpha=alpha, beta=beta)
+    sysm = lmi_system(space, xi, sigma=sigma, alpha=alpha, beta=beta, p_family=p_family)
     d = 0.0 if delta_l == 0 else validate_delta_l(delta_l)
     rt = validate_positive(rtol, "rtol")
     hi = -float(np.linalg.eigvals(sysm.L_T).real.max())
@@ -155,6 +160,7 @@ def max_delta_l(
     alpha: float | None = None,
     beta: float | None = None,
     rtol: float = 1e-3,
+    p_family: str = "auto",
 ) -> LmiResult:
     """The largest sector bound ``delta_l`` certified with decay rate at least ``rate``.
 
@@ -166,6 +172,10 @@ def max_delta_l(
         The rate ``r > 0`` required (``V' <= -2 r V``): exponential convergence.
     sigma, alpha, beta : float, optional
     rtol : float
+    p_family : {"auto", "full", "structured"}
+        The family of ``P`` (``"auto"``: free up to
+        [FULL_P_MAX_NODES][edgeagree.theory.lmi.FULL_P_MAX_NODES] agents, structured above; see
+        [lmi_system][edgeagree.theory.lmi.lmi_system]).
 
     Returns
     -------
@@ -179,7 +189,7 @@ def max_delta_l(
     passing solve ``delta_l`` is polished exactly for that ``P`` and those multipliers (largest
     ``d`` with ``S + (d^2 - delta_l^2) C^T Lambda C <= 0``) and rechecked.
     """
-    sysm = lmi_system(space, xi, sigma=sigma, alpha=alpha, beta=beta)
+    sysm = lmi_system(space, xi, sigma=sigma, alpha=alpha, beta=beta, p_family=p_family)
     r = validate_positive(rate, "rate")
     rt = validate_positive(rtol, "rtol")
     t0 = time.perf_counter()
@@ -217,6 +227,7 @@ def uniform_bound(
     alpha: float | None = None,
     beta: float | None = None,
     decays: Sequence[float] | None = None,
+    p_family: str = "auto",
 ) -> LmiResult:
     """The smallest certified ultimate bound on ``|z_T|`` for the uniform quantizer.
 
@@ -232,6 +243,10 @@ def uniform_bound(
     decays : sequence of float, optional
         Decays ``a`` to try (default: 12 log-spaced in ``(0, -2 max Re lambda(L_T))``, then a
         golden-section refinement around the best).
+    p_family : {"auto", "full", "structured"}
+        The family of ``P`` (``"auto"``: free up to
+        [FULL_P_MAX_NODES][edgeagree.theory.lmi.FULL_P_MAX_NODES] agents, structured above; see
+        [lmi_system][edgeagree.theory.lmi.lmi_system]).
 
     Returns
     -------
@@ -239,7 +254,7 @@ def uniform_bound(
         ``quantity = "uniform_bound"``;
         $\\limsup |z_T| \\le \\sqrt{n \\sum \\lambda_{cp} \\delta_u^2 / (4 a \\lambda_{\\min}(P))}$.
     """
-    sysm = lmi_system(space, xi, sigma=sigma, alpha=alpha, beta=beta)
+    sysm = lmi_system(space, xi, sigma=sigma, alpha=alpha, beta=beta, p_family=p_family)
     du = validate_positive(delta_u, "delta_u")
     if isinstance(n, bool) or int(n) != n or n < 1:
         raise ConfigError(f"expected an agent dimension n >= 1, got {n!r}", field="n")

@@ -5,22 +5,25 @@ aggregation by head node, and the limits (see [edgeagree.theory.lmi][]).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any, Literal
 
 import numpy as np
 from numpy.typing import NDArray
 
 from ...edgespace import EdgeSpace, decompose
-from ...errors import ConfigError, TooLargeError
+from ...errors import ConfigError, TooLargeError, UnknownChoiceError
 from ...graph import Digraph
 from ..inputs import validate_delta_l, validate_positive, validate_xi
 
 __all__ = [
     "EPS_SOLVER",
+    "FULL_P_MAX_NODES",
     "INFEASIBLE",
+    "LMI_FULL_MAX_NODES",
     "LMI_MAX_NODES",
     "MACHINE_EPS",
+    "P_FAMILIES",
     "SOLVERS",
     "Kind",
     "LmiSystem",
@@ -30,10 +33,23 @@ __all__ = [
 ]
 
 
-#: Largest number of agents ``N`` accepted: one SDP takes about 4 s at N = 10 and 36 s at
-#: N = 15, 136 s at N = 20 (2 shared cores, Clarabel), about the fifth power of the PSD block; a
-#: bisection needs 12-20 of them. See ``docs/lmi.md`` for the measured solve times.
-LMI_MAX_NODES = 16
+#: Largest number of agents ``N`` accepted with a free ``P`` (``p_family="full"``): one SDP takes
+#: about 4 s at N = 10 and 36 s at N = 15, 136 s at N = 20 (2 shared cores, Clarabel), about the
+#: fifth power of the PSD block; a bisection needs 12-20 of them. See ``docs/lmi.md``.
+LMI_FULL_MAX_NODES = 16
+
+#: ``p_family="auto"`` uses the free ``P`` up to this many agents (a bisection within about
+#: 15 s), the structured one above.
+FULL_P_MAX_NODES = 8
+
+#: Largest number of agents ``N`` accepted at all (the structured ``P``,
+#: [edgeagree.theory.lmi.structured][]): a Newton step costs about ``30 d^3`` flops for the
+#: S-procedure matrix of size ``d = 3(N-1) + 2L``; see ``docs/lmi.md`` for the measured times.
+LMI_MAX_NODES = 100
+
+#: The families of ``P``: ``"full"`` (every symmetric ``P``, cvxpy), ``"structured"``
+#: (7 basis matrices, the barrier method), ``"auto"`` (full up to ``FULL_P_MAX_NODES``).
+P_FAMILIES = ("auto", "full", "structured")
 
 
 #: The SDP solvers tried, in order, each with its options.
@@ -95,6 +111,11 @@ class LmiSystem:
         ``g_cp`` with ``L_T1[:, cp] = gain[cp] * B_s[:, group[cp]]``.
     B_s : (2m, N_h) ndarray
         One input direction ``[0; E_T^T e_i]`` per head node ``i``.
+    p_family : {"full", "structured"}
+        The family ``P`` is searched in (see [P_FAMILIES][edgeagree.theory.lmi.P_FAMILIES]).
+    warm : dict
+        The structured solver's cache between the solves of one search (its basis and last
+        point); it changes what the solver starts from, never what the check accepts.
     """
 
     space: EdgeSpace
@@ -107,6 +128,8 @@ class LmiSystem:
     group: NDArray[np.int64]
     gain: Array
     B_s: Array
+    p_family: str = "full"
+    warm: dict[str, Any] = field(default_factory=dict, repr=False)
 
     @property
     def m(self) -> int:
@@ -142,6 +165,7 @@ def lmi_system(
     sigma: float | None = 1.0,
     alpha: float | None = None,
     beta: float | None = None,
+    p_family: str = "auto",
 ) -> LmiSystem:
     """Build the ``n = 1`` matrices for the LMIs of this module.
 
@@ -154,13 +178,17 @@ def lmi_system(
     sigma : float, optional
         ``alpha = sigma^2``, ``beta = sigma^3`` unless ``alpha`` and ``beta`` are given.
     alpha, beta : float, optional
+    p_family : {"auto", "full", "structured"}
+        ``"auto"``: a free ``P`` for ``N <= FULL_P_MAX_NODES``, the structured family above.
 
     Raises
     ------
     ConfigError
         On bad gains or ``xi``, or a graph with one node.
+    UnknownChoiceError
+        On an unknown ``p_family``.
     TooLargeError
-        If ``N > LMI_MAX_NODES``.
+        If ``N > LMI_MAX_NODES``, or ``N > LMI_FULL_MAX_NODES`` with ``p_family="full"``.
     """
     es = decompose(space) if isinstance(space, Digraph) else space
     if not isinstance(es, EdgeSpace):
@@ -169,28 +197,49 @@ def lmi_system(
             "decompose(graph) or scenario.edge_space()",
             field="space",
         )
-    _check_size(es)
+    family = _family(es, p_family)
+    _check_size(es, family)
     a, b = _gains(sigma, alpha, beta)
     x = validate_xi(xi)
     LT, LT1, C = tree_matrices(es, a, b)
     group, gain, B_s = _aggregate(es, a, b)
     if not np.allclose(LT1, B_s[:, group] * gain, rtol=1e-12, atol=1e-14):
         raise AssertionError("L_T1 columns are not parallel per head node")  # pragma: no cover
-    return LmiSystem(es, a, b, x, LT, LT1, C, group, gain, B_s)
+    return LmiSystem(es, a, b, x, LT, LT1, C, group, gain, B_s, family)
 
 
-def _check_size(es: EdgeSpace) -> None:
+def _family(es: EdgeSpace, p_family: str) -> str:
+    if p_family not in P_FAMILIES:
+        raise UnknownChoiceError(
+            f"unknown p_family {p_family!r}; valid families are {', '.join(P_FAMILIES)}",
+            field="p_family",
+        )
+    if p_family != "auto":
+        return p_family
+    return "full" if es.graph.num_nodes <= FULL_P_MAX_NODES else "structured"
+
+
+def _check_size(es: EdgeSpace, family: str) -> None:
     N = es.graph.num_nodes
     if N > LMI_MAX_NODES:
+        d = 3 * es.n_tree + 2 * es.graph.num_edges
+        raise TooLargeError(
+            f"graph: the LMI for N = {N} agents is over the limit of N <= LMI_MAX_NODES = "
+            f"{LMI_MAX_NODES}: even with the structured P every Newton step factors the "
+            f"S-procedure matrix of size 3(N-1) + 2L = {d} about 30 times (d^3 = {d**3:.1e} "
+            "flops), and a search takes hundreds of steps (see docs/lmi.md); certify a smaller "
+            "graph, or use edgeagree.theory.analyze (closed form, O(N^3))"
+        )
+    if family == "full" and N > LMI_FULL_MAX_NODES:
         size = 3 * es.n_tree + int(np.unique(es.graph.heads).size)
         est = 36.0 * (size / 56.0) ** 5
         raise TooLargeError(
             f"graph: the LMI for N = {N} agents has a PSD block of size 3(N-1) + (head nodes) "
-            f"= {size}, over the limit of N <= LMI_MAX_NODES = {LMI_MAX_NODES}: the "
+            f"= {size}, over the limit of N <= LMI_FULL_MAX_NODES = {LMI_FULL_MAX_NODES} for "
+            "p_family='full': the "
             "interior-point solve grows like the fifth power of that size (one SDP took 36 s at "
             f"size 56, N = 15, on 2 shared cores; this one would take about {est:.0f} s, and a "
-            "bisection 12-20 of them; see docs/lmi.md); certify a smaller graph, or use "
-            "edgeagree.theory.analyze (closed form, O(N^3))"
+            "bisection 12-20 of them; see docs/lmi.md); use p_family='structured' (or 'auto')"
         )
     if es.n_tree == 0:
         raise ConfigError(
