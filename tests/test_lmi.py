@@ -363,27 +363,29 @@ def test_structured_p_on_the_paper_example(paper):
     assert 0.25 <= r.value <= 0.352
 
 
-def _large_case(N, seed):
-    rng = np.random.default_rng(seed)
-    g, tree = random_qsc_digraph(rng, N, N // 2, weight_range=(0.3, 1.5))
-    return decompose(g, tree_edges=tree), (0.0, 0.01)
-
-
 @pytest.mark.slow
 def test_large_graph_structured_certifies_at_least_the_closed_form():
-    # N = 30 (the auto path is the structured P): the certificate passes the numpy check and
-    # certifies at least what the corrected closed form does at the same gain and xi.
-    es, xi = _large_case(30, 3)
-    sigma_min = analyze(es, 2.0, xi).corrected.sigma_min
-    sigma = 1.3 * max(sigma_min, 1.0)
+    # N = 30 (the auto path: the structured P). The corrected closed form needs a small xi on
+    # graphs this size (its margin condition lambda_min(Q) > 2 xi ||P|| fails at xi_2 = 0.01
+    # for every seed tried); at xi_2 = 0.001 and sigma = 1.3 sigma_min it holds, with
+    # delta_l_max = 3.5e-5. The LMI's certificate passes the numpy check and certifies more
+    # (the family holds the closed form's P; its fixed multiplier ratios per head node do not
+    # hold the closed form's uniform multipliers, so this is measured, not implied).
+    rng = np.random.default_rng(0)
+    g, tree = random_qsc_digraph(rng, 30, 15, weight_range=(0.3, 1.5))
+    es, xi = decompose(g, tree_edges=tree), (0.0, 0.001)
+    sigma = 1.3 * max(analyze(es, 2.0, xi).corrected.sigma_min, 1.0)
     cf = analyze(es, sigma, xi, delta_l=0.001).corrected
-    assert cf.hypotheses_hold and cf.delta_l_max is not None
+    assert cf.hypotheses_hold and cf.delta_l_max == pytest.approx(3.516e-5, rel=1e-3)
     d = 0.5 * cf.delta_l_max
     cf_rate = analyze(es, sigma, xi, delta_l=d).corrected.decay_rate
     res = lmi.max_rate(es, xi, d, sigma=sigma, rtol=1e-2)
     cert = res.certificate
     assert cert is not None and cert.certified and cert.p_family.startswith("structured")
     assert res.value >= cf_rate
+    dres = lmi.max_delta_l(es, xi, sigma=sigma, rtol=1e-2)
+    assert dres.certificate is not None and dres.certificate.certified
+    assert dres.value >= cf.delta_l_max
 
 
 @pytest.mark.slow

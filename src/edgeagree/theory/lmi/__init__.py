@@ -81,10 +81,15 @@ symmetric eigensolver), computed on the Jacobi-scaled (congruent) $D M D$,
 $D = \\mathrm{diag}(|M_{ii}|^{-1/2})$, so that the margin is relative. Bisections return only
 values whose certificates passed it.
 
-Cost: one SDP with a PSD cone of size $3m + N_h$ ($N_h \\le N$ head nodes) per bisection step;
-Clarabel's cost grows like the fifth power of that size (measured), so graphs above
-[`LMI_MAX_NODES`][edgeagree.theory.lmi.LMI_MAX_NODES] nodes are refused with
-[`TooLargeError`][edgeagree.errors.TooLargeError] (measured times in `docs/lmi.md`).
+Cost: with a free $P$, one SDP with a PSD cone of size $3m + N_h$ ($N_h \\le N$ head nodes)
+per bisection step; Clarabel's cost grows like the fifth power of that size (measured), so a
+free $P$ is used up to [`FULL_P_MAX_NODES`][edgeagree.theory.lmi.FULL_P_MAX_NODES] agents and
+refused above [`LMI_FULL_MAX_NODES`][edgeagree.theory.lmi.LMI_FULL_MAX_NODES]. Larger graphs
+(up to [`LMI_MAX_NODES`][edgeagree.theory.lmi.LMI_MAX_NODES], refused above with
+[`TooLargeError`][edgeagree.errors.TooLargeError]) search $P$ in a 7-dimensional family that
+contains Theorem 1's, with a barrier method whose Newton step costs a few dense products of the
+S-procedure matrix (`edgeagree.theory.lmi.structured`); every certificate names its family
+(`p_family`). Measured times in `docs/lmi.md`.
 """
 
 from __future__ import annotations

@@ -59,7 +59,7 @@ class LmiCertificate:
         The decomposition it was computed on (not exported).
     p_family : str
         The family ``P`` was searched in: ``"full"`` (every symmetric ``P``) or the structured
-        one of [edgeagree.theory.lmi.structured][] (large graphs).
+        one of `edgeagree.theory.lmi.structured` (large graphs).
     """
 
     kind: Kind

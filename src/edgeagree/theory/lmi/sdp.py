@@ -50,7 +50,7 @@ def sdp(
     ``delta = 0`` the channels carry no error and their rows are dropped (else the multipliers
     would be unbounded, ``lambda -> inf`` costing nothing, and the solution inaccurate).
     With ``sysm.p_family == "structured"`` the structured family and its barrier method
-    ([edgeagree.theory.lmi.structured][]) replace cvxpy.
+    (`edgeagree.theory.lmi.structured`) replace cvxpy.
     """
     if sysm.p_family == "structured":
         return _sdp_structured(sysm, two_r, delta, objective)

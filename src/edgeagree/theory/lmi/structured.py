@@ -9,18 +9,21 @@ $$P = \\sum_j p_j B_j,\\quad B \\in \\{E_{11}, E_{12}, E_{22}\\} \\otimes H\\ \\
 
 $H$ the solution of $H \\hat L_e + \\hat L_e^T H = I$ (the $H$ of Theorem 1, whose
 $P = [[\\sigma H, H], [H, \\sigma H]]$ is in the family) and $P_0$ that of
-$P_0 \\mathcal L_T + \\mathcal L_T^T P_0 = -I$. The multipliers stay free (one per tree edge
-and one per scalar channel, as for the full LMI). That leaves $7 + m + 2L$ variables, and in
-the matrix $M$ of the S-procedure (un-aggregated, size $3m + 2L$) every multiplier enters
-through at most three rank-one terms, so the Hessian of $-\\log\\det(-M)$ in the multipliers is
-$\\Sigma (K \\circ K) \\Sigma^T$ with $K = W^T M^{-1} W$ for the few vectors $W$: a Newton step
-costs one inverse of $M$ and a handful of dense products, about $30 d^3$ flops.
+$P_0 \\mathcal L_T + \\mathcal L_T^T P_0 = -I$. The Lipschitz multipliers stay free (one
+per tree edge); the channel multipliers of one head node $i$ keep fixed ratios,
+$\\lambda_{cp} = \\mu_i |g_{cp}|$, so that the aggregated block of [edgeagree.theory.lmi][]
+is linear, $-\\nu_i = -\\mu_i / \\sum_{cp \\to i} |g_{cp}|$. That leaves $7 + m + N_h$
+variables, and in the aggregated matrix $M$ of size $d = 3m + N_h$ every multiplier enters
+through a few rank-one terms, so the Hessian of $-\\log\\det(-M)$ in the multipliers is
+$\\Sigma (K \\circ K) \\Sigma^T$ with $K = W^T M^{-1} W$ for those vectors $W$: a Newton
+step costs one inverse of $M$ and 16 dense products ($M^{-1} A_j M^{-1}$ for the 7 basis
+matrices and $t$), about $35 d^3$ flops.
 
 The solver is a plain barrier method: phase I minimises $t$ with $t I - M(x) \\succ 0$,
 $P(x) \\succ I$ until $t < 0$ (feasible) or the duality-gap bound shows $t^* > 0$
-(infeasible in this family); phase II, if asked, minimises $\\mathrm{tr}\\, P$ (logarithmic:
+(infeasible in this family); phase II moves toward small $\\mathrm{tr}\\, P$ (logarithmic, 10 steps:
 a well-conditioned $P$ deep inside the feasible set, which the exact polishing of
-[edgeagree.theory.lmi.sdp][] then pushes to the boundary) or $\\sum \\lambda$ (uniform bound)
+`edgeagree.theory.lmi.sdp` then pushes to the boundary) or $\\sum \\lambda$ (uniform bound)
 along the central path. Its answer is trusted no more than a solver's: the certificate goes
 through the same numpy check of the full matrix.
 
@@ -307,7 +310,7 @@ def solve_structured(
     objective: str,
     *,
     warm: dict[str, Array] | None = None,
-    max_newton: int = 400,
+    max_newton: int = 120,
 ) -> tuple[Array, Array, Array, Array, Array, str, float] | str:
     """Find ``P`` in the structured family and multipliers with ``M < 0``, ``P > I``.
 
@@ -324,7 +327,7 @@ def solve_structured(
         A cache kept between the solves of one search: the basis, and the last point found
         (the start of the next solve when it has the same variables).
     max_newton : int
-        Newton steps in all.
+        Newton steps of each phase (phase I out of steps: ``"max_iter"``, not certified).
 
     Returns
     -------
@@ -344,7 +347,7 @@ def solve_structured(
     if isinstance(res, str):
         return res
     x, used = res
-    x, k2 = _phase2(sysm, lmi, x, objective, max_newton - used)
+    x, k2 = _phase2(sysm, lmi, x, objective, max_newton)
     cache["x"] = x
     status = f"feasible ({used + k2} Newton steps)"
     return (*_unpack(sysm, lmi, x), status, time.perf_counter() - t0)
@@ -390,16 +393,15 @@ PHASE2_STEPS = 10
 
 
 def _phase2(sysm: LmiSystem, lmi: _Lmi, x: Array, objective: str, budget: int) -> tuple[Array, int]:
-    """Minimise ``tr P`` or ``sum lam`` on the central path (relative gap 1e-2 / 1e-4)."""
-    q, _k = lmi.q, lmi.Sig.shape[0]
+    """Towards small ``tr P`` (``PHASE2_STEPS`` steps) or minimal ``sum lam`` (relative gap
+    1e-2) on the central path."""
+    q = lmi.q
     c = np.zeros(x.size)
     if objective == "lambda":
         kap = channel_weights(sysm)
         c[q + lmi.n_tau :] = np.bincount(sysm.group, weights=kap, minlength=x.size - q - lmi.n_tau)
-        gap = 1e-4
     else:
         c[:q] = [float(np.trace(B)) for B in lmi.B]
-        gap = 1e-2
     n_bar = lmi.d + lmi.B[0].shape[0]
     val = float(c @ x)
     if val <= 0.0:
@@ -411,7 +413,7 @@ def _phase2(sysm: LmiSystem, lmi: _Lmi, x: Array, objective: str, budget: int) -
         x_new, _, k2, _ = _newton(lmi, x, None, c, s, None, steps)
         used += k2
         x = x_new
-        if objective != "lambda" or n_bar / s <= gap * float(c @ x):
+        if objective != "lambda" or n_bar / s <= 1e-2 * float(c @ x):
             break
         s *= 8.0
     return x, used

@@ -43,8 +43,8 @@ LMI_FULL_MAX_NODES = 16
 FULL_P_MAX_NODES = 8
 
 #: Largest number of agents ``N`` accepted at all (the structured ``P``,
-#: [edgeagree.theory.lmi.structured][]): a Newton step costs about ``30 d^3`` flops for the
-#: S-procedure matrix of size ``d = 3(N-1) + 2L``; see ``docs/lmi.md`` for the measured times.
+#: `edgeagree.theory.lmi.structured`): a Newton step costs about ``35 d^3`` flops for the
+#: aggregated S-procedure matrix of size ``d = 3(N-1) + N_h``; see ``docs/lmi.md``.
 LMI_MAX_NODES = 100
 
 #: The families of ``P``: ``"full"`` (every symmetric ``P``, cvxpy), ``"structured"``
@@ -222,12 +222,13 @@ def _family(es: EdgeSpace, p_family: str) -> str:
 def _check_size(es: EdgeSpace, family: str) -> None:
     N = es.graph.num_nodes
     if N > LMI_MAX_NODES:
-        d = 3 * es.n_tree + 2 * es.graph.num_edges
+        d = 3 * es.n_tree + int(np.unique(es.graph.heads).size)
         raise TooLargeError(
             f"graph: the LMI for N = {N} agents is over the limit of N <= LMI_MAX_NODES = "
-            f"{LMI_MAX_NODES}: even with the structured P every Newton step factors the "
-            f"S-procedure matrix of size 3(N-1) + 2L = {d} about 30 times (d^3 = {d**3:.1e} "
-            "flops), and a search takes hundreds of steps (see docs/lmi.md); certify a smaller "
+            f"{LMI_MAX_NODES}: even with the structured P every Newton step costs about 35 d^3 "
+            f"flops for the S-procedure matrix of size d = 3(N-1) + (head nodes) = {d} "
+            f"({35 * d**3:.1e} flops), and a search takes hundreds of steps (see docs/lmi.md); "
+            "certify a smaller "
             "graph, or use edgeagree.theory.analyze (closed form, O(N^3))"
         )
     if family == "full" and N > LMI_FULL_MAX_NODES:
