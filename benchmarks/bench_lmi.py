@@ -14,12 +14,13 @@ the un-aggregated LMI (``3(N-1) + 2L``).
 
 With ``--searches`` it times instead what ``analyze --method lmi`` runs, on the path
 ``p_family="auto"`` takes (the free ``P`` up to ``FULL_P_MAX_NODES`` agents, the structured
-one above), at the gain ``sigma = 1.3 max(sigma_min, 1)`` of the corrected closed form (so
-that it certifies something to compare with): ``max_delta_l`` (rate 1e-3), ``max_rate`` at half
-the closed form's ``delta_l``, and ``uniform_bound`` (``delta_u = 1``), each with ``rtol =
-1e-2``, beside the closed form's figures (``edgeagree.theory.analyze``, the baseline: O(N^3)).
-``--threads`` sets ``OPENBLAS_NUM_THREADS`` (before numpy loads): on a loaded 2-core machine
-two BLAS threads that busy-wait for each other make a 300 x 300 Cholesky 100x slower.
+one above), at the gain ``sigma = 1.3 max(sigma_min, 1)`` of the corrected closed form:
+``max_delta_l`` (rate 1e-3), ``max_rate`` at half the closed form's ``delta_l`` (half the
+LMI's where the closed form certifies nothing) and ``uniform_bound`` (``delta_u = 1``), each
+with ``rtol = 1e-2``, beside the closed form's figures (``edgeagree.theory.analyze``, the
+baseline: O(N^3)). ``--threads`` sets ``OPENBLAS_NUM_THREADS`` (before numpy loads): on a
+loaded 2-core machine two BLAS threads that busy-wait for each other make a 300 x 300
+Cholesky 100x slower.
 
 Run::
 
@@ -126,16 +127,22 @@ def searches(N: int) -> None:
     family = lmi.lmi_system(es, XI, sigma=sigma).p_family
     out = []
     total = time.perf_counter()
+    found: dict[str, float | None] = {}
+    at = {"delta_l": d}
     for name, run_it in (
         ("delta_l_max", lambda: lmi.max_delta_l(es, XI, sigma=sigma, rtol=1e-2)),
-        ("rate", lambda: lmi.max_rate(es, XI, d, sigma=sigma, rtol=1e-2)),
+        ("rate", lambda: lmi.max_rate(es, XI, at["delta_l"], sigma=sigma, rtol=1e-2)),
         ("uniform_bound", lambda: lmi.uniform_bound(es, XI, 1.0, sigma=sigma)),
     ):
+        if name == "rate" and cf.delta_l_max is None and found["delta_l_max"]:
+            at["delta_l"] = 0.5 * float(found["delta_l_max"])  # no closed form: half the LMI's
         t1 = time.perf_counter()
         res = run_it()
+        found[name] = res.value
         ok = res.certificate is not None and res.certificate.certified
         val = "none" if res.value is None else f"{res.value:.4g}"
-        out.append(f"{name} {val} ({time.perf_counter() - t1:.1f} s, {len(res.log)} solves, "
+        label = f"rate at {at['delta_l']:.3g}" if name == "rate" else name
+        out.append(f"{label} {val} ({time.perf_counter() - t1:.1f} s, {len(res.log)} solves, "
                    f"check {ok})")  # fmt: skip
     print(
         f"N={N:3d} L={g.num_edges:3d} sigma={sigma:.3g} P {family}: {'; '.join(out)}; "

@@ -196,16 +196,18 @@ def _barrier(lmi: _Lmi, x: Array, t: float | None) -> _State | None:
     g = np.zeros(n)
     H = np.zeros((n, n))
     dpos = list(range(q)) + ([n - 1] if t is not None else [])
-    Y = [S1 @ Aj @ S1 for Aj in A]
+    # Z_j = S1 A_j: tr(S1 A_a S1 A_b) = sum(Z_a * Z_b^T), one product per direction
+    Z = [S1 @ Aj for Aj in A[:q]] + ([S1] if t is not None else [])
+    ZT = [Zj.T for Zj in Z]
     for a, ja in enumerate(dpos):
-        g[ja] = -float(np.sum(S1 * A[a]))
+        g[ja] = -float(np.trace(Z[a]))
         for b in range(a, nd):
-            H[ja, dpos[b]] = H[dpos[b], ja] = float(np.sum(Y[a] * A[b]))
-    for a in range(q):  # the P - I block
-        Ya = S2 @ lmi.B[a] @ S2
-        g[a] -= float(np.sum(S2 * lmi.B[a]))
+            H[ja, dpos[b]] = H[dpos[b], ja] = float(np.sum(Z[a] * ZT[b]))
+    Z2 = [S2 @ B for B in lmi.B]  # the P - I block
+    for a in range(q):
+        g[a] -= float(np.trace(Z2[a]))
         for b in range(a, q):
-            v = float(np.sum(Ya * lmi.B[b]))
+            v = float(np.sum(Z2[a] * Z2[b].T))
             H[a, b] += v
             if b != a:
                 H[b, a] += v
@@ -220,10 +222,12 @@ def _barrier(lmi: _Lmi, x: Array, t: float | None) -> _State | None:
         sl = slice(q, q + k)
         g[sl] = Sig @ np.diag(K)  # -tr(S1 A_i) with A_i = -Sigma_i . W W^T
         H[sl, sl] = Sig @ (K * K) @ Sig.T
+        S_idx = S1[idx]
         for a, ja in enumerate(dpos):
-            Yd = Y[a]
-            dw = np.concatenate([Yd[idx, idx], np.sum(Uz * (Yd[:z, :z] @ Uz), axis=0)])
-            H[ja, sl] = H[sl, ja] = -(Sig @ dw)
+            # w^T S1 A_a S1 w = w^T Z_a S1 w: units from the rows of Z_a, Uz through S1 Uz
+            units = np.sum(Z[a][idx] * S_idx, axis=1)
+            dense = np.sum((ZT[a][:, :z] @ Uz) * SU, axis=0)
+            H[ja, sl] = H[sl, ja] = -(Sig @ np.concatenate([units, dense]))
     return _State(f, g, H)
 
 
