@@ -241,8 +241,8 @@ def uniform_bound(
         Agent dimension (the bound grows as ``sqrt(n)``: ``n`` channels per edge and part).
     sigma, alpha, beta : float, optional
     decays : sequence of float, optional
-        Decays ``a`` to try (default: 12 log-spaced in ``(0, -2 max Re lambda(L_T))``, then a
-        golden-section refinement around the best).
+        Decays ``a`` to try (default: 12 log-spaced in ``(0, -2 max Re lambda(L_T))``, then 8
+        golden-section steps around the best; with the structured ``P``, 6 and 4).
     p_family : {"auto", "full", "structured"}
         The family of ``P`` (``"auto"``: free up to
         [FULL_P_MAX_NODES][edgeagree.theory.lmi.FULL_P_MAX_NODES] agents, structured above; see
@@ -279,10 +279,13 @@ def uniform_bound(
         found[a] = cert
         return cert.ultimate_bound
 
-    grid = list(decays) if decays is not None else list(hi * np.geomspace(1e-3, 0.95, 12))
+    # the structured P (large graphs): 6 decays and 4 golden steps instead of 12 and 8
+    small = sysm.p_family == "structured"
+    count = 6 if small else 12
+    grid = list(decays) if decays is not None else list(hi * np.geomspace(1e-3, 0.95, count))
     values = [bound_at(float(a)) for a in grid]
     if decays is None and np.isfinite(values).any():
-        _golden(bound_at, grid, values)
+        _golden(bound_at, grid, values, 4 if small else 8)
     if not found:
         return LmiResult("uniform_bound", None, None, _why(log, "no decay certified"),
                          tuple(log), time.perf_counter() - t0)  # fmt: skip
@@ -291,7 +294,9 @@ def uniform_bound(
                      time.perf_counter() - t0)  # fmt: skip
 
 
-def _golden(f: Callable[[float], float], grid: list[float], values: list[float]) -> None:
+def _golden(
+    f: Callable[[float], float], grid: list[float], values: list[float], steps: int = 8
+) -> None:
     """Golden-section refinement (in ``log a``) around the best grid point."""
     i = int(np.argmin(values))
     lo = math.log(grid[max(i - 1, 0)])
@@ -299,7 +304,7 @@ def _golden(f: Callable[[float], float], grid: list[float], values: list[float])
     g = (math.sqrt(5.0) - 1.0) / 2.0
     c, d = hi - g * (hi - lo), lo + g * (hi - lo)
     fc, fd = f(math.exp(c)), f(math.exp(d))
-    for _ in range(8):
+    for _ in range(steps):
         if fc <= fd:
             hi, d, fd = d, c, fc
             c = hi - g * (hi - lo)
