@@ -105,6 +105,7 @@ def test_result_json_is_strict_and_complete(paper_rate):
     for key in ("P", "rate", "delta_l", "xi", "multipliers", "solver", "status", "check_margin"):
         assert key in c
     assert c["solver"] in lmi.SOLVERS and c["status"].startswith("optimal")
+    assert c["p_family"] == "full"  # N = 5 <= FULL_P_MAX_NODES: the free P, as before
     assert c["check_margin"] > c["check_tol"] > 0
     assert len(c["multipliers"]["channel_lambda"]) == 10
     empty = lmi.LmiResult("delta_l_max", None, None, "why", ({"value": math.nan},))

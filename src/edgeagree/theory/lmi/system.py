@@ -44,8 +44,9 @@ FULL_P_MAX_NODES = 8
 
 #: Largest number of agents ``N`` accepted at all (the structured ``P``,
 #: `edgeagree.theory.lmi.structured`): a Newton step costs about ``35 d^3`` flops for the
-#: aggregated S-procedure matrix of size ``d = 3(N-1) + N_h``; see ``docs/lmi.md``.
-LMI_MAX_NODES = 100
+#: aggregated S-procedure matrix of size ``d = 3(N-1) + N_h``, a search 1-2 minutes at N = 50
+#: on 2 shared cores, about twice that at 64; see ``docs/lmi.md``.
+LMI_MAX_NODES = 64
 
 #: The families of ``P``: ``"full"`` (every symmetric ``P``, cvxpy), ``"structured"``
 #: (7 basis matrices, the barrier method), ``"auto"`` (full up to ``FULL_P_MAX_NODES``).
