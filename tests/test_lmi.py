@@ -105,6 +105,7 @@ def test_result_json_is_strict_and_complete(paper_rate):
     for key in ("P", "rate", "delta_l", "xi", "multipliers", "solver", "status", "check_margin"):
         assert key in c
     assert c["solver"] in lmi.SOLVERS and c["status"].startswith("optimal")
+    assert c["p_family"] == "full"  # N = 5 <= FULL_P_MAX_NODES: the free P, as before
     assert c["check_margin"] > c["check_tol"] > 0
     assert len(c["multipliers"]["channel_lambda"]) == 10
     empty = lmi.LmiResult("delta_l_max", None, None, "why", ({"value": math.nan},))
@@ -325,6 +326,67 @@ def test_too_large_graph_is_refused():
     g = Digraph.from_edges([(k, k + 1) for k in range(N - 1)])
     with pytest.raises(TooLargeError, match=rf"N = {N} agents.*LMI_MAX_NODES = {N - 1}"):
         lmi.lmi_system(g, (0.0, 0.0))
+    # a free P is refused above LMI_FULL_MAX_NODES; the structured family takes the graph
+    N = lmi.LMI_FULL_MAX_NODES + 1
+    g = Digraph.from_edges([(k, k + 1) for k in range(N - 1)])
+    with pytest.raises(TooLargeError, match=rf"N = {N} agents.*LMI_FULL_MAX_NODES = {N - 1}"):
+        lmi.lmi_system(g, (0.0, 0.0), p_family="full")
+    assert lmi.lmi_system(g, (0.0, 0.0)).p_family == "structured"
+    small = Digraph.from_edges([(k, k + 1) for k in range(lmi.FULL_P_MAX_NODES - 1)])
+    assert lmi.lmi_system(small, (0.0, 0.0)).p_family == "full"
+
+
+def test_unknown_p_family_is_refused_with_the_choices():
+    g = Digraph.from_edges([(1, 2), (2, 3)])
+    with pytest.raises(UnknownChoiceError, match=r"p_family: .*valid families are auto, full"):
+        lmi.lmi_system(g, (0.0, 0.0), p_family="diagonal")
+
+
+# ------------------------------------------------------------ the structured P (large graphs)
+def test_structured_p_on_the_paper_example(paper):
+    # The family holds Theorem 1's P = [[sigma H, H], [H, sigma H]], so the structured LMI
+    # certifies at least the corrected closed form (0.020239 and 0.01697 /s, E6), and at most
+    # what the free P does (0.27 and 0.35 /s, the tests above); measured 0.237 and 0.297.
+    _, es, xi = paper
+    d = lmi.max_delta_l(es, xi, sigma=SIGMA, p_family="structured", rtol=1e-2)
+    r = lmi.max_rate(es, xi, 0.01, sigma=SIGMA, p_family="structured", rtol=1e-2)
+    for res in (d, r):
+        cert = res.certificate
+        assert cert is not None and cert.certified and cert.solver == "barrier"
+        assert cert.p_family.startswith("structured") and res.to_dict()["certificate"]
+        # the independent check again, from the exported numbers alone
+        chk, _ = lmi.check_certificate(
+            es, cert.alpha, cert.beta, xi, cert.P, two_r=2 * cert.rate,
+            delta_sq=cert.delta_l**2, tau=cert.tau, a=cert.a, b=cert.b, lam=cert.lam,
+        )  # fmt: skip
+        assert chk.passed
+    assert 0.20 <= d.value <= 0.272 * (1 + 1e-3)
+    assert 0.25 <= r.value <= 0.352
+
+
+@pytest.mark.slow
+def test_large_graph_structured_certifies_at_least_the_closed_form():
+    # N = 30 (the auto path: the structured P). The corrected closed form needs a small xi on
+    # graphs this size (its margin condition lambda_min(Q) > 2 xi ||P|| fails at xi_2 = 0.01
+    # for every seed tried); at xi_2 = 0.001 and sigma = 1.3 sigma_min it holds, with
+    # delta_l_max = 3.5e-5. The LMI's certificate passes the numpy check and certifies more
+    # (the family holds the closed form's P; its fixed multiplier ratios per head node do not
+    # hold the closed form's uniform multipliers, so this is measured, not implied).
+    rng = np.random.default_rng(0)
+    g, tree = random_qsc_digraph(rng, 30, 15, weight_range=(0.3, 1.5))
+    es, xi = decompose(g, tree_edges=tree), (0.0, 0.001)
+    sigma = 1.3 * max(analyze(es, 2.0, xi).corrected.sigma_min, 1.0)
+    cf = analyze(es, sigma, xi, delta_l=0.001).corrected
+    assert cf.hypotheses_hold and cf.delta_l_max == pytest.approx(3.516e-5, rel=1e-3)
+    d = 0.5 * cf.delta_l_max
+    cf_rate = analyze(es, sigma, xi, delta_l=d).corrected.decay_rate
+    res = lmi.max_rate(es, xi, d, sigma=sigma, rtol=1e-2)
+    cert = res.certificate
+    assert cert is not None and cert.certified and cert.p_family.startswith("structured")
+    assert res.value >= cf_rate
+    dres = lmi.max_delta_l(es, xi, sigma=sigma, rtol=1e-2)
+    assert dres.certificate is not None and dres.certificate.certified
+    assert dres.value >= cf.delta_l_max
 
 
 @pytest.mark.slow

@@ -79,6 +79,7 @@ def max_rate(
     alpha: float | None = None,
     beta: float | None = None,
     rtol: float = 1e-3,
+    p_family: str = "auto",
 ) -> LmiResult:
     """The largest certified decay rate ``r`` (``V' <= -2 r V``) under the sector ``delta_l``.
 
@@ -94,6 +95,10 @@ def max_rate(
         Gains (``alpha = sigma^2``, ``beta = sigma^3`` unless both are given).
     rtol : float
         Relative width of the final bisection bracket.
+    p_family : {"auto", "full", "structured"}
+        The family of ``P`` (``"auto"``: free up to
+        [FULL_P_MAX_NODES][edgeagree.theory.lmi.FULL_P_MAX_NODES] agents, structured above; see
+        [lmi_system][edgeagree.theory.lmi.lmi_system]).
 
     Returns
     -------
@@ -109,7 +114,7 @@ def max_rate(
     and those multipliers (``S + 2 r P <= 0`` with ``S`` the Schur complement of ``M``) and
     rechecked.
     """
-    sysm = lmi_system(space, xi, sigma=sigma, alpha=alpha, beta=beta)
+    sysm = lmi_system(space, xi, sigma=sigma, alpha=alpha, beta=beta, p_family=p_family)
     d = 0.0 if delta_l == 0 else validate_delta_l(delta_l)
     rt = validate_positive(rtol, "rtol")
     hi = -float(np.linalg.eigvals(sysm.L_T).real.max())
@@ -155,6 +160,7 @@ def max_delta_l(
     alpha: float | None = None,
     beta: float | None = None,
     rtol: float = 1e-3,
+    p_family: str = "auto",
 ) -> LmiResult:
     """The largest sector bound ``delta_l`` certified with decay rate at least ``rate``.
 
@@ -166,6 +172,10 @@ def max_delta_l(
         The rate ``r > 0`` required (``V' <= -2 r V``): exponential convergence.
     sigma, alpha, beta : float, optional
     rtol : float
+    p_family : {"auto", "full", "structured"}
+        The family of ``P`` (``"auto"``: free up to
+        [FULL_P_MAX_NODES][edgeagree.theory.lmi.FULL_P_MAX_NODES] agents, structured above; see
+        [lmi_system][edgeagree.theory.lmi.lmi_system]).
 
     Returns
     -------
@@ -179,7 +189,7 @@ def max_delta_l(
     passing solve ``delta_l`` is polished exactly for that ``P`` and those multipliers (largest
     ``d`` with ``S + (d^2 - delta_l^2) C^T Lambda C <= 0``) and rechecked.
     """
-    sysm = lmi_system(space, xi, sigma=sigma, alpha=alpha, beta=beta)
+    sysm = lmi_system(space, xi, sigma=sigma, alpha=alpha, beta=beta, p_family=p_family)
     r = validate_positive(rate, "rate")
     rt = validate_positive(rtol, "rtol")
     t0 = time.perf_counter()
@@ -217,6 +227,7 @@ def uniform_bound(
     alpha: float | None = None,
     beta: float | None = None,
     decays: Sequence[float] | None = None,
+    p_family: str = "auto",
 ) -> LmiResult:
     """The smallest certified ultimate bound on ``|z_T|`` for the uniform quantizer.
 
@@ -230,8 +241,12 @@ def uniform_bound(
         Agent dimension (the bound grows as ``sqrt(n)``: ``n`` channels per edge and part).
     sigma, alpha, beta : float, optional
     decays : sequence of float, optional
-        Decays ``a`` to try (default: 12 log-spaced in ``(0, -2 max Re lambda(L_T))``, then a
-        golden-section refinement around the best).
+        Decays ``a`` to try (default: 12 log-spaced in ``(0, -2 max Re lambda(L_T))``, then 8
+        golden-section steps around the best; with the structured ``P``, 6 and 4).
+    p_family : {"auto", "full", "structured"}
+        The family of ``P`` (``"auto"``: free up to
+        [FULL_P_MAX_NODES][edgeagree.theory.lmi.FULL_P_MAX_NODES] agents, structured above; see
+        [lmi_system][edgeagree.theory.lmi.lmi_system]).
 
     Returns
     -------
@@ -239,7 +254,7 @@ def uniform_bound(
         ``quantity = "uniform_bound"``;
         $\\limsup |z_T| \\le \\sqrt{n \\sum \\lambda_{cp} \\delta_u^2 / (4 a \\lambda_{\\min}(P))}$.
     """
-    sysm = lmi_system(space, xi, sigma=sigma, alpha=alpha, beta=beta)
+    sysm = lmi_system(space, xi, sigma=sigma, alpha=alpha, beta=beta, p_family=p_family)
     du = validate_positive(delta_u, "delta_u")
     if isinstance(n, bool) or int(n) != n or n < 1:
         raise ConfigError(f"expected an agent dimension n >= 1, got {n!r}", field="n")
@@ -264,10 +279,13 @@ def uniform_bound(
         found[a] = cert
         return cert.ultimate_bound
 
-    grid = list(decays) if decays is not None else list(hi * np.geomspace(1e-3, 0.95, 12))
+    # the structured P (large graphs): 6 decays and 4 golden steps instead of 12 and 8
+    small = sysm.p_family == "structured"
+    count = 6 if small else 12
+    grid = list(decays) if decays is not None else list(hi * np.geomspace(1e-3, 0.95, count))
     values = [bound_at(float(a)) for a in grid]
     if decays is None and np.isfinite(values).any():
-        _golden(bound_at, grid, values)
+        _golden(bound_at, grid, values, 4 if small else 8)
     if not found:
         return LmiResult("uniform_bound", None, None, _why(log, "no decay certified"),
                          tuple(log), time.perf_counter() - t0)  # fmt: skip
@@ -276,7 +294,9 @@ def uniform_bound(
                      time.perf_counter() - t0)  # fmt: skip
 
 
-def _golden(f: Callable[[float], float], grid: list[float], values: list[float]) -> None:
+def _golden(
+    f: Callable[[float], float], grid: list[float], values: list[float], steps: int = 8
+) -> None:
     """Golden-section refinement (in ``log a``) around the best grid point."""
     i = int(np.argmin(values))
     lo = math.log(grid[max(i - 1, 0)])
@@ -284,7 +304,7 @@ def _golden(f: Callable[[float], float], grid: list[float], values: list[float])
     g = (math.sqrt(5.0) - 1.0) / 2.0
     c, d = hi - g * (hi - lo), lo + g * (hi - lo)
     fc, fd = f(math.exp(c)), f(math.exp(d))
-    for _ in range(8):
+    for _ in range(steps):
         if fc <= fd:
             hi, d, fd = d, c, fc
             c = hi - g * (hi - lo)
