@@ -146,3 +146,34 @@ def test_eight_run_edge_term_equals_the_scalar_term_bitwise(hw):
     assert run(got, xj, xi, vj, vi, 0.37, al, be, bucket, bound, level, boff, shift)
     assert got[16:24].tobytes() == kv[16:24].tobytes()
     assert got[24:].tobytes() == want[24:].tobytes()
+
+
+@pytest.mark.parametrize("hw", [False, logcells._GATHER])
+def test_eight_entry_lookup_in_place_equals_the_map_bitwise(hw):
+    # cells8 (the single-run loop's lookup, one run's entries eight at a time): the map's bits
+    # for every lane, special values included; a group with a lane near a transition is left
+    # as it was and reported
+    from numba import njit
+    from numba.extending import intrinsic
+
+    c8 = intrinsic(logcells._cells8(hw))
+
+    @njit
+    def run(g, bucket, bound, level, boff, shift):
+        near = np.zeros(g.size // 8, dtype=np.bool_)
+        for t in range(0, g.size, 8):
+            near[t // 8] = c8(g, t, bucket, bound, level, boff, shift)
+        return near
+
+    c = cells_for(0.01)
+    rng = np.random.default_rng(8)
+    a = np.concatenate([SPECIAL[:14], rng.normal(0, 3, 42), [1.0] + [2.5] * 7])  # 1.0: on ln 1
+    g = a.copy()
+    near = run(g, c.bucket, c.bound, c.level, c.offset, c.shift)
+    ref = make_quantizer("logarithmic", 0.01)(a)
+    _, lane_near = _raw(a, c)  # the scalar lookup's verdict, entry by entry
+    assert near.tolist() == lane_near.reshape(-1, 8).any(axis=1).tolist()
+    assert near[-1] and not near[2:-1].any()
+    for k in range(near.size):
+        r = slice(8 * k, 8 * k + 8)
+        assert (g[r].tobytes() == a[r].tobytes()) if near[k] else _same(g[r], ref[r]).all()

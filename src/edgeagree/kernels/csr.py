@@ -12,8 +12,19 @@ import numba
 import numpy as np
 from numba import njit, prange
 
-from .llvm import PREFETCH, addr, prefetch, rows_first, rows_last, rows_stage, sfence
-from .logcells import cells_for, q_cells, worth_building
+from .llvm import (
+    PREFETCH,
+    add4,
+    addr,
+    diff8,
+    prefetch,
+    put4,
+    rows_first,
+    rows_last,
+    rows_stage,
+    sfence,
+)
+from .logcells import cells8, cells_for, worth_building
 from .scalar import agent_stop_code, q_log, q_midtread, q_none, q_uniform, stop_code
 
 __all__ = [
@@ -79,20 +90,10 @@ def _edge_terms(qf, G, ne, dim, w, q0, al, be, de):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _edge_terms_cells(G, ne, dim, w, al, be, de, cells):
-    """`_edge_terms()` of the logarithmic map through the tables ``cells``
-    ``(bucket, bound, level, offset, shift)`` of ``de`` (scalar: the lookup does not
-    vectorise; an entry near a cell bound takes ``ln``/``exp``)."""
-    bucket, bound, level, off, sh = cells
-    for c in range(dim):
-        gx = G[c * ne : (c + 1) * ne]
-        gv = G[(dim + c) * ne : (dim + c + 1) * ne]
-        for t in range(ne):
-            qx, nx = q_cells(gx[t], bucket, bound, level, off, sh)
-            qx = q_log(gx[t], de) if nx else qx
-            qv, nv = q_cells(gv[t], bucket, bound, level, off, sh)
-            qv = q_log(gv[t], de) if nv else qv
-            gx[t] = w[t] * (al * qx + be * qv)
+def _chua(zeta, tau, chi, a, b, v1, v2, v3):
+    """Chua's ``f(v)`` (`_f_node()`'s expressions, in its order), of scalars only."""
+    l = b * v1 + 0.5 * (a - b) * (abs(v1 + 1.0) - abs(v1 - 1.0))
+    return zeta * (-v1 + v2 - l), tau * (v1 - v2 + v3), -chi * v2
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -103,10 +104,8 @@ def _slope_row(mcode, mp, Ys, o, K, ko, dim, dp):
         K[ko + c] = Ys[o + dp + c]
     if mcode == 1:  # Chua: the three components at once (_f_node's expressions)
         v1, v2, v3 = Ys[o + dp], Ys[o + dp + 1], Ys[o + dp + 2]
-        l = mp[4] * v1 + 0.5 * (mp[3] - mp[4]) * (abs(v1 + 1.0) - abs(v1 - 1.0))
-        K[ko + dp] = mp[0] * (-v1 + v2 - l)
-        K[ko + dp + 1] = mp[1] * (v1 - v2 + v3)
-        K[ko + dp + 2] = -mp[2] * v2
+        f1, f2, f3 = _chua(mp[0], mp[1], mp[2], mp[3], mp[4], v1, v2, v3)
+        K[ko + dp], K[ko + dp + 1], K[ko + dp + 2] = f1, f2, f3
     else:
         for c in range(dim):
             K[ko + dp + c] = _f_node(mcode, mp, Ys, o, c, dim, dp)
@@ -136,7 +135,7 @@ def _csr_terms(qcode, Ys, tails, heads, w, q0, q1, al, be, de, G, dim, dp, D):
         _edge_terms(q_midtread, G, ne, dim, w, q0, al, be, de)
     elif qcode == 3:
         _edge_terms(q_log, G, ne, dim, w, q0, al, be, de)
-    elif qcode != -1:  # (qcode -1: only the differences, for the caller's own map)
+    else:
         _edge_terms(q_none, G, ne, dim, w, q0, al, be, de)
 
 
@@ -219,82 +218,140 @@ def _csr_serial(
 ):  # fmt: skip
     """The whole horizon of one small-graph run in one serial compiled loop.
 
-    The same arithmetic as `_csr_chunk()`, organised for small graphs: the slopes of all
-    nodes in one flat array ``K`` (``K = [v_s, f + coupling]`` per node), the edges in CSR order
-    (so each head's sum runs in edge order) and every update one flat loop over ``N 2 dp``.
+    The same arithmetic as `_csr_chunk()`, organised for small graphs, where a stage is a
+    few hundred operations and any per-stage cost shows: the state and the two stage states
+    in one work array ``Z`` (``[Y, B1, B2]``, addressed by offsets: an array variable
+    reassigned in the loop costs reference counting at every stage), the slopes of all nodes
+    in one flat array ``K`` (``K = [v_s, f + coupling]`` per node); the coupling in three
+    passes: the differences of all edges and components gathered into one flat array ``G``,
+    quantized in one vectorised loop (the divisions four at a time, the logarithmic tables
+    eight entries at a time: 1.7x and 4x the scalar edge loop on the paper's run), then
+    weighted, ``w (alpha Q(dx) + beta Q(dv))``, and added onto the heads in CSR order (so
+    each head's sum runs in edge order); every update one flat loop over ``N 2 dp``; the
+    save test a countdown. ``B1``, ``B2`` are unused (the loop has its own scratch).
+
+    For ``D = 8`` (``dim`` 3 or 4) ``G`` holds each edge's row difference ``[dx, dv]``
+    (`edgeagree.kernels.llvm.diff8`) and ``K``'s rows are written a vector of four at a time
+    (``put4``, ``add4``): the flat loops read them back as vectors, and a vector load of data
+    just written by scalar stores cannot be forwarded from them (it waits until they reach
+    the cache, which cost about as much as the arithmetic). Otherwise ``G`` is
+    ``[dx, 0.., dv, 0..]`` component-major, ``dim L`` entries each, padded to a multiple of 8.
     """
     dim, dp, D = _dims(dim_tag)
     N = Y2.shape[0]
     M = N * D
     Y = Y2.reshape(M)
     s = bw.size
+    bucket, bound, level, off, sh = cells
+    zeta, tau, chi, ca, cb = (mp[0], mp[1], mp[2], mp[3], mp[4]) if mcode == 1 else (0.0,) * 5
+    Z = np.zeros(3 * M)
+    Z[:M] = Y
     K = np.zeros(M)
     L = tails.size
-    G = np.empty(2 * dim * L if qcode == 3 else 0)  # the logarithmic coupling's _csr_terms
+    nl = dim * L
+    P = (nl + 7) // 8 * 8
+    NG = 8 * L if D == 8 else 2 * P
+    G = np.zeros(NG)  # D = 8: the edges' row differences; else [dx, 0.., dv, 0..]
+    T = np.zeros(P)
+    WE = np.zeros(P)  # the weights, one per entry of G's first half
+    TO, HO = np.empty(L, dtype=np.int64), np.empty(L, dtype=np.int64)
+    for p in range(L):
+        TO[p], HO[p] = tails[p] * D, heads[p] * D
+        for c in range(dim):
+            WE[c * L + p] = w[p]
     ok = True
+    until_save = save_every
     for step in range(n_steps):
-        cur = Y
+        co = 0
         if s == 1:  # Euler updates Y in its only stage: neighbours must read a copy
-            B2[:] = Y
-            cur = B2
+            for m in range(M):
+                Z[2 * M + m] = Z[m]
+            co = 2 * M
         for i in range(s):
-            nxt = B1 if i % 2 == 0 else B2
-            for n in range(N):
-                _slope_row(mcode, mp, cur, n * D, K, n * D, dim, dp)
-            # one loop per quantizer (a branch inside the hot loop costs about 20 %)
-            if qcode == 1:
-                for p in range(tails.size):
-                    oj, oi, wp = tails[p] * D, heads[p] * D, w[p]
-                    for c in range(dim):
-                        qx = q_uniform(cur[oj + c] - cur[oi + c], de)
-                        qv = q_uniform(cur[oj + dp + c] - cur[oi + dp + c], de)
-                        K[oi + dp + c] += wp * (al * qx + be * qv)
-            elif qcode == 2:
-                for p in range(tails.size):
-                    oj, oi, wp = tails[p] * D, heads[p] * D, w[p]
-                    for c in range(dim):
-                        qx = q_midtread(cur[oj + c] - cur[oi + c], de)
-                        qv = q_midtread(cur[oj + dp + c] - cur[oi + dp + c], de)
-                        K[oi + dp + c] += wp * (al * qx + be * qv)
-            elif qcode == 3 and cells[4] >= 0:  # the map by table lookup (logcells)
-                _csr_terms(-1, cur, tails, heads, w, 0, L, al, be, de, G, dim, dp, D)
-                _edge_terms_cells(G, L, dim, w, al, be, de, cells)
-                _csr_scatter(K, heads, 0, L, 0, G, dim, dp, D)
-            elif qcode == 3:  # the vectorised passes (scalar ln/exp were 4x slower)
-                _csr_terms(qcode, cur, tails, heads, w, 0, L, al, be, de, G, dim, dp, D)
-                _csr_scatter(K, heads, 0, L, 0, G, dim, dp, D)
+            no = M if i % 2 == 0 else 2 * M
+            if D == 8:  # rows of two vectors of four: K written a vector at a time
+                for n in range(N):
+                    o, ko = co + n * 8, n * 8
+                    v1, v2, v3, v4 = Z[o + 4], Z[o + 5], Z[o + 6], Z[o + 7]
+                    put4(K, ko, v1, v2, v3, v4)
+                    if mcode == 1:
+                        f1, f2, f3 = _chua(zeta, tau, chi, ca, cb, v1, v2, v3)
+                        put4(K, ko + 4, f1, f2, f3, 0.0)
+                    else:
+                        put4(K, ko + 4, _f_node(mcode, mp, Z, o, 0, dim, dp),
+                             _f_node(mcode, mp, Z, o, 1, dim, dp),
+                             _f_node(mcode, mp, Z, o, 2, dim, dp),
+                             _f_node(mcode, mp, Z, o, 3, dim, dp) if dim > 3 else 0.0)  # fmt: skip
             else:
-                for p in range(tails.size):
-                    oj, oi, wp = tails[p] * D, heads[p] * D, w[p]
+                for n in range(N):
+                    _slope_row(mcode, mp, Z, co + n * D, K, n * D, dim, dp)
+            if D == 8:  # rows of one vector: the edge's row difference in one store
+                for p in range(L):
+                    diff8(G, p * 8, Z, co + TO[p], co + HO[p])
+            else:
+                for p in range(L):
+                    oj, oi = co + TO[p], co + HO[p]
                     for c in range(dim):
-                        qx = cur[oj + c] - cur[oi + c]
-                        qv = cur[oj + dp + c] - cur[oi + dp + c]
-                        K[oi + dp + c] += wp * (al * qx + be * qv)
+                        G[c * L + p] = Z[oj + c] - Z[oi + c]
+                        G[P + c * L + p] = Z[oj + dp + c] - Z[oi + dp + c]
+            # G = Q(G): one flat loop per quantizer, vectorised (the divisions four or eight
+            # at a time); written out here, not in a function: an array passed to an inlined
+            # function is reference-counted at every call, which cost more than the loop
+            if qcode == 1:
+                for t in range(NG):
+                    G[t] = q_uniform(G[t], de)
+            elif qcode == 2:
+                for t in range(NG):
+                    G[t] = q_midtread(G[t], de)
+            elif qcode == 3 and sh >= 0:  # the tables, eight entries at a time
+                for t in range(0, NG, 8):
+                    if cells8(G, t, bucket, bound, level, off, sh):  # some entry near a bound
+                        for r in range(t, t + 8):
+                            G[r] = q_log(G[r], de)
+            elif qcode == 3:
+                for t in range(NG):
+                    G[t] = q_log(G[t], de)
+            if D == 8:
+                for p in range(L):
+                    kh, wp, g0 = HO[p] + dp, w[p], p * 8
+                    t0 = wp * (al * G[g0] + be * G[g0 + 4])
+                    t1 = wp * (al * G[g0 + 1] + be * G[g0 + 5])
+                    t2 = wp * (al * G[g0 + 2] + be * G[g0 + 6])
+                    t3 = wp * (al * G[g0 + 3] + be * G[g0 + 7]) if dim > 3 else 0.0
+                    add4(K, kh, t0, t1, t2, t3)  # (+0.0 on the pad of dim 3: it stays 0)
+            else:
+                for t in range(P):
+                    T[t] = WE[t] * (al * G[t] + be * G[P + t])
+                for p in range(L):
+                    kh = HO[p] + dp
+                    for c in range(dim):
+                        K[kh + c] += T[c * L + p]
             bi = bw[i]
             if i == s - 1:  # the update and the divergence check in one pass (pads stay 0)
                 ok = True
                 if i == 0:
                     for m in range(M):
-                        y = Y[m] + dt * (bi * K[m])
-                        Y[m] = y
+                        y = Z[m] + dt * (bi * K[m])
+                        Z[m] = y
                         ok = ok & (abs(y) <= thr)
                 else:
                     for m in range(M):
-                        y = Y[m] + dt * (ACC[m] + bi * K[m])
-                        Y[m] = y
+                        y = Z[m] + dt * (ACC[m] + bi * K[m])
+                        Z[m] = y
                         ok = ok & (abs(y) <= thr)
             else:
                 ha = dt * A[i + 1, i]
                 if i == 0:
                     for m in range(M):
                         ACC[m] = bi * K[m]
-                        nxt[m] = Y[m] + ha * K[m]
+                        Z[no + m] = Z[m] + ha * K[m]
                 else:
                     for m in range(M):
                         ACC[m] = ACC[m] + bi * K[m]
-                        nxt[m] = Y[m] + ha * K[m]
-            cur = nxt
+                        Z[no + m] = Z[m] + ha * K[m]
+            co = no
         if not ok:  # find the lowest offending agent (rare: only at the stop)
+            Y[:] = Z[:M]
             bad = -1
             for n in range(N):
                 for c in range(dim):
@@ -305,12 +362,15 @@ def _csr_serial(
                     for c in range(dim):
                         code = max(code, stop_code(Y[bad * D + c], Y[bad * D + dp + c], thr))
                     return code, step + 1, bad, s_idx
-        if (step + 1) % save_every == 0 or step + 1 == n_steps:
+        until_save -= 1
+        if until_save == 0 or step + 1 == n_steps:
+            until_save = save_every
             for n in range(N):
                 for c in range(dim):
-                    out_x[s_idx, n, c] = Y2[n, c]
-                    out_v[s_idx, n, c] = Y2[n, dp + c]
+                    out_x[s_idx, n, c] = Z[n * D + c]
+                    out_v[s_idx, n, c] = Z[n * D + dp + c]
             s_idx += 1
+    Y[:] = Z[:M]
     return 0, -1, -1, s_idx
 
 

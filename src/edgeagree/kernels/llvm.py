@@ -17,10 +17,13 @@ from numba.extending import intrinsic
 
 __all__ = [
     "PREFETCH",
+    "add4",
     "addr",
+    "diff8",
     "f2i",
     "i2f",
     "prefetch",
+    "put4",
     "rows_first",
     "rows_last",
     "rows_stage",
@@ -203,3 +206,64 @@ rows_stage.__doc__ = "A later non-final stage's eight entries (see `_rows_stage_
 
 
 rows_last: Any = intrinsic(_rows_last_typing)
+
+
+_V4 = ir.VectorType(ir.DoubleType(), 4)
+
+
+def _v4(context, builder, aryty, ary, idx):
+    """Pointer to the 4 doubles ``ary[idx : idx + 4]`` as one ``<4 x double>``."""
+    a = context.make_array(aryty)(context, builder, ary)
+    return builder.bitcast(builder.gep(a.data, [idx]), _V4.as_pointer())
+
+
+# The small-graph loop's rows move as vectors of four (the width the loop vectoriser picks for
+# its flat loops): a vector load of data just written by narrower stores cannot be forwarded
+# from them and waits until they reach the cache, about the cost of a whole stage's arithmetic.
+def _diff8_typing(typingctx, out, o, z, j, i):
+    """``out[o : o + 8] = z[j : j + 8] - z[i : i + 8]``: two rows' difference, the same IEEE
+    subtractions lane by lane, in two vectors of four."""
+
+    def codegen(context, builder, sig, args):
+        out_, o_, z_, j_, i_ = args
+        for h in (0, 4):
+            off = lambda x, h=h: builder.add(x, ir.Constant(x.type, h))  # noqa: E731
+            a = builder.load(_v4(context, builder, sig.args[2], z_, off(j_)), align=8)
+            b = builder.load(_v4(context, builder, sig.args[2], z_, off(i_)), align=8)
+            pout = _v4(context, builder, sig.args[0], out_, off(o_))
+            builder.store(builder.fsub(a, b), pout, align=8)
+        return context.get_dummy_value()
+
+    return types.void(out, o, z, j, i), codegen
+
+
+def _row4(add):
+    def typing(typingctx, k, o, a, b, c, d):
+        """``k[o : o + 4] (+)= [a, b, c, d]`` as one vector (``add``: one IEEE addition per
+        lane, as ``k[o + r] += x_r``)."""
+
+        def codegen(context, builder, sig, args):
+            v = ir.Constant(_V4, ir.Undefined)
+            for r in range(4):
+                x = context.cast(builder, args[2 + r], sig.args[2 + r], types.float64)
+                v = builder.insert_element(v, x, ir.Constant(_I32, r))
+            pk = _v4(context, builder, sig.args[0], args[0], args[1])
+            if add:
+                v = builder.fadd(builder.load(pk, align=8), v)
+            builder.store(v, pk, align=8)
+            return context.get_dummy_value()
+
+        return types.void(k, o, a, b, c, d), codegen
+
+    return typing
+
+
+diff8: Any = intrinsic(_diff8_typing)
+
+
+put4: Any = intrinsic(_row4(add=False))
+put4.__doc__ = "``k[o : o + 4] = [a, b, c, d]``, one vector store (see `_row4`)."
+
+
+add4: Any = intrinsic(_row4(add=True))
+add4.__doc__ = "``k[o : o + 4] += [a, b, c, d]``, one vector load, add and store (see `_row4`)."

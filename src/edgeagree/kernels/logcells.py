@@ -382,6 +382,39 @@ def _term8(hw):
 term8: Any = intrinsic(_term8(_GATHER))
 
 
+def _cells8(hw):
+    def typing(typingctx, g, i, bucket, bound, level, boff, shift):
+        """``g[i : i + 8] = q_l(g[i : i + 8])`` through the tables, in vector IR (one run's
+        entries eight at a time; `q_cells` lane by lane, the same bits). If any lane is near a
+        transition nothing is written and it returns true: the caller then maps these eight
+        entries with ``ln``/``exp``."""
+
+        def codegen(context, builder, sig, args):
+            ty = sig.args
+            pg = _ptr8(context, builder, ty[0], args[0], args[1], _F64)
+            tabs = (
+                *(_data(context, builder, ty[n], args[n]) for n in (2, 3, 4)),
+                _splat(builder, context.cast(builder, args[5], ty[5], types.int64), _I64),
+                _splat(builder, context.cast(builder, args[6], ty[6], types.int64), _I64),
+            )
+            x = builder.load(pg, align=8)
+            q, near = _q8(context, builder, x, tabs, hw)
+            anyn = builder.icmp_unsigned(
+                "!=", builder.bitcast(near, ir.IntType(_V8)), ir.Constant(ir.IntType(_V8), 0)
+            )
+            builder.store(builder.select(anyn, x, q), pg, align=8)
+            return anyn
+
+        return types.boolean(g, i, bucket, bound, level, boff, shift), codegen
+
+    return typing
+
+
+#: ``cells8(g, i, bucket, bound, level, boff, shift)``: the map through the tables on
+#: ``g[i : i + 8]`` in place (see `_cells8`); true: none written, some lane is near a bound.
+cells8: Any = intrinsic(_cells8(_GATHER))
+
+
 @njit(cache=True, error_model="numpy", inline="always")
 def q_cells(a, bucket, bound, level, boff, shift):
     """``(q_l(a), near)`` from the tables: ``q_l(a)`` is the logarithmic map's value unless
