@@ -54,7 +54,7 @@ def test_batch_equals_runs_one_by_one_bitwise():
     assert rb.ds.sizes["run"] == 3
     for b in range(3):
         r = S.simulate(sc, seed=seeds[b], delta=deltas[b], sigma=sigmas[b])
-        for name in ("x", "v", "z_T"):
+        for name in ("x", "v", "z_T", "z_norm", "z_T_norm"):  # the norms too: run by run
             assert np.array_equal(rb[name].isel(run=b).values, r[name].values)
 
 
