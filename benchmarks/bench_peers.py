@@ -215,6 +215,8 @@ def main() -> None:
 
 
 def _print(res, targets) -> None:
+    load = ", ".join(f"{x:.1f}" for x in os.getloadavg())
+    print(f"load average {load} on {os.cpu_count()} cores (the machine is shared)")
     for kind, r in res.items():
         s, b = r["single"], r["batch"]
         tj, td = targets[kind]

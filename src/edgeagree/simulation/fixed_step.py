@@ -44,6 +44,10 @@ Array = NDArray[np.float64]
 #: 2.3-2.7x from 600).
 CSR_MIN_NODES = 500
 
+#: Runs per thread task of the batch kernel (at most; fewer when the batch is small, so that
+#: both threads get work).
+BATCH_BLOCK = 64
+
 #: Wall-clock length aimed at for one call of a compiled kernel. A kernel call cannot be
 #: interrupted (Python handles Ctrl-C and SIGTERM between calls only), so the horizon is cut
 #: into time slices of about this duration whether or not a progress bar is shown: Ctrl-C
@@ -121,7 +125,7 @@ def _integrate(
     out_v = np.full((S, N, dim, B), np.nan)
     X0 = np.moveaxis(X, 0, -1).copy(order="C")  # the kernel overwrites it: never the caller's
     V0 = np.moveaxis(V, 0, -1).copy(order="C")
-    block = max(1, min(64, -(-B // 2)))
+    block = max(1, min(BATCH_BLOCK, -(-B // 2)))
     slices = _TimeSlices(p)
     nq = 2 * g.tails.size * dim * tab.b.size * p.n_steps  # map evaluations per run
     cells = logcells.batch_cells(de, nq) if qcode == 3 else logcells.NO_CELLS
