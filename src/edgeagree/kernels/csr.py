@@ -14,8 +14,8 @@ from numba import njit, prange
 
 from .llvm import (
     PREFETCH,
-    add4,
     addr,
+    copy4,
     diff8,
     prefetch,
     put4,
@@ -23,6 +23,7 @@ from .llvm import (
     rows_last,
     rows_stage,
     sfence,
+    term4,
 )
 from .logcells import cells8, cells_for, worth_building
 from .scalar import agent_stop_code, q_log, q_midtread, q_none, q_uniform, stop_code
@@ -232,7 +233,8 @@ def _csr_serial(
 
     For ``D = 8`` (``dim`` 3 or 4) ``G`` holds each edge's row difference ``[dx, dv]``
     (`edgeagree.kernels.llvm.diff8`) and ``K``'s rows are written a vector of four at a time
-    (``put4``, ``add4``): the flat loops read them back as vectors, and a vector load of data
+    (``copy4``, ``put4``, ``term4``: the terms four lanes at once): the flat loops read them
+    back as vectors, and a vector load of data
     just written by scalar stores cannot be forwarded from them (it waits until they reach
     the cache, which cost about as much as the arithmetic). Otherwise ``G`` is
     ``[dx, 0.., dv, 0..]`` component-major, ``dim L`` entries each, padded to a multiple of 8.
@@ -272,9 +274,9 @@ def _csr_serial(
             if D == 8:  # rows of two vectors of four: K written a vector at a time
                 for n in range(N):
                     o, ko = co + n * 8, n * 8
-                    v1, v2, v3, v4 = Z[o + 4], Z[o + 5], Z[o + 6], Z[o + 7]
-                    put4(K, ko, v1, v2, v3, v4)
+                    copy4(K, ko, Z, o + 4)
                     if mcode == 1:
+                        v1, v2, v3 = Z[o + 4], Z[o + 5], Z[o + 6]
                         f1, f2, f3 = _chua(zeta, tau, chi, ca, cb, v1, v2, v3)
                         put4(K, ko + 4, f1, f2, f3, 0.0)
                     else:
@@ -311,14 +313,9 @@ def _csr_serial(
             elif qcode == 3:
                 for t in range(NG):
                     G[t] = q_log(G[t], de)
-            if D == 8:
+            if D == 8:  # (+0.0 on the pad lane of dim 3: it stays 0)
                 for p in range(L):
-                    kh, wp, g0 = HO[p] + dp, w[p], p * 8
-                    t0 = wp * (al * G[g0] + be * G[g0 + 4])
-                    t1 = wp * (al * G[g0 + 1] + be * G[g0 + 5])
-                    t2 = wp * (al * G[g0 + 2] + be * G[g0 + 6])
-                    t3 = wp * (al * G[g0 + 3] + be * G[g0 + 7]) if dim > 3 else 0.0
-                    add4(K, kh, t0, t1, t2, t3)  # (+0.0 on the pad of dim 3: it stays 0)
+                    term4(K, HO[p] + dp, G, p * 8, w[p], al, be, dim)
             else:
                 for t in range(P):
                     T[t] = WE[t] * (al * G[t] + be * G[P + t])

@@ -17,8 +17,8 @@ from numba.extending import intrinsic
 
 __all__ = [
     "PREFETCH",
-    "add4",
     "addr",
+    "copy4",
     "diff8",
     "f2i",
     "i2f",
@@ -28,6 +28,7 @@ __all__ = [
     "rows_last",
     "rows_stage",
     "sfence",
+    "term4",
 ]
 
 
@@ -237,33 +238,75 @@ def _diff8_typing(typingctx, out, o, z, j, i):
     return types.void(out, o, z, j, i), codegen
 
 
-def _row4(add):
-    def typing(typingctx, k, o, a, b, c, d):
-        """``k[o : o + 4] (+)= [a, b, c, d]`` as one vector (``add``: one IEEE addition per
-        lane, as ``k[o + r] += x_r``)."""
+def _put4_typing(typingctx, k, o, a, b, c, d):
+    """``k[o : o + 4] = [a, b, c, d]`` as one vector store."""
 
-        def codegen(context, builder, sig, args):
-            v = ir.Constant(_V4, ir.Undefined)
-            for r in range(4):
-                x = context.cast(builder, args[2 + r], sig.args[2 + r], types.float64)
-                v = builder.insert_element(v, x, ir.Constant(_I32, r))
-            pk = _v4(context, builder, sig.args[0], args[0], args[1])
-            if add:
-                v = builder.fadd(builder.load(pk, align=8), v)
-            builder.store(v, pk, align=8)
-            return context.get_dummy_value()
+    def codegen(context, builder, sig, args):
+        v = ir.Constant(_V4, ir.Undefined)
+        for r in range(4):
+            x = context.cast(builder, args[2 + r], sig.args[2 + r], types.float64)
+            v = builder.insert_element(v, x, ir.Constant(_I32, r))
+        builder.store(v, _v4(context, builder, sig.args[0], args[0], args[1]), align=8)
+        return context.get_dummy_value()
 
-        return types.void(k, o, a, b, c, d), codegen
+    return types.void(k, o, a, b, c, d), codegen
 
-    return typing
+
+def _term4_typing(typingctx, k, o, g, i, w, al, be, lanes):
+    """``k[o : o + 4] += w (al g[i : i + 4] + be g[i + 4 : i + 8])`` on the first ``lanes``
+    lanes (the others get ``+0.0``): one edge's coupling terms from its quantized row
+    difference ``[Q(dx), Q(dv)]``, the IEEE operations of ``k[o + c] += w (al qx + be qv)``
+    lane by lane."""
+
+    def codegen(context, builder, sig, args):
+        k_, o_, g_, i_ = args[:4]
+        w_, al_, be_ = (
+            context.cast(builder, args[n], sig.args[n], types.float64) for n in (4, 5, 6)
+        )
+        lanes_ = context.cast(builder, args[7], sig.args[7], types.int64)
+        ty = sig.args[2]
+        qx = builder.load(_v4(context, builder, ty, g_, i_), align=8)
+        qv = builder.load(
+            _v4(context, builder, ty, g_, builder.add(i_, ir.Constant(i_.type, 4))), align=8
+        )
+
+        def splat(x, t=_V4):
+            v = builder.insert_element(ir.Constant(t, ir.Undefined), x, ir.Constant(_I32, 0))
+            return builder.shuffle_vector(
+                v, ir.Constant(t, ir.Undefined), ir.Constant(ir.VectorType(_I32, 4), [0] * 4)
+            )
+
+        t = builder.fmul(
+            splat(w_), builder.fadd(builder.fmul(splat(al_), qx), builder.fmul(splat(be_), qv))
+        )
+        i64x4 = ir.VectorType(ir.IntType(64), 4)
+        live = builder.icmp_signed("<", ir.Constant(i64x4, [0, 1, 2, 3]), splat(lanes_, i64x4))
+        t = builder.select(live, t, ir.Constant(_V4, [0.0] * 4))
+        pk = _v4(context, builder, sig.args[0], k_, o_)
+        builder.store(builder.fadd(builder.load(pk, align=8), t), pk, align=8)
+        return context.get_dummy_value()
+
+    return types.void(k, o, g, i, w, al, be, lanes), codegen
+
+
+def _copy4_typing(typingctx, k, o, z, j):
+    """``k[o : o + 4] = z[j : j + 4]``, one vector load and store."""
+
+    def codegen(context, builder, sig, args):
+        v = builder.load(_v4(context, builder, sig.args[2], args[2], args[3]), align=8)
+        builder.store(v, _v4(context, builder, sig.args[0], args[0], args[1]), align=8)
+        return context.get_dummy_value()
+
+    return types.void(k, o, z, j), codegen
+
+
+copy4: Any = intrinsic(_copy4_typing)
 
 
 diff8: Any = intrinsic(_diff8_typing)
 
 
-put4: Any = intrinsic(_row4(add=False))
-put4.__doc__ = "``k[o : o + 4] = [a, b, c, d]``, one vector store (see `_row4`)."
+term4: Any = intrinsic(_term4_typing)
 
 
-add4: Any = intrinsic(_row4(add=True))
-add4.__doc__ = "``k[o : o + 4] += [a, b, c, d]``, one vector load, add and store (see `_row4`)."
+put4: Any = intrinsic(_put4_typing)
