@@ -18,13 +18,17 @@ from numba.extending import intrinsic
 __all__ = [
     "PREFETCH",
     "addr",
+    "copy4",
+    "diff8",
     "f2i",
     "i2f",
     "prefetch",
+    "put4",
     "rows_first",
     "rows_last",
     "rows_stage",
     "sfence",
+    "term4",
 ]
 
 
@@ -203,3 +207,106 @@ rows_stage.__doc__ = "A later non-final stage's eight entries (see `_rows_stage_
 
 
 rows_last: Any = intrinsic(_rows_last_typing)
+
+
+_V4 = ir.VectorType(ir.DoubleType(), 4)
+
+
+def _v4(context, builder, aryty, ary, idx):
+    """Pointer to the 4 doubles ``ary[idx : idx + 4]`` as one ``<4 x double>``."""
+    a = context.make_array(aryty)(context, builder, ary)
+    return builder.bitcast(builder.gep(a.data, [idx]), _V4.as_pointer())
+
+
+# The small-graph loop's rows move as vectors of four (the width the loop vectoriser picks for
+# its flat loops): a vector load of data just written by narrower stores cannot be forwarded
+# from them and waits until they reach the cache, about the cost of a whole stage's arithmetic.
+def _diff8_typing(typingctx, out, o, z, j, i):
+    """``out[o : o + 8] = z[j : j + 8] - z[i : i + 8]``: two rows' difference, the same IEEE
+    subtractions lane by lane, in two vectors of four."""
+
+    def codegen(context, builder, sig, args):
+        out_, o_, z_, j_, i_ = args
+        for h in (0, 4):
+            off = lambda x, h=h: builder.add(x, ir.Constant(x.type, h))  # noqa: E731
+            a = builder.load(_v4(context, builder, sig.args[2], z_, off(j_)), align=8)
+            b = builder.load(_v4(context, builder, sig.args[2], z_, off(i_)), align=8)
+            pout = _v4(context, builder, sig.args[0], out_, off(o_))
+            builder.store(builder.fsub(a, b), pout, align=8)
+        return context.get_dummy_value()
+
+    return types.void(out, o, z, j, i), codegen
+
+
+def _put4_typing(typingctx, k, o, a, b, c, d):
+    """``k[o : o + 4] = [a, b, c, d]`` as one vector store."""
+
+    def codegen(context, builder, sig, args):
+        v = ir.Constant(_V4, ir.Undefined)
+        for r in range(4):
+            x = context.cast(builder, args[2 + r], sig.args[2 + r], types.float64)
+            v = builder.insert_element(v, x, ir.Constant(_I32, r))
+        builder.store(v, _v4(context, builder, sig.args[0], args[0], args[1]), align=8)
+        return context.get_dummy_value()
+
+    return types.void(k, o, a, b, c, d), codegen
+
+
+def _term4_typing(typingctx, k, o, g, i, w, al, be, lanes):
+    """``k[o : o + 4] += w (al g[i : i + 4] + be g[i + 4 : i + 8])`` on the first ``lanes``
+    lanes (the others get ``+0.0``): one edge's coupling terms from its quantized row
+    difference ``[Q(dx), Q(dv)]``, the IEEE operations of ``k[o + c] += w (al qx + be qv)``
+    lane by lane."""
+
+    def codegen(context, builder, sig, args):
+        k_, o_, g_, i_ = args[:4]
+        w_, al_, be_ = (
+            context.cast(builder, args[n], sig.args[n], types.float64) for n in (4, 5, 6)
+        )
+        lanes_ = context.cast(builder, args[7], sig.args[7], types.int64)
+        ty = sig.args[2]
+        qx = builder.load(_v4(context, builder, ty, g_, i_), align=8)
+        qv = builder.load(
+            _v4(context, builder, ty, g_, builder.add(i_, ir.Constant(i_.type, 4))), align=8
+        )
+
+        def splat(x, t=_V4):
+            v = builder.insert_element(ir.Constant(t, ir.Undefined), x, ir.Constant(_I32, 0))
+            return builder.shuffle_vector(
+                v, ir.Constant(t, ir.Undefined), ir.Constant(ir.VectorType(_I32, 4), [0] * 4)
+            )
+
+        t = builder.fmul(
+            splat(w_), builder.fadd(builder.fmul(splat(al_), qx), builder.fmul(splat(be_), qv))
+        )
+        i64x4 = ir.VectorType(ir.IntType(64), 4)
+        live = builder.icmp_signed("<", ir.Constant(i64x4, [0, 1, 2, 3]), splat(lanes_, i64x4))
+        t = builder.select(live, t, ir.Constant(_V4, [0.0] * 4))
+        pk = _v4(context, builder, sig.args[0], k_, o_)
+        builder.store(builder.fadd(builder.load(pk, align=8), t), pk, align=8)
+        return context.get_dummy_value()
+
+    return types.void(k, o, g, i, w, al, be, lanes), codegen
+
+
+def _copy4_typing(typingctx, k, o, z, j):
+    """``k[o : o + 4] = z[j : j + 4]``, one vector load and store."""
+
+    def codegen(context, builder, sig, args):
+        v = builder.load(_v4(context, builder, sig.args[2], args[2], args[3]), align=8)
+        builder.store(v, _v4(context, builder, sig.args[0], args[0], args[1]), align=8)
+        return context.get_dummy_value()
+
+    return types.void(k, o, z, j), codegen
+
+
+copy4: Any = intrinsic(_copy4_typing)
+
+
+diff8: Any = intrinsic(_diff8_typing)
+
+
+term4: Any = intrinsic(_term4_typing)
+
+
+put4: Any = intrinsic(_put4_typing)
