@@ -97,9 +97,12 @@ def test_the_event_log_round_trips_through_netcdf(tmp_path: Path):
 
 
 def test_the_logarithmic_quantizer_runs_to_agreement():
+    # delta_l = 0.3, not the scenario's 0.01: the map switches about lambda / delta times per
+    # unit time and channel, so 0.01 means ~4e5 events in 20 s (minutes); 0.3 means ~1.4e4
     sc = ea.load_scenario("paper-logarithmic").with_overrides(
-        {"simulation.method": "events", "simulation.t_end": 20.0, "simulation.save_every": 100}
-    )
+        {"simulation.method": "events", "simulation.t_end": 20.0, "simulation.save_every": 100,
+         "quantizer.delta": 0.3}
+    )  # fmt: skip
     ds = ea.simulate(sc).ds
     assert str(ds["status"].values) == "ok" and str(ds["stop_reason"].values) == ""
     assert ds["z_T_norm"].values[-1] < 0.1 * ds["z_T_norm"].values[0]
