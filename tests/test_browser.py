@@ -9,7 +9,7 @@ elements (MathML) present.
 
 The site is built by the test (``mkdocs build --strict``) unless ``EDGEAGREE_SITE`` names a
 built one (``.ci/run`` passes the one it built). Screenshots are written only on request:
-``EDGEAGREE_SCREENSHOTS=/tmp/shots pytest tests/test_browser.py -p no:xdist`` (never
+``EDGEAGREE_SCREENSHOTS=/tmp/shots pytest tests/test_browser.py -n 0`` (never
 committed). Skipped, with the reason, where no Chromium or Playwright is installed; CI
 installs both.
 """

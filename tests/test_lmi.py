@@ -26,6 +26,9 @@ from edgeagree.scenario import load_scenario
 from edgeagree.simulation import simulate_system
 from edgeagree.theory import analyze, lmi, random_qsc_digraph, scenario_xi
 
+#: one worker runs the module, so its module-scoped fixtures run once (``--dist loadgroup``)
+pytestmark = pytest.mark.xdist_group("lmi")
+
 SIGMA = 1.64  # Sec. 4 of the paper
 
 

@@ -53,7 +53,11 @@ def _around(keys, steps):
     return np.concatenate([a, -a])
 
 
-@pytest.mark.parametrize("delta", DELTAS)
+@pytest.mark.parametrize(
+    "delta",
+    # 0.01: 145,061 transitions x 194 neighbours through the reference map, about a minute
+    [pytest.param(DELTAS[0], marks=pytest.mark.slow), *DELTAS[1:]],
+)
 def test_every_transition_neighbourhood_equals_the_map_bitwise(delta):
     c = cells_for(delta)
     assert c is not None

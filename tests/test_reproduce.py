@@ -11,9 +11,15 @@ from edgeagree.cli import main
 from edgeagree.errors import ConfigError
 from edgeagree.reproduction import ReproduceConfig, build_report, reproduce
 
+#: one worker runs the module, so its module-scoped fixtures run once (``--dist loadgroup``)
+pytestmark = pytest.mark.xdist_group("reproduce")
+
+#: the determinism and failure tests run this three times: without the event-engine Table 1 and
+#: the conservatism map (their LMI bisections and boundary sweep), which quick_out covers once
 TINY = ReproduceConfig.quick(
-    runs=3, t_end=40.0, rate_runs=2, delta_l_sweep=(0.01, 0.3), deltas=(0.1, 1.0, 3.0)
-)
+    runs=3, t_end=40.0, rate_runs=2, delta_l_sweep=(0.01, 0.3), deltas=(0.1, 1.0, 3.0),
+    events=False, conservatism=False,
+)  # fmt: skip
 
 
 @pytest.fixture(scope="module")

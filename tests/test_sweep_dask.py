@@ -30,7 +30,8 @@ import pytest
 
 from edgeagree.sweep import SweepStore, plan_sweep, run_sweep
 
-pytestmark = pytest.mark.slow
+#: one worker runs the module, so its module-scoped clusters start once (``--dist loadgroup``)
+pytestmark = [pytest.mark.slow, pytest.mark.xdist_group("sweep_dask")]
 
 GRID = ["quantizer.delta=0.5,2"]
 SEEDS = 16
