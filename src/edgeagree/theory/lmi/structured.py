@@ -338,6 +338,22 @@ def solve_structured(
     (P, tau, a, b, lam, status, seconds) or str
         The status string (``"infeasible"``, ``"max_iter"``) when nothing was found.
     """
+    from threadpoolctl import threadpool_limits
+
+    # a few hundred rows: one BLAS thread is as fast on idle cores, and on busy ones two
+    # threads that spin waiting for each other made a 295 x 295 Cholesky 0.34 s instead of 2 ms
+    with threadpool_limits(limits=1, user_api="blas"):
+        return _solve(sysm, two_r, delta, objective, warm, max_newton)
+
+
+def _solve(
+    sysm: LmiSystem,
+    two_r: float,
+    delta: float | None,
+    objective: str,
+    warm: dict[str, Array] | None,
+    max_newton: int,
+) -> tuple[Array, Array, Array, Array, Array, str, float] | str:
     t0 = time.perf_counter()
     cache = {} if warm is None else warm
     if "basis" not in cache:
