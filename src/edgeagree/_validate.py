@@ -10,6 +10,7 @@ meant: Python would otherwise take ``dt=True`` as ``1.0`` without a word.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
@@ -21,6 +22,7 @@ __all__ = [
     "fraction",
     "nonnegative_int",
     "not_bool",
+    "one_of",
     "positive_int",
     "positive_number",
 ]
@@ -87,3 +89,10 @@ def fraction(name: str, value: Any) -> float:
     if not 0.0 < x <= 1.0:
         raise ConfigError(f"expected a number in (0, 1], got {value!r}", field=name)
     return x
+
+
+def one_of(name: str, value: Any, choices: Sequence[str], fix: str) -> str:
+    """``value`` if it is one of the strings ``choices``; ``fix`` says what to write instead."""
+    if not isinstance(value, str) or value not in choices:
+        raise ConfigError(f"expected one of {list(choices)}, got {value!r}; {fix}", field=name)
+    return value

@@ -14,22 +14,32 @@ The renumbered graph keeps the edge list in its order (only the endpoints are re
 every head's in-edges are summed in the same order as before and a simulation on it is the
 original one, bit for bit, once mapped back (the right-hand side of each agent is the same
 expressions on the same numbers; `tests/test_reorder.py`).
+
+`simulation.reorder = "rcm"` in a scenario (or `reorder="rcm"` of
+[simulate_system][edgeagree.simulation.simulate_system]) runs the fixed-step engine on the
+renumbered graph and maps the states back: the dataset is in the user's numbering.
 """
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
-import scipy.sparse as sp
 from numpy.typing import NDArray
-from scipy.sparse.csgraph import reverse_cuthill_mckee
 
 from .graph import Digraph
 
-__all__ = ["bandwidth", "permute_graph", "rcm_order"]
+__all__ = ["ORDERINGS", "bandwidth", "permute_graph", "rcm_order"]
+
+#: Every `simulation.reorder`: `"none"` (the user's numbering) or `"rcm"` (reverse
+#: Cuthill-McKee, [rcm_order][edgeagree.reorder.rcm_order]).
+ORDERINGS = ("none", "rcm")
 
 
-def _adjacency(graph: Digraph) -> sp.csr_matrix:
+def _adjacency(graph: Digraph) -> Any:
     """The symmetrised 0/1 adjacency pattern (RCM needs an undirected graph)."""
+    import scipy.sparse as sp  # scipy.sparse only when an ordering is asked for
+
     N = graph.num_nodes
     A = sp.coo_matrix((np.ones(graph.num_edges), (graph.heads, graph.tails)), shape=(N, N))
     return (A + A.T).tocsr()
@@ -62,6 +72,8 @@ def rcm_order(graph: Digraph) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
     >>> bandwidth(g), bandwidth(permute_graph(g, perm))
     (2, 1)
     """
+    from scipy.sparse.csgraph import reverse_cuthill_mckee
+
     perm = reverse_cuthill_mckee(_adjacency(graph), symmetric_mode=True).astype(np.int64)
     inverse = np.empty_like(perm)
     inverse[perm] = np.arange(perm.size, dtype=np.int64)

@@ -77,6 +77,7 @@ from .graph import Digraph
 from .integrators import METHODS
 from .models import AgentModel, resolve_model
 from .quantizers import Quantizer, make_quantizer
+from .reorder import ORDERINGS
 
 __all__ = [
     "BUILTIN_SCENARIOS",
@@ -264,6 +265,11 @@ class SimulationConfig(_Section):
     ``max_bytes``: the limit on the estimated memory of one run (default 4 GiB, see
     `edgeagree._sizes`); a scenario whose run would need more is refused
     at validation, before anything is allocated.
+
+    ``reorder``: ``"none"`` (default) or ``"rcm"``, the fixed-step engine integrates on the
+    agents renumbered by reverse Cuthill-McKee (memory locality on large graphs, see
+    [edgeagree.reorder][]); the results are mapped back to the user's numbering, bit for bit
+    the unreordered run's states.
     """
 
     t_end: PosFloat = 300.0
@@ -274,6 +280,7 @@ class SimulationConfig(_Section):
     max_state: PosFloat = 1e8
     event_tol: Annotated[float, BeforeValidator(_no_bool), Field(gt=0, lt=1e-2)] = 1e-10
     max_bytes: PosFloat | None = None
+    reorder: str = "none"
 
     def n_steps(self) -> int:
         """``floor(t_end / dt)``, refused beyond what the kernels can count."""
@@ -369,6 +376,22 @@ class Scenario(_Section):
             raise ValueError(
                 f"simulation.method: expected one of {sorted(SIMULATION_METHODS)}, got "
                 f"{self.simulation.method!r}"
+            )
+        self._check_reorder()
+
+    def _check_reorder(self) -> None:
+        sim = self.simulation
+        if sim.reorder not in ORDERINGS:
+            raise ValueError(
+                f"simulation.reorder: expected one of {list(ORDERINGS)}, got {sim.reorder!r}; "
+                'write reorder = "rcm" for a locality ordering of a large graph, or leave it '
+                'out ("none", the graph\'s own numbering)'
+            )
+        if sim.reorder != "none" and sim.method == "events":
+            raise ValueError(
+                f"simulation.reorder: expected 'none' with method = 'events', got "
+                f"{sim.reorder!r}; the event engine runs in the graph's own numbering: drop "
+                "reorder or use a fixed-step method (rk4)"
             )
 
     # ------------------------------------------------------------------ derived objects

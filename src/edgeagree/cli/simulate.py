@@ -7,6 +7,7 @@ from typing import Any
 import click
 from rich.table import Table
 
+from ..reorder import ORDERINGS
 from ..scenario import SIMULATION_METHODS
 from .app import (
     check_output_file,
@@ -37,6 +38,11 @@ __all__: list[str] = []
     "Filippov engine (exact switching and sliding).",
 )  # fmt: skip
 @click.option(
+    "--reorder", type=click.Choice(ORDERINGS), default=None,
+    help="Override simulation.reorder: 'rcm' integrates on the agents renumbered by reverse "
+    "Cuthill-McKee (memory locality on large graphs); the file is in the graph's numbering.",
+)  # fmt: skip
+@click.option(
     "--save-every", "save_every", type=int, default=None, help="Override simulation.save_every."
 )
 @click.option(
@@ -63,6 +69,7 @@ def simulate_cmd(
     seed: int | None,
     dt: float | None,
     method: str | None,
+    reorder: str | None,
     save_every: int | None,
     max_state: float | None,
     max_bytes: float | None,
@@ -89,6 +96,7 @@ def simulate_cmd(
         "initial.seed": seed,
         "simulation.dt": dt,
         "simulation.method": method,
+        "simulation.reorder": reorder,
         "simulation.save_every": save_every,
         "simulation.max_state": max_state,
         "simulation.max_bytes": max_bytes,

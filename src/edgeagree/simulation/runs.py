@@ -13,6 +13,7 @@ Every one validates its arguments once, picks the engine from the method
 
 from __future__ import annotations
 
+import dataclasses
 import json
 from collections.abc import Callable, Mapping, Sequence
 from typing import Any
@@ -21,15 +22,16 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .._sizes import RunSize, check_run_size
-from .._validate import not_bool, positive_int, positive_number
+from .._validate import not_bool, one_of, positive_int, positive_number
 from ..edgespace import EdgeSpace, decompose
 from ..errors import ArgumentTypeError, ConfigError
 from ..graph import Digraph, as_digraph
 from ..integrators import METHODS, ButcherTableau, get_method
 from ..models import AgentModel
 from ..quantizers import Quantizer, make_quantizer
+from ..reorder import ORDERINGS, permute_graph, rcm_order
 from ..scenario import Scenario, ScenarioLike, as_scenario, initial_states
-from .engine import ENGINES, engine_for
+from .engine import ENGINES, Engine, RawRun, engine_for
 from .problem import (
     Gains,
     Problem,
@@ -67,6 +69,7 @@ def simulate_system(
     attrs: Mapping[str, Any] | None = None,
     progress: Callable[[float], None] | None = None,
     max_bytes: float | None = None,
+    reorder: str = "none",
 ) -> SimulationResult:
     """Integrate the quantized closed loop, Eq. (dyn1), for one run or a batch.
 
@@ -108,6 +111,11 @@ def simulate_system(
         Limit on the estimated memory of the result (default 4 GiB, see
         `edgeagree._sizes`); a larger call is refused before anything is
         allocated.
+    reorder : {"none", "rcm"}
+        ``"rcm"``: integrate on the agents renumbered by reverse Cuthill-McKee
+        ([rcm_order][edgeagree.reorder.rcm_order], memory locality on large graphs) and map
+        the states back; the dataset is in the user's numbering, its ``reorder`` attribute
+        says which order was integrated. Fixed-step methods only.
 
     Returns
     -------
@@ -117,8 +125,8 @@ def simulate_system(
     ------
     ConfigError
         Before any integration, for a non-positive ``dt``, ``t_end < dt``, initial states of
-        the wrong shape or with NaN, bad gains or steps, booleans given as numbers, or an
-        unknown method.
+        the wrong shape or with NaN, bad gains or steps, booleans given as numbers, an
+        unknown method or ordering, or ``reorder="rcm"`` with ``method="events"``.
 
     Notes
     -----
@@ -128,6 +136,12 @@ def simulate_system(
     $$
 
     A fixed step on this discontinuous field: see the module docstring.
+
+    With ``reorder="rcm"`` the edge list keeps its order (only the endpoints are renamed), so
+    each head sums its in-edges in the same order and every agent's right-hand side is the same
+    floating-point expressions on the same numbers: the states are bit for bit those of the
+    unreordered run (a user model must treat the agents alike, as Eq. (dyn1)'s $f$ does). Only
+    ``stop_agent`` may differ, where several agents cross ``max_state`` in the same step.
 
     Examples
     --------
@@ -168,8 +182,10 @@ def simulate_system(
     engine = engine_for(name) if tableau is None else ENGINES["fixed-step"]
     if tableau is None and name in METHODS:
         tableau = get_method(name)
+    order = _ordering(reorder, engine)
+    perm = rcm_order(graph)[0] if order == "rcm" else None
     p = Problem(
-        graph,
+        graph if perm is None else permute_graph(graph, perm),
         model,
         qs[0].kind,
         name,
@@ -183,8 +199,35 @@ def simulate_system(
     )
     es = edge_space if edge_space is not None else decompose(graph)
     gains = Gains(al, be, sg, qs)
-    raw = engine.run(p, X, V, gains, progress)
-    return SimulationResult(build_dataset(p, engine, es, raw, gains, batch, attrs or {}))
+    if perm is None:
+        raw = engine.run(p, X, V, gains, progress)
+    else:
+        raw = _unpermuted(engine.run(p, X[:, perm], V[:, perm], gains, progress), perm)
+        p = dataclasses.replace(p, graph=graph)
+    extra = {**(attrs or {}), "reorder": order}
+    return SimulationResult(build_dataset(p, engine, es, raw, gains, batch, extra))
+
+
+def _ordering(reorder: Any, engine: Engine) -> str:
+    """``reorder`` checked: one of ``ORDERINGS``, and ``"none"`` for the event engine."""
+    order = one_of("reorder", reorder, ORDERINGS, 'give "rcm" or "none" (the default)')
+    if order != "none" and engine.name != "fixed-step":
+        raise ConfigError(
+            f"expected 'none' with the {engine.name!r} engine, got {order!r}; it runs in the "
+            "graph's own numbering: drop reorder or use a fixed-step method (rk4)",
+            field="reorder",
+        )
+    return order
+
+
+def _unpermuted(raw: RawRun, perm: NDArray[np.int64]) -> RawRun:
+    """``raw`` of a run on ``permute_graph(graph, perm)`` in the numbering of ``graph``."""
+    inverse = np.empty_like(perm)
+    inverse[perm] = np.arange(perm.size, dtype=np.int64)
+    agent = np.where(raw.stop_agent >= 0, perm[np.maximum(raw.stop_agent, 0)], -1)
+    return dataclasses.replace(
+        raw, x=raw.x[:, :, inverse], v=raw.v[:, :, inverse], stop_agent=agent
+    )
 
 
 def _gains(
@@ -234,6 +277,7 @@ def simulate(
     save_every: int | None = None,
     max_state: float | None = None,
     progress: Callable[[float], None] | None = None,
+    reorder: str | None = None,
 ) -> SimulationResult:
     """Simulate one run of a scenario (overrides are validated through the scenario).
 
@@ -251,6 +295,8 @@ def simulate(
         ``simulation.max_state``).
     progress : callable, optional
         See [`simulate_system()`][edgeagree.simulation.runs.simulate_system].
+    reorder : {"none", "rcm"}, optional
+        Override ``simulation.reorder`` (the result is in the scenario's numbering either way).
 
     Returns
     -------
@@ -268,6 +314,7 @@ def simulate(
             "simulation.dt": dt,
             "initial.seed": seed,
             "simulation.save_every": save_every,
+            "simulation.reorder": reorder,
         },
     )
     x0, v0 = sc.initial_state()
@@ -343,6 +390,7 @@ def _run_scenario(
         attrs={"scenario": json.dumps(sc.to_dict()), "scenario_name": sc.name},
         progress=progress,
         max_bytes=sim.max_bytes,
+        reorder=sim.reorder,
     )
 
 
@@ -365,6 +413,7 @@ def simulate_batch(
     n_runs: int | None = None,
     max_state: float | None = None,
     progress: Callable[[float], None] | None = None,
+    reorder: str | None = None,
 ) -> SimulationResult:
     """Simulate ``B`` runs of a scenario that share its graph, model and quantizer kind.
 
@@ -391,6 +440,8 @@ def simulate_batch(
         Divergence bound (default: the scenario's ``simulation.max_state``).
     progress : callable, optional
         See [`simulate_system()`][edgeagree.simulation.runs.simulate_system].
+    reorder : {"none", "rcm"}, optional
+        Override ``simulation.reorder``.
 
     Returns
     -------
@@ -405,7 +456,7 @@ def simulate_batch(
         ``seeds`` together with ``x0``/``v0``.
     """
     not_bool("max_state", max_state)
-    sc = as_scenario(scenario)
+    sc = _scenario_args(as_scenario(scenario), {"simulation.reorder": reorder})
     X, V = _batch_states(sc, x0, v0, delta, sigma, seeds, n_runs)
     return run_scenario(
         sc, X, V, delta=delta, sigma=sigma, max_state=_max_state(sc, max_state), progress=progress
