@@ -9,7 +9,11 @@ Baselines (all in this file):
   ``np.add.at`` scatter), timed on fewer steps and scaled per step;
 * ``numpy_batch`` - the same vectorised over a leading batch axis;
 * ``solve_ivp`` - ``scipy.integrate.solve_ivp`` (RK45) with default tolerances and with
-  ``rtol=1e-6``, over the same horizon.
+  ``rtol=1e-6``, over the same horizon;
+* ``scipy_sparse`` (large case) - the same RK4 step with ``scipy.sparse`` CSR matrices: the
+  edge differences ``E^T x``, ``E^T v`` and the weighted sum onto the heads ``E_odot^w``
+  (sign folded in) as sparse products, the quantizer and Chua's ``f`` in numpy; checked
+  against the kernel's step from the same state before it is timed.
 
 The baselines quantize with :func:`plain_numpy_quantizer` (numpy's own ``log``/``exp``).
 
@@ -35,6 +39,7 @@ from pathlib import Path
 
 import numba
 import numpy as np
+import scipy.sparse as sp
 from scipy.integrate import solve_ivp
 
 import edgeagree.simulation as S
@@ -88,6 +93,37 @@ def numpy_rk4(g, model, q, x, v, dt, n):
         x = x + dt / 6 * (k1[0] + 2 * k2[0] + 2 * k3[0] + k4[0])
         v = v + dt / 6 * (k1[1] + 2 * k2[1] + 2 * k3[1] + k4[1])
     return x, v
+
+
+def sparse_rk4_step(g, model, q):
+    """One RK4 step of the closed loop with ``scipy.sparse`` CSR products: ``step(x, v, dt)``.
+
+    ``D = E^T`` ``(L, N)`` gives the edge differences ``x_tail - x_head`` (``+1`` at the tail,
+    ``-1`` at the head: exact, so the differences are the kernel's bits); ``H`` ``(N, L)``
+    holds ``w_k`` at ``(head_k, k)``, the weighted in-edge sum ``-E_odot^w``. The matrices are
+    built once, outside the timing, as a scipy user would.
+    """
+    L, N = g.num_edges, g.num_nodes
+    k = np.arange(L)
+    D = sp.csr_matrix(
+        (np.r_[np.ones(L), -np.ones(L)], (np.r_[k, k], np.r_[g.tails, g.heads])), shape=(L, N)
+    )
+    H = sp.csr_matrix((g.weights, (g.heads, k)), shape=(N, L))
+    Q = plain_numpy_quantizer(q)
+
+    def rhs(x, v):
+        return v, model.f(x, v, 0.0) + H @ (AL * Q(D @ x) + BE * Q(D @ v))
+
+    def step(x, v, dt):
+        k1 = rhs(x, v)
+        k2 = rhs(x + dt / 2 * k1[0], v + dt / 2 * k1[1])
+        k3 = rhs(x + dt / 2 * k2[0], v + dt / 2 * k2[1])
+        k4 = rhs(x + dt * k3[0], v + dt * k3[1])
+        x = x + dt / 6 * (k1[0] + 2 * k2[0] + 2 * k3[0] + k4[0])
+        v = v + dt / 6 * (k1[1] + 2 * k2[1] + 2 * k3[1] + k4[1])
+        return x, v
+
+    return step
 
 
 def _timeit(fn, repeat=3):
@@ -269,15 +305,23 @@ def bench_large(N, L, steps):
     chunks, nt = kernel.csr_chunks(indptr), numba.get_num_threads()
     tag = kernel.dim_tag(d)
 
-    def step_with(qz):
-        return lambda: kernel.csr_step(
-            Y, tag, B1, B2, ACC, indptr, tails, heads, w, AL, BE, qz.delta, qz.code, m.code,
-            m.param_vector, tab.a, tab.b, 0.01, 1e12, chunks, nt,
-        )  # fmt: skip
+    def step_with(qz, threads=nt):
+        def step():
+            numba.set_num_threads(threads)
+            try:
+                kernel.csr_step(
+                    Y, tag, B1, B2, ACC, indptr, tails, heads, w, AL, BE, qz.delta, qz.code,
+                    m.code, m.param_vector, tab.a, tab.b, 0.01, 1e12, chunks, threads,
+                )  # fmt: skip
+            finally:
+                numba.set_num_threads(nt)
+
+        return step
 
     step = step_with(q)
     step()  # warm-up (compiles if needed)
     t_step = _timeit(step, repeat=steps)
+    sparse = _sparse_baseline(g, m, q, X, V, step_with, Y, steps)
     call = _one_csr_step(g, m, q, tab)
     t_call = _timeit(call, repeat=2)
     # memory: what one step adds (state copies, scratch), per node, at two sizes
@@ -328,6 +372,46 @@ def bench_large(N, L, steps):
         "peak_extra_bytes_per_node": {n: (b / n if b else None) for n, b in mem.items()},
         "copy_nt_threads_GBps": bw_nt / 1e9,
         "ratio_to_gather_floor_nt_threads": t_step * bw_nt / (stream + gathers),
+        **sparse,
+    }
+
+
+def _sparse_baseline(g, m, q, X, V, step_with, Y, steps):
+    """The scipy.sparse RK4 step: its agreement with the kernel's from ``(X, V)``, its time.
+
+    ``Y`` is the kernel's packed state (advanced by the timing); it is reset to ``(X, V)``,
+    stepped once by the kernel and compared with one sparse step. Then the steps are timed
+    interleaved, ``steps`` repeats each, best of each (the shared machine's load moves between
+    two back-to-back timings by up to 2x): the kernel on all threads, the sparse step (one
+    thread: scipy's products are serial), and the kernel on one thread, the per-core figure
+    (an oversubscribed machine stalls the threaded step at every barrier)."""
+    d, dp = X.shape[1], kernel.padded_dim(X.shape[1])
+    Y[:] = kernel.pack_state(X, V)
+    step = step_with(q)
+    step()
+    sparse = sparse_rk4_step(g, m, q)
+    xs, vs = sparse(X, V, 0.01)
+    xk, vk = Y[:, :d], Y[:, dp : dp + d]
+    diff = max(np.max(np.abs(xs - xk)), np.max(np.abs(vs - vk)))
+    same = np.mean(np.r_[(xs == xk).ravel(), (vs == vk).ravel()])
+    scale = max(np.max(np.abs(xk)), np.max(np.abs(vk)))
+    if not diff <= 1e-12 * scale:
+        raise AssertionError(f"scipy.sparse step differs from the kernel's by {diff:.3g}")
+    one = step_with(q, threads=1)
+    one()
+    t_sparse = t_kernel = t_one = np.inf
+    for _ in range(steps):
+        t_kernel = min(t_kernel, _timeit(step, repeat=1))
+        t_sparse = min(t_sparse, _timeit(lambda: sparse(X, V, 0.01), repeat=1))
+        t_one = min(t_one, _timeit(one, repeat=1))
+    return {
+        "scipy_sparse_s_per_step": t_sparse,
+        "scipy_sparse_kernel_s_per_step": t_kernel,
+        "scipy_sparse_kernel_1_thread_s_per_step": t_one,
+        "ratio_scipy_sparse": t_sparse / t_kernel,
+        "ratio_scipy_sparse_1_thread": t_sparse / t_one,
+        "scipy_sparse_max_abs_diff": float(diff),
+        "scipy_sparse_fraction_equal_bits": float(same),
     }
 
 
@@ -429,6 +513,18 @@ def _print(res: dict) -> None:
                 + " (state copies, packed rows, three scratch arrays; not counted: the CSR"
                 " graph and the input state, 84 B per node here)",
             ))  # fmt: skip
+    if "large_1e6" in res:
+        lg = res["large_1e6"]
+        rows.append((
+            "  same step, scipy.sparse (target >= 4x)",
+            f"{lg['scipy_sparse_s_per_step'] * 1e3:.1f} ms vs "
+            f"{lg['scipy_sparse_kernel_s_per_step'] * 1e3:.1f} ms, interleaved: "
+            f"{lg['ratio_scipy_sparse']:.2f}x; kernel on 1 thread "
+            f"{lg['scipy_sparse_kernel_1_thread_s_per_step'] * 1e3:.1f} ms: "
+            f"{lg['ratio_scipy_sparse_1_thread']:.2f}x (states agree to "
+            f"{lg['scipy_sparse_max_abs_diff']:.1e}, "
+            f"{lg['scipy_sparse_fraction_equal_bits'] * 100:.1f} % of entries bit for bit)",
+        ))  # fmt: skip
     width = max(len(k) for k, _ in rows)
     for k, v in rows:
         print(f"{k:<{width}} : {v}")
