@@ -53,6 +53,17 @@ def test_simulation_file_is_cf(short: Any, tmp_path: Path, batch: bool) -> None:
         assert "edge state" in ds["x_e"].attrs["long_name"]
         assert "simulation" in ds.attrs["title"]
         assert ds.attrs["source"].startswith("edgeagree ")
+    # written without xarray's to_netcdf (which imports distributed): the very same bytes
+    res.ds.to_netcdf(tmp_path / "xarray.nc", engine="h5netcdf")
+    assert (tmp_path / "run.nc").read_bytes() == (tmp_path / "xarray.nc").read_bytes()
+
+
+def test_a_dask_backed_result_is_written_by_xarray(short: Any, tmp_path: Path) -> None:
+    res = simulate(short)
+    chunked = type(res)(res.ds.chunk({"time": 2}))
+    chunked.to_netcdf(tmp_path / "c.nc")
+    with xr.open_dataset(tmp_path / "c.nc", engine="h5netcdf") as ds:
+        xr.testing.assert_identical(ds.load(), res.ds)
 
 
 def test_sweep_file_is_cf_with_the_run_tables_names_and_types(short: Any, tmp_path: Path) -> None:

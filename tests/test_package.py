@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import subprocess
 import sys
 
@@ -36,3 +37,58 @@ def test_lazy_names_are_the_module_objects() -> None:
 
     assert edgeagree.analyze is theory.analyze
     assert "analyze" in dir(edgeagree)
+
+
+# ------------------------------------------------------------------ cold start (issue 15)
+#: What no command needs at import: the optimisers, figures and the cluster.
+NEVER_AT_START = ("cvxpy", "matplotlib", "distributed")
+#: What ``import edgeagree`` and ``--help`` do not need either.
+NOT_FOR_HELP = (
+    *NEVER_AT_START, "numba", "dask", "xarray", "pandas", "networkx", "scipy.sparse",
+    "scipy.linalg", "scipy.optimize", "scipy.integrate",
+)  # fmt: skip
+
+
+def modules_after(code: str, wanted: tuple[str, ...]) -> list[str]:
+    """Run ``code`` in a fresh interpreter; which of ``wanted`` it imported."""
+    found = f"[m for m in {wanted!r} if m in sys.modules]"
+    probe = f"{code}\nimport json, sys\nprint(json.dumps({found}))"
+    out = subprocess.run(
+        [sys.executable, "-c", probe], capture_output=True, text=True, check=True
+    ).stdout.strip()
+    return json.loads(out.splitlines()[-1])
+
+
+def test_import_and_help_import_no_optimiser_figure_cluster_or_kernel() -> None:
+    assert modules_after("import edgeagree", NOT_FOR_HELP) == []
+    code = (
+        "from edgeagree.cli import main\ntry:\n    main(['--help'])\nexcept SystemExit:\n    pass"
+    )
+    assert modules_after(code, NOT_FOR_HELP) == []
+
+
+def test_graph_command_imports_no_kernel_dataset_or_cluster() -> None:
+    code = "from edgeagree.cli import main; assert main(['graph', 'paper-uniform']) == 0"
+    assert modules_after(code, (*NEVER_AT_START, "numba", "xarray", "networkx")) == []
+
+
+def test_simulate_command_imports_only_what_a_fixed_step_run_needs(tmp_path) -> None:
+    out = tmp_path / "r.nc"
+    code = (
+        "from edgeagree.cli import main\n"
+        f"assert main(['simulate', 'paper-uniform', '--t-end', '0.5', '--out', {str(out)!r}, "
+        "'--no-progress']) == 0"
+    )
+    unneeded = (*NEVER_AT_START, "networkx", "scipy.optimize", "scipy.integrate")
+    assert modules_after(code, unneeded) == []
+    assert out.is_file()
+
+
+def test_the_event_engine_is_found_on_first_use() -> None:
+    code = (
+        "from edgeagree.simulation import engine_for, method_names\n"
+        "assert 'events' in method_names() and engine_for('events').name == 'events'\n"
+        "from edgeagree.simulation import EventEngine\n"
+        "assert isinstance(engine_for('events'), EventEngine)"
+    )
+    assert modules_after(code, ("scipy.integrate",)) == ["scipy.integrate"]

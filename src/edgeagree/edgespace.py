@@ -28,11 +28,8 @@ from dataclasses import dataclass, field
 from functools import cached_property
 from typing import Any
 
-import networkx as nx
 import numpy as np
-import scipy.linalg as sla
 from numpy.typing import NDArray
-from scipy.optimize import linear_sum_assignment
 
 from ._html import html_table
 from ._validate import positive_number
@@ -43,6 +40,7 @@ from .graph import (
     bfs_tree_edges,
     check_dense_size,
     incidence,
+    is_networkx,
     laplacian,
     reachable,
     read_only,
@@ -209,6 +207,8 @@ class EdgeSpace:
     @cached_property
     def S_e_inv(self) -> Array:
         """``S_e^{-1} = [(R R^T)^{-1} R ; theta_e^T]`` (L x L), as printed in Sec. 3.2."""
+        import scipy.linalg as sla  # here, not at import: ~0.3 s of every cold start
+
         self._dense(self.graph.num_edges, self.graph.num_edges, "S_e^{-1}")
         R = self.R
         top = sla.solve(R @ R.T, R, assume_a="pos")
@@ -292,7 +292,7 @@ def decompose(
     >>> es.T.ravel().tolist()
     [-1.0, -1.0, 0.0, -1.0]
     """
-    if not isinstance(g, Digraph | nx.DiGraph):
+    if not (isinstance(g, Digraph) or is_networkx(g, "DiGraph")):
         raise ArgumentTypeError(
             f"expected a Digraph, got {type(g).__name__}; build one with Digraph.from_edges"
             "(...), or use load_scenario(...).edge_space() for a scenario",
@@ -416,6 +416,8 @@ def _nonzero(eigs: NDArray[Any], count: int) -> NDArray[Any]:
 
 
 def _match_error(a: NDArray[Any], b: NDArray[Any]) -> float:
+    from scipy.optimize import linear_sum_assignment  # here, not at import: ~0.5 s cold
+
     if a.size == 0:
         return 0.0
     cost = np.abs(a[:, None] - b[None, :])
@@ -443,7 +445,7 @@ def check_lemmas(es: EdgeSpace | Digraph, rtol: float = 1e-8) -> tuple[LemmaChec
     """
     rtol = positive_number("rtol", rtol)
     if not isinstance(es, EdgeSpace):
-        if not isinstance(es, Digraph | nx.DiGraph):
+        if not (isinstance(es, Digraph) or is_networkx(es, "DiGraph")):
             raise ArgumentTypeError(
                 f"expected an EdgeSpace or a Digraph, got {type(es).__name__} {es!r:.60}",
                 field="es",

@@ -22,16 +22,14 @@ cost memory linear in the edges and are built in seconds for millions of edges.
 from __future__ import annotations
 
 import re
+import sys
 from collections.abc import Hashable, Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, TypeAlias
+from typing import TYPE_CHECKING, Any, TypeAlias
 
-import networkx as nx
 import numpy as np
-import scipy.sparse as sp
 from numpy.typing import ArrayLike, NDArray
-from scipy.sparse.csgraph import breadth_first_order, connected_components
 
 from .errors import (
     ArgumentTypeError,
@@ -40,6 +38,10 @@ from .errors import (
     NotQuasiStronglyConnectedError,
     TooLargeError,
 )
+
+if TYPE_CHECKING:  # both imported where they are used: ~1 s of every cold start together
+    import networkx as nx
+    import scipy.sparse as sp
 
 __all__ = [
     "DENSE_MAX_BYTES",
@@ -52,6 +54,7 @@ __all__ = [
     "in_incidence",
     "incidence",
     "incidence_from_networkx_sign",
+    "is_networkx",
     "is_quasi_strongly_connected",
     "laplacian",
     "reachable",
@@ -179,13 +182,15 @@ class Digraph:
         nodes : sequence of hashable, optional
             Node labels; ``0 .. N-1`` when omitted.
         """
-        if isinstance(A, str | bytes) or A is None or isinstance(A, nx.Graph | Digraph):
+        if isinstance(A, str | bytes) or A is None or isinstance(A, Digraph) or is_networkx(A):
             raise ArgumentTypeError(
                 f"expected an (N, N) array_like or sparse matrix of numbers, got "
                 f"{type(A).__name__} {A!r:.60}",
                 field="A",
             )
-        if sp.issparse(A):
+        if _is_sparse(A):
+            import scipy.sparse as sp
+
             coo = sp.coo_array(A)
             shape = coo.shape
             heads, tails, vals = coo.row, coo.col, coo.data
@@ -221,7 +226,7 @@ class Digraph:
         NetworkX's edge ``(u, v)`` becomes ``e_k = (u, v)``: tail ``u``, head ``v``. Edge order
         and node order are those of ``G``; a missing ``weight`` attribute counts as 1.
         """
-        if not isinstance(G, nx.DiGraph) or G.is_multigraph():
+        if not is_networkx(G, "DiGraph") or G.is_multigraph():
             raise GraphError(
                 f"G: expected a networkx.DiGraph, got {type(G).__name__}; convert with "
                 "networkx.DiGraph(G)"
@@ -316,6 +321,8 @@ class Digraph:
 
     def to_networkx(self) -> nx.DiGraph:
         """Return a ``networkx.DiGraph`` with the same nodes, edges (tail -> head) and weights."""
+        import networkx as nx
+
         G = nx.DiGraph()
         G.add_nodes_from(self.nodes)
         G.add_weighted_edges_from(
@@ -503,6 +510,25 @@ def check_dense_size(rows: int, cols: int, what: str, max_bytes: int | None = No
         )
 
 
+def is_networkx(obj: Any, kind: str = "Graph") -> bool:
+    """``isinstance(obj, networkx.<kind>)``, without importing networkx.
+
+    Parameters
+    ----------
+    obj : object
+    kind : str
+        A networkx class name: ``"Graph"`` (any networkx graph) or ``"DiGraph"``.
+
+    Returns
+    -------
+    bool
+        False while networkx is not imported (an object of its classes cannot exist then): the
+        package imports networkx only for a conversion, not at ``import edgeagree``.
+    """
+    nx_module = sys.modules.get("networkx")
+    return nx_module is not None and isinstance(obj, getattr(nx_module, kind))
+
+
 def as_digraph(g: Any, field: str = "g") -> Digraph:
     """``g`` as a [Digraph][edgeagree.graph.Digraph]: a ``networkx.DiGraph`` is converted with
     [Digraph.from_networkx][edgeagree.graph.Digraph.from_networkx] (edge ``(u, v)``: tail
@@ -516,10 +542,10 @@ def as_digraph(g: Any, field: str = "g") -> Digraph:
     """
     if isinstance(g, Digraph):
         return g
-    if isinstance(g, nx.DiGraph) and not g.is_multigraph():
+    if is_networkx(g, "DiGraph") and not g.is_multigraph():
         return Digraph.from_networkx(g)
     hint = ""
-    if isinstance(g, nx.Graph):
+    if is_networkx(g):
         hint = (
             "; orient it first (networkx.DiGraph(G) or G.to_directed()), then Digraph.from_networkx"
         )
@@ -538,6 +564,8 @@ def _build(
     what: str,
 ) -> Matrix:
     if sparse:
+        import scipy.sparse as sp
+
         return sp.csr_array((vals, (rows, cols)), shape=shape)
     check_dense_size(*shape, what)
     M = np.zeros(shape)
@@ -619,6 +647,8 @@ def edge_laplacian(g: Digraph, sparse: bool = False) -> Matrix:
     """
     g = as_digraph(g)
     if sparse:
+        import scipy.sparse as sp
+
         return sp.csr_array(incidence(g, True).T @ weighted_in_incidence(g, True))
     check_dense_size(g.num_edges, g.num_edges, "L_e")
     E = incidence(g)
@@ -632,19 +662,31 @@ def incidence_from_networkx_sign(M: ArrayLike | sp.sparray | sp.spmatrix) -> Mat
     ``networkx.incidence_matrix(G, oriented=True)`` puts -1 at the source and +1 at the
     target, the opposite of the paper; the conversion is a sign flip.
     """
-    if sp.issparse(M):
+    if _is_sparse(M):
+        import scipy.sparse as sp
+
         return sp.csr_array(-sp.csr_array(M))
     return -np.asarray(M, dtype=np.float64)
 
 
 # --------------------------------------------------------------------- connectivity
+def _is_sparse(A: Any) -> bool:
+    """``scipy.sparse.issparse(A)``, False while scipy.sparse is not imported."""
+    sparse = sys.modules.get("scipy.sparse")
+    return sparse is not None and bool(sparse.issparse(A))
+
+
 def _out_csr(g: Digraph) -> sp.csr_array:
+    import scipy.sparse as sp
+
     N = g.num_nodes
     return sp.csr_array((np.ones(g.num_edges), (g.tails, g.heads)), shape=(N, N))
 
 
 def _root_positions(g: Digraph) -> tuple[NDArray[np.int64], list[NDArray[np.int64]]]:
     """Positions of all roots, and the source components of the condensation."""
+    from scipy.sparse.csgraph import connected_components  # it imports scipy.linalg: lazily
+
     A = _out_csr(g)
     ncomp, label = connected_components(A, directed=True, connection="strong")
     cross = label[g.tails] != label[g.heads]
@@ -694,6 +736,8 @@ def require_quasi_strongly_connected(g: Digraph) -> tuple[Hashable, ...]:
 
 def reachable(g: Digraph, source: int) -> NDArray[np.int64]:
     """Positions of the nodes reachable from node position ``source`` (itself included)."""
+    from scipy.sparse.csgraph import breadth_first_order
+
     return np.asarray(
         breadth_first_order(_out_csr(g), source, directed=True, return_predecessors=False),
         dtype=np.int64,
@@ -706,6 +750,8 @@ def bfs_tree_edges(g: Digraph, root: int) -> NDArray[np.int64]:
     The tree's edges point away from the root; they are returned ordered by the breadth-first
     discovery order of their heads, so that a parent's edge precedes its children's.
     """
+    from scipy.sparse.csgraph import breadth_first_order
+
     N = g.num_nodes
     order, pred = breadth_first_order(_out_csr(g), root, directed=True, return_predecessors=True)
     if order.size != N:

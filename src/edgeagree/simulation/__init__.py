@@ -42,12 +42,26 @@ stop hold NaN for that run only, and the time axis ends when the last run stops.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING, Any
+
 from .engine import ENGINES, Engine, RawRun, engine_for, method_names
-from .events.adapter import EventEngine
 from .fixed_step import CSR_MIN_NODES, FixedStepEngine
 from .refinement import RefinementReport, step_refinement_check
 from .result import SimulationResult, load_result
 from .runs import run_scenario, simulate, simulate_batch, simulate_system
+
+if TYPE_CHECKING:
+    from .events.adapter import EventEngine
+
+
+def __getattr__(name: str) -> Any:
+    # the event engine on first use (it imports scipy.integrate: ~0.5 s of a cold start)
+    if name == "EventEngine":
+        from .events.adapter import EventEngine
+
+        return EventEngine
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
 
 __all__ = [
     "CSR_MIN_NODES",

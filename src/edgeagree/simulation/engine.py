@@ -10,11 +10,13 @@ Engines are found by ``simulation.method`` through
 [engine_for][edgeagree.simulation.engine.engine_for]: a fixed-step tableau name (``"euler"``,
 ``"heun"``, ``"rk4"``: the fixed-step engine) or the name of a registered engine
 (``ENGINES``). To add one, subclass [Engine][edgeagree.simulation.engine.Engine] and register
-an instance in ``ENGINES``.
+an instance in ``ENGINES``. An engine whose module is heavy to import (the event engine pulls in
+``scipy.integrate``) is named in ``LAZY_ENGINES`` instead and imported on first use.
 """
 
 from __future__ import annotations
 
+import importlib
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import Any, ClassVar
@@ -26,7 +28,7 @@ from ..errors import UnknownChoiceError
 from ..integrators import METHODS
 from .problem import Gains, Problem
 
-__all__ = ["ENGINES", "Engine", "RawRun", "engine_for", "method_names"]
+__all__ = ["ENGINES", "LAZY_ENGINES", "Engine", "RawRun", "engine_for", "method_names"]
 
 Array = NDArray[np.float64]
 Progress = Callable[[float], None] | None
@@ -95,16 +97,22 @@ class Engine:
 #: The registered engines by name (the fixed-step engine is found by its tableau names).
 ENGINES: dict[str, Engine] = {}
 
+#: Engines registered by their module when first asked for: name -> the module that registers
+#: it in ``ENGINES`` (``edgeagree simulate`` of a fixed-step run does not import scipy.integrate).
+LAZY_ENGINES: dict[str, str] = {"events": "edgeagree.simulation.events.adapter"}
+
 
 def method_names() -> list[str]:
     """Every valid ``simulation.method``: the tableaux and the registered engines."""
-    return sorted({*METHODS, *(k for k in ENGINES if k != "fixed-step")})
+    return sorted({*METHODS, *LAZY_ENGINES, *(k for k in ENGINES if k != "fixed-step")})
 
 
 def engine_for(method: str) -> Engine:
     """The engine that integrates with ``simulation.method = method``."""
     if method in METHODS:
         return ENGINES["fixed-step"]
+    if method in LAZY_ENGINES and method not in ENGINES:
+        importlib.import_module(LAZY_ENGINES[method])  # registers it
     if method in ENGINES and method != "fixed-step":
         return ENGINES[method]
     raise UnknownChoiceError(

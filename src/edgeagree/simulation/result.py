@@ -98,7 +98,30 @@ class SimulationResult:
     def to_netcdf(self, path: str | PathLike[str]) -> None:
         """Write the dataset to netCDF-4 (engine ``h5netcdf``), atomically: an interrupted
         write leaves the previous file (or none), never a partial one."""
-        write_with(path, lambda tmp: self.ds.to_netcdf(tmp, engine="h5netcdf"))
+        write_with(path, lambda tmp: _write_h5netcdf(self.ds, tmp))
+
+
+def _write_h5netcdf(ds: xr.Dataset, path: str | PathLike[str]) -> None:
+    """``ds.to_netcdf(path, engine="h5netcdf")``, the same bytes, without importing Dask's
+    cluster for a dataset of numpy arrays.
+
+    `xarray.Dataset.to_netcdf` asks Dask which scheduler is active, and that question imports
+    ``distributed`` (about 0.9 s of the cold start of ``edgeagree simulate``); a dataset held in
+    memory needs no scheduler, so it is stored through the h5netcdf store directly (the steps
+    `to_netcdf` takes for it, with xarray's HDF5 lock). A Dask-backed dataset goes through
+    `to_netcdf`. The files are byte-identical (tested).
+    """
+    if any(v.chunks is not None for v in ds.variables.values()):
+        ds.to_netcdf(path, engine="h5netcdf")
+        return
+    from xarray.backends import H5NetCDFStore
+    from xarray.backends.locks import HDF5_LOCK
+
+    store = H5NetCDFStore.open(path, mode="w", lock=HDF5_LOCK)
+    try:
+        ds.dump_to_store(store)
+    finally:
+        store.close()
 
 
 def load_result(path: str | PathLike[str]) -> SimulationResult:
