@@ -143,6 +143,8 @@ def test_a_bad_reorder_names_the_field_the_choices_and_the_fix():
     with pytest.raises(ConfigError, match=r"simulation\.reorder: expected 'none' with method "
                        r"= 'events', got 'rcm'.*use a fixed-step method"):  # fmt: skip
         sc.with_overrides({"simulation.reorder": "rcm", "simulation.method": "events"})
+    with pytest.raises(ConfigError, match=r"\.reorder: expected a valid string, got True"):
+        S.simulate(sc, reorder=True)
     g, m = sc.digraph(), resolve_model("chua", {}, 3)
     x = np.zeros((50, 3))
     with pytest.raises(ConfigError, match=r"expected one of \['none', 'rcm'\], got 'RCM'") as e:

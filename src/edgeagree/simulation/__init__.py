@@ -30,7 +30,8 @@ model) and [simulate_system][edgeagree.simulation.simulate_system] (no scenario)
 The ``run`` dimension is present for batches only. ``edge`` follows the graph's edge order;
 ``tree_edge`` lists the graph positions of the spanning-tree edges, in the order of
 [EdgeSpace][edgeagree.edgespace.EdgeSpace]. The saved times are ``0, dt save_every, ...`` and
-the horizon, whatever the engine.
+the horizon, whatever the engine. ``agent`` is the graph's own numbering even when the run was
+integrated on a renumbered graph (``simulation.reorder = "rcm"``; attribute ``reorder``).
 
 Divergence: a run with a node state entry above ``max_state`` in magnitude or not finite is
 stopped there (``status = "diverged"``, ``stop_time``, ``stop_agent``, ``stop_reason``;

@@ -252,11 +252,13 @@ def _gains(
 def _scenario_args(sc: Scenario, overrides: Mapping[str, Any]) -> Scenario:
     clean = {k: v for k, v in overrides.items() if v is not None}
     for k, v in clean.items():
-        not_bool(k, v, "an integer" if k in _INT_FIELDS else "a number")
+        if k not in _STR_FIELDS:  # a string field refuses True itself, naming a string
+            not_bool(k, v, "an integer" if k in _INT_FIELDS else "a number")
     return sc.with_overrides(clean) if clean else sc
 
 
 _INT_FIELDS = ("initial.seed", "simulation.save_every")
+_STR_FIELDS = ("simulation.reorder",)
 
 
 def _max_state(sc: Scenario, max_state: float | None) -> float:
