@@ -30,7 +30,8 @@ model) and [simulate_system][edgeagree.simulation.simulate_system] (no scenario)
 The ``run`` dimension is present for batches only. ``edge`` follows the graph's edge order;
 ``tree_edge`` lists the graph positions of the spanning-tree edges, in the order of
 [EdgeSpace][edgeagree.edgespace.EdgeSpace]. The saved times are ``0, dt save_every, ...`` and
-the horizon, whatever the engine.
+the horizon, whatever the engine. ``agent`` is the graph's own numbering even when the run was
+integrated on a renumbered graph (``simulation.reorder = "rcm"``; attribute ``reorder``).
 
 Divergence: a run with a node state entry above ``max_state`` in magnitude or not finite is
 stopped there (``status = "diverged"``, ``stop_time``, ``stop_agent``, ``stop_reason``;
@@ -42,12 +43,26 @@ stop hold NaN for that run only, and the time axis ends when the last run stops.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING, Any
+
 from .engine import ENGINES, Engine, RawRun, engine_for, method_names
-from .events.adapter import EventEngine
 from .fixed_step import CSR_MIN_NODES, FixedStepEngine
 from .refinement import RefinementReport, step_refinement_check
 from .result import SimulationResult, load_result
 from .runs import run_scenario, simulate, simulate_batch, simulate_system
+
+if TYPE_CHECKING:
+    from .events.adapter import EventEngine
+
+
+def __getattr__(name: str) -> Any:
+    # the event engine on first use (it imports scipy.integrate: ~0.5 s of a cold start)
+    if name == "EventEngine":
+        from .events.adapter import EventEngine
+
+        return EventEngine
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
 
 __all__ = [
     "CSR_MIN_NODES",
