@@ -78,6 +78,13 @@ def _env() -> dict[str, str]:
     return {**os.environ, "PYTHONPATH": SRC, "COLUMNS": "200"}
 
 
+def _default_sigint() -> None:
+    """In the child before exec: SIGINT as a terminal delivers it. A test runner started as a
+    background job of a shell (``cmd &``) has SIGINT ignored, its children inherit that, and a
+    Python started with SIGINT ignored keeps ignoring it (no KeyboardInterrupt to test)."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def _start(script: str, *argv: str, cwd: Path, block_on: str = "") -> subprocess.Popen[str]:
     return subprocess.Popen(
         [sys.executable, "-c", script, *argv],
@@ -86,6 +93,7 @@ def _start(script: str, *argv: str, cwd: Path, block_on: str = "") -> subprocess
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
+        preexec_fn=_default_sigint,
     )
 
 
