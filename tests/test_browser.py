@@ -38,7 +38,9 @@ if CHROMIUM is None:
     pytest.skip("no chromium on PATH (apt-get install chromium)", allow_module_level=True)
 playwright = pytest.importorskip("playwright.sync_api", reason="pip install playwright")
 
-pytestmark = pytest.mark.slow
+#: slow only when the site must be built here (minutes); .ci/run builds it first and passes it
+#: in EDGEAGREE_SITE, and then these tests are a page load each
+pytestmark = [] if os.environ.get("EDGEAGREE_SITE") else [pytest.mark.slow]
 FLAGS = [
     "--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
     "--disable-component-update", "--disable-sync", "--no-first-run",

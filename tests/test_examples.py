@@ -135,6 +135,7 @@ def test_04_sweep(tmp_path: Path) -> None:
             assert (tmp_path / folder / name).is_file()
 
 
+@pytest.mark.slow  # a sweep on a local Dask cluster (test_sweep_dask covers the path)
 def test_05_xarray(tmp_path: Path) -> None:
     r = run_example("05_xarray.py", tmp_path)
     # Logarithmic quantizer, sigma = 1.64: exponential agreement; the measured rate of |z_T|

@@ -198,6 +198,7 @@ def test_user_model_refusals(tmp_path, model, words) -> None:
     refused(cli("simulate", str(path), "--out", "x.nc", cwd="/"), str(path), *words)
 
 
+@pytest.mark.slow  # subprocesses with a sweep each
 def test_user_model_wrong_shape_inside_a_sweep_worker(tmp_path) -> None:
     path = _user_scenario(tmp_path, "umod:later")
     out = str(tmp_path / "sw")
@@ -205,6 +206,7 @@ def test_user_model_wrong_shape_inside_a_sweep_worker(tmp_path) -> None:
     refused(res, str(path), "agents.model", "returned shape")
 
 
+@pytest.mark.slow  # subprocesses with a sweep each
 def test_user_module_found_beside_the_scenario_and_in_cwd(tmp_path) -> None:
     """No PYTHONPATH entry for the folder: the scenario's folder is searched, then cwd."""
     path = _user_scenario(tmp_path, "umod:ok")
@@ -270,6 +272,7 @@ def _sweep(tmp: Path, *extra: str) -> subprocess.CompletedProcess[str]:
                "synchronous", "--no-plots", "--no-progress", *extra, cwd=tmp)  # fmt: skip
 
 
+@pytest.mark.slow  # subprocesses with a sweep each
 def test_sweep_refuses_a_foreign_folder_unless_force(tmp_path) -> None:
     (tmp_path / "data").mkdir()
     (tmp_path / "data" / "runs.csv").write_text("someone's data\n")
@@ -290,6 +293,7 @@ def test_sweep_new_or_empty_folder_accepted(tmp_path) -> None:
         SweepStore("  ")
 
 
+@pytest.mark.slow  # subprocesses with a sweep each
 def test_second_resume_exits_at_once_naming_the_holder(tmp_path) -> None:
     """A sweep holds the folder's filelock; a second one exits 2 naming pid and host."""
     import filelock

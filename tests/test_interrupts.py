@@ -159,7 +159,12 @@ SWEEP = ["sweep", "paper-uniform", "--grid", "quantizer.delta=0.5,1", "--set",
          "--out", "sw"]  # fmt: skip
 
 
-@pytest.mark.parametrize("name", ["sweep.json", "runs.parquet", "summary.csv", "results.nc"])
+@pytest.mark.parametrize(
+    "name",
+    # one write in the default tier; the other three the same path, a sweep each (slow)
+    [*(pytest.param(n, marks=pytest.mark.slow) for n in ("sweep.json", "runs.parquet",
+                                                          "summary.csv")), "results.nc"],
+)  # fmt: skip
 def test_interrupted_sweep_writes_leave_no_temporary_file(tmp_path, name) -> None:
     """A sweep signalled while writing ``name``: no temporary file is left, no half file is
     there, and the sweep is then completed (``--resume``, or a fresh start when even

@@ -59,7 +59,6 @@ def _tree_matrix(es, sigma):
 
 
 # ------------------------------------------------------------ the paper's example
-@pytest.mark.slow
 def test_paper_delta_l_max_far_above_the_closed_form(paper, paper_delta):
     _, es, xi = paper
     res = paper_delta
@@ -76,7 +75,6 @@ def test_paper_delta_l_max_far_above_the_closed_form(paper, paper_delta):
     assert res.certificate.rate == pytest.approx(1e-3)
 
 
-@pytest.mark.slow
 def test_paper_rate_at_delta_l_001(paper, paper_rate):
     _, es, xi = paper
     res = paper_rate
@@ -100,7 +98,6 @@ def test_paper_rate_at_delta_l_001(paper, paper_rate):
     assert t == pytest.approx(math.log(cert.gain * 13.48 / 0.01) / cert.rate, rel=1e-12)
 
 
-@pytest.mark.slow
 def test_result_json_is_strict_and_complete(paper_rate):
     d = json.loads(paper_rate.to_json())
     assert d["rate"] == paper_rate.value
@@ -129,7 +126,6 @@ def _recheck(cert, P=None, rate=None, lam=None, tau=None):
     )[0]  # fmt: skip
 
 
-@pytest.mark.slow
 def test_check_rejects_a_perturbed_certificate(paper_rate):
     cert = paper_rate.certificate
     assert _recheck(cert).passed
@@ -193,7 +189,6 @@ def _random_cases(count, seed):
         yield es, xi
 
 
-@pytest.mark.slow
 def test_lmi_certifies_at_least_the_corrected_closed_form():
     # The closed form's P with uniform multipliers is a feasible point of the LMI (Young's
     # inequality gives its norm bounds), so the LMI can only do better.
@@ -225,7 +220,6 @@ def _z_ratio(res, cert):
     return np.max(z / cert.z_bound(t, z[0]))
 
 
-@pytest.mark.slow
 def test_simulated_decay_is_no_slower_than_certified_random_graphs():
     rng = np.random.default_rng(5)
     model = resolve_model("double-integrator", {}, 2)
@@ -262,7 +256,6 @@ def test_simulated_decay_chua_paper_example(paper):
         assert _z_ratio(res, cert) <= 1.0 + 1e-6
 
 
-@pytest.mark.slow
 def test_uniform_bound_holds_along_trajectories():
     sc = load_scenario("paper-uniform")
     es = sc.edge_space()
