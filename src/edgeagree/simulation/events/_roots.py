@@ -18,7 +18,14 @@ from numpy.typing import NDArray
 
 _F = NDArray[np.float64]
 
-__all__ = ["derive_levels", "first_zero", "step_to_event", "switch_values", "taylor_rows"]
+__all__ = [
+    "derive_levels",
+    "first_zero",
+    "scan_rows",
+    "step_to_event",
+    "switch_values",
+    "taylor_rows",
+]
 
 
 @numba.njit(cache=True)
@@ -282,6 +289,37 @@ def switch_values(
         g[r] = gv
         tol[r] = 4.0 * abs(dr) * xtol + eps * sc
     return g, tol
+
+
+@numba.njit(cache=True)
+def scan_rows(
+    G: NDArray[np.float64],
+    g0: NDArray[np.float64],
+    A: NDArray[np.float64],
+    b: NDArray[np.float64],
+    z: NDArray[np.float64],
+    xtol: float,
+    eps: float,
+    kind: NDArray[np.int64],
+    force: int,
+) -> tuple[NDArray[np.bool_], int, int]:
+    """The rows on their bound at ``z`` (``g <= tol`` of
+    [switch_values][edgeagree.simulation.events._roots.switch_values], and row ``force``
+    if ``>= 0``), how many there are, and how many channel rows (kinds 0 and 1) lie beyond
+    their bound (``g < -tol``): ``(near, n_near, n_over)``."""
+    g, tol = switch_values(G, g0, A, b, z, xtol, eps)
+    m = g.size
+    near = np.empty(m, dtype=np.bool_)
+    n_near = 0
+    n_over = 0
+    for r in range(m):
+        on = g[r] <= tol[r] or r == force
+        near[r] = on
+        if on:
+            n_near += 1
+        if g[r] < -tol[r] and kind[r] <= 1:
+            n_over += 1
+    return near, n_near, n_over
 
 
 @numba.njit(cache=True)

@@ -25,7 +25,7 @@ from ...errors import ConfigError
 from ...graph import Digraph
 from ...models import AgentModel
 from ...quantizers import Quantizer
-from ._roots import step_to_event, switch_values
+from ._roots import scan_rows, step_to_event, switch_values
 from .cells import CellGrid
 from .modes import (
     CH_HI,
@@ -257,6 +257,15 @@ class _Loop:
         self.n_events = 0
         self.idle = 0
         self.at_instant = 0
+        self.plus, self.minus = _channel_ends(sys_.C)
+        # the compiled fast path of a plain crossing (see _plain): built-in models, grids
+        # whose neighbouring cell and level are closed-form, continuous measurement
+        self.fast = (
+            eng.user is None
+            and not eng.sampled
+            and grid.kind in ("uniform", "midtread", "hysteretic")
+            and self.plus.size > 0
+        )
 
     def _save(self, i: int, mode: Mode) -> None:
         self.out_z[i] = self.z
@@ -312,7 +321,17 @@ class _Loop:
                     raise Stop("diverged", f"a state entry exceeded max_state = {self.max_state:g}")
                 t = t_new
                 changed = False
-                if hit is not None:
+                plain = None
+                if (
+                    hit is not None
+                    and self.fast
+                    and self.idle < STALL_RETRIES
+                    and not st.sliding.any()
+                ):
+                    plain = self._plain(st, mode, t, hit[1])
+                if plain is not None:
+                    mode, depart = plain
+                elif hit is not None:
                     hits, kinks = self._on_bounds(st, mode, t, hit[1])
                     n0 = len(eng.log)
                     if self.idle >= STALL_RETRIES and hits:
@@ -350,6 +369,69 @@ class _Loop:
         except Stop as stop_exc:
             status, message = stop_exc.status, stop_exc.message
         return self._result(status, message, t)
+
+    def _plain(
+        self, st: State, mode: Mode, t: float, row: int
+    ) -> tuple[Mode, NDArray[np.bool_]] | None:
+        """The common switching point, decided without the general resolution: one channel
+        on its bound (row ``row``), no other row within tolerance, no sliding set, and the
+        channel crosses into its neighbouring cell.
+
+        The decisions and the mode cache's calls are those of
+        [resolve][edgeagree.simulation.events.resolution.Resolver.resolve] for this case (so
+        the result is the same bit for bit): a position channel crosses where its velocity
+        channel points through the bound, a velocity channel of a non-sliding grid where its
+        rate does; a velocity channel of a sliding grid crosses up when the rate in the cell
+        above is positive, down when the rate in the cell below is negative. Anything else (a
+        touch, a sliding candidate, a tie with another row, a kink) returns None, and the
+        caller resolves it in full; nothing has been changed then but the cache's entries.
+        Returns the new mode and the rows that start on their bound.
+        """
+        eng = self.eng
+        grid, z = eng.grid, self.z
+        xt = eng.xtol(t)
+        _, n_near, _ = scan_rows(mode.G, mode.g0, mode.A, mode.b, z, xt, EPS16, mode.kind, row)
+        kind = int(mode.kind[row])
+        if n_near != 1 or kind > CH_HI:
+            return None
+        ch, at_hi = int(mode.index[row]), kind == CH_HI
+        cell = (int(st.s[ch]), int(st.k[ch]))
+        other = grid.step(*cell, up=at_hi)
+        Ld = eng.sys.L * eng.sys.dim
+        if ch < Ld or not grid.slides:
+            if ch < Ld:  # the velocity channel: (C z)[ch + Ld], two entries +-1 (exact)
+                r = float(z[self.plus[ch + Ld]] - z[self.minus[ch + Ld]])
+            else:
+                rz = mode.A @ z + mode.b
+                r = float(rz[self.plus[ch]] - rz[self.minus[ch]])
+            if r == 0.0 or (r > 0.0) != at_hi:
+                return None
+        else:
+            st.s[ch], st.k[ch] = other
+            m_other = eng.cache.get(eng.sys, grid, st, eng.sampled)
+            st.s[ch], st.k[ch] = cell
+            if not at_hi:  # as _cross_one: the cell below, then the one above
+                eng.cache.get(eng.sys, grid, st, eng.sampled)
+            lo_mode, hi_mode = (mode, m_other) if at_hi else (m_other, mode)
+            j, i = self.plus[ch], self.minus[ch]
+            rz = hi_mode.A @ z + hi_mode.b
+            r_hi = float(rz[j] - rz[i])
+            rz = lo_mode.A @ z + lo_mode.b
+            r_lo = float(rz[j] - rz[i])
+            # r_hi > 0: into the cell above; r_lo < 0: into the one below; the crossing is
+            # the move into `other` (the cell above when at_hi)
+            if not ((r_hi > 0.0) if at_hi else (not r_hi > 0.0 and r_lo < 0.0)):
+                return None
+        new = other
+        st.s[ch], st.k[ch] = new
+        eng._log(t, ch, "crossing", grid.bounds(*cell)[1 if at_hi else 0])
+        self._count_events(1, t)
+        self.idle = 0
+        mode = eng.cache.get(eng.sys, grid, st, eng.sampled)
+        near, _, n_over = scan_rows(mode.G, mode.g0, mode.A, mode.b, z, xt, EPS16, mode.kind, -1)
+        if n_over:
+            return self._relocate(st, mode, t)
+        return mode, near
 
     def _user_step(
         self, mode: Mode, t: float, h: float, depart: NDArray[np.bool_]
@@ -519,6 +601,16 @@ class _Loop:
             channel_sliding=(self.slide_time[L * d :] / span).reshape(L, d),
             steps=self.steps,
         )
+
+
+def _channel_ends(C: Array) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
+    """The columns of the ``+1`` and ``-1`` entries of each row of ``C`` (empty unless every
+    row is ``z_j - z_i``)."""
+    plus = np.argmax(C == 1.0, axis=1)
+    minus = np.argmax(C == -1.0, axis=1)
+    if not (np.all(np.count_nonzero(C, axis=1) == 2) and np.all(C.sum(axis=1) == 0.0)):
+        return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
+    return plus.astype(np.int64), minus.astype(np.int64)
 
 
 def integrate_events_batch(
