@@ -19,8 +19,11 @@ from numpy.typing import NDArray
 _F = NDArray[np.float64]
 
 __all__ = [
+    "advance",
     "derive_levels",
     "first_zero",
+    "rows_of",
+    "rows_pairs",
     "scan_rows",
     "step_to_event",
     "switch_values",
@@ -175,9 +178,25 @@ def taylor_rows(
     Returns ``Zc`` of shape ``(K+1, n)`` (``z(t0 + s) = sum_k Zc[k] s^k``) and ``Pg`` of shape
     ``(K+1, rows)``, the coefficients of ``G z(t0 + s) + g0``.
     """
+    a_ptr, a_col, a_val = rows_of(A)
+    return _taylor_csr(a_ptr, a_col, a_val, b, z, G, g0, K)
+
+
+@numba.njit(cache=True)
+def _taylor_csr(
+    a_ptr: NDArray[np.int64],
+    a_col: NDArray[np.int64],
+    a_val: NDArray[np.float64],
+    b: NDArray[np.float64],
+    z: NDArray[np.float64],
+    G: NDArray[np.float64],
+    g0: NDArray[np.float64],
+    K: int,
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """[taylor_rows][edgeagree.simulation.events._roots.taylor_rows] with ``A`` given by its
+    compressed rows (``rows_of``)."""
     n = z.size
     # the nonzeros of A (a few per row): the same sums in the same order as the dense loop
-    a_ptr, a_col, a_val = _rows_of(A)
     Zc = np.empty((K + 1, n))
     Zc[0] = z
     for i in range(n):
@@ -199,7 +218,7 @@ def taylor_rows(
 
 
 @numba.njit(cache=True)
-def _rows_of(
+def rows_of(
     M: NDArray[np.float64],
 ) -> tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.float64]]:
     """Compressed rows (pointers, columns, values) of the nonzeros of ``M``."""
@@ -233,14 +252,73 @@ def step_to_event(
 ) -> tuple[float, int, NDArray[np.float64]]:
     """One propagation step: Taylor coefficients, the first switching zero in ``(0, h]``
     and the state there (``(s, row, z(t0 + s))``; ``row = -1`` and ``s = h`` when none)."""
-    Zc, Pg = taylor_rows(A, b, z, G, g0, K)
+    a_ptr, a_col, a_val = rows_of(A)
+    return _step_csr(a_ptr, a_col, a_val, b, z, G, g0, K, h, depart, xtol, sub)
+
+
+@numba.njit(cache=True)
+def _step_csr(
+    a_ptr: NDArray[np.int64],
+    a_col: NDArray[np.int64],
+    a_val: NDArray[np.float64],
+    b: NDArray[np.float64],
+    z: NDArray[np.float64],
+    G: NDArray[np.float64],
+    g0: NDArray[np.float64],
+    K: int,
+    h: float,
+    depart: NDArray[np.bool_],
+    xtol: float,
+    sub: int,
+) -> tuple[float, int, NDArray[np.float64]]:
+    Zc, Pg = _taylor_csr(a_ptr, a_col, a_val, b, z, G, g0, K)
+    return _finish_step(Zc, Pg, h, depart, xtol, sub)
+
+
+@numba.njit(cache=True)
+def _step_pairs(
+    a_ptr: NDArray[np.int64],
+    a_col: NDArray[np.int64],
+    a_val: NDArray[np.float64],
+    b: NDArray[np.float64],
+    z: NDArray[np.float64],
+    g_cols: NDArray[np.int64],
+    g_vals: NDArray[np.float64],
+    g0: NDArray[np.float64],
+    K: int,
+    h: float,
+    depart: NDArray[np.bool_],
+    xtol: float,
+    sub: int,
+) -> tuple[float, int, NDArray[np.float64]]:
+    Zc, _ = _taylor_csr(a_ptr, a_col, a_val, b, z, np.zeros((0, z.size)), g0[:0], K)
+    m = g0.size
+    Pg = np.empty((K + 1, m))
+    for k in range(K + 1):
+        for r in range(m):
+            Pg[k, r] = g_vals[r, 0] * Zc[k, g_cols[r, 0]] + g_vals[r, 1] * Zc[k, g_cols[r, 1]]
+    for r in range(m):
+        Pg[0, r] += g0[r]
+    return _finish_step(Zc, Pg, h, depart, xtol, sub)
+
+
+@numba.njit(cache=True)
+def _finish_step(
+    Zc: NDArray[np.float64],
+    Pg: NDArray[np.float64],
+    h: float,
+    depart: NDArray[np.bool_],
+    xtol: float,
+    sub: int,
+) -> tuple[float, int, NDArray[np.float64]]:
+    K = Zc.shape[0] - 1
     s = h
     row = -1
     if Pg.shape[1] > 0:
         s0, r0 = first_zero(Pg, h, depart, xtol, sub)
         if r0 >= 0:
             s, row = s0, r0
-    n = z.size
+    n = Zc.shape[1]
     out = np.empty(n)
     sk = np.empty(K + 1)
     sk[0] = 1.0
@@ -252,6 +330,74 @@ def step_to_event(
             acc += sk[k] * Zc[k, i]
         out[i] = acc
     return s, row, out
+
+
+def rows_pairs(G: NDArray[np.float64]) -> tuple[NDArray[np.int64], NDArray[np.float64]]:
+    """The columns and values of the one or two entries ``+-1`` of each row of ``G``
+    (``(rows, 2)``; a single entry is paired with a zero), or empty arrays when a row has
+    others (the rows of a sliding set's equivalent values)."""
+    nz = G != 0.0
+    count = nz.sum(axis=1)
+    if not (np.all((count >= 1) & (count <= 2)) and np.all(np.abs(G[nz]) == 1.0)):
+        return np.zeros((0, 2), dtype=np.int64), np.zeros((0, 2))
+    first = np.argmax(nz, axis=1)
+    last = G.shape[1] - 1 - np.argmax(nz[:, ::-1], axis=1)
+    rows = np.arange(G.shape[0])
+    cols = np.stack([first, last], axis=1).astype(np.int64)
+    vals = np.stack([G[rows, first], np.where(count == 2, G[rows, last], 0.0)], axis=1)
+    return cols, vals
+
+
+@numba.njit(cache=True)
+def advance(
+    a_ptr: NDArray[np.int64],
+    a_col: NDArray[np.int64],
+    a_val: NDArray[np.float64],
+    A: NDArray[np.float64],
+    b: NDArray[np.float64],
+    z: NDArray[np.float64],
+    G: NDArray[np.float64],
+    g0: NDArray[np.float64],
+    kind: NDArray[np.int64],
+    g_cols: NDArray[np.int64],
+    g_vals: NDArray[np.float64],
+    K: int,
+    h: float,
+    depart: NDArray[np.bool_],
+    sub: int,
+    t: float,
+    tols: NDArray[np.float64],
+) -> tuple[float, int, NDArray[np.float64], bool, int]:
+    """[step_to_event][edgeagree.simulation.events._roots.step_to_event] from ``t`` with
+    ``A`` in compressed rows (``rows_of(A)``, kept with the mode), followed by what the loop
+    checks next: whether every entry of the new state is at most ``max_state`` in magnitude,
+    and, at a switching zero, the number of rows on their bound there
+    ([scan_rows][edgeagree.simulation.events._roots.scan_rows], the zero's row included).
+
+    ``tols = (rtol, atol, eps, max_state)``; the event tolerance is ``max(atol, rtol |t|)``
+    at ``t + h`` for the search and at ``t + s`` for the scan. Where every row of ``G`` has
+    one or two entries ``+-1`` (no sliding set), ``g_cols`` and ``g_vals`` (``(rows, 2)``,
+    ``rows_pairs``) give them, and the rows' coefficients are the differences of two Taylor
+    coefficients: one rounding, so the same as the matrix product's; else they are empty and
+    the product is taken. Returns
+    ``(s, row, z(t + s), within max_state, rows on their bound)`` (0 without a zero).
+    """
+    rtol, atol, eps, max_state = tols[0], tols[1], tols[2], tols[3]
+    xtol = max(atol, rtol * abs(t + h))
+    if g_cols.shape[0] == g0.size:
+        s, row, out = _step_pairs(
+            a_ptr, a_col, a_val, b, z, g_cols, g_vals, g0, K, h, depart, xtol, sub
+        )
+    else:
+        s, row, out = _step_csr(a_ptr, a_col, a_val, b, z, G, g0, K, h, depart, xtol, sub)
+    for i in range(out.size):
+        if not abs(out[i]) <= max_state:
+            return s, row, out, False, 0
+    n_near = 0
+    if row >= 0:
+        xt = max(atol, rtol * abs(t + s))
+        n_near = scan_rows(G, g0, A, b, out, xt, eps, kind, row)[1]
+    return s, row, out, True, n_near
 
 
 @numba.njit(cache=True)

@@ -25,7 +25,7 @@ from ...errors import ConfigError
 from ...graph import Digraph
 from ...models import AgentModel
 from ...quantizers import Quantizer
-from ._roots import scan_rows, step_to_event, switch_values
+from ._roots import advance, scan_rows, switch_values
 from .cells import CellGrid
 from .modes import (
     CH_HI,
@@ -291,6 +291,8 @@ class _Loop:
         t_end = float(ts[-1])
         next_report = 0.01
         depart = self._departing(mode, self.z, t)
+        tols = np.array([eng.rtol, eng.atol, EPS16, self.max_state])
+        sliding = bool(st.sliding.any())  # kept with `mode` (the sliding set is in its key)
         try:
             while i_save < ts.size:
                 self.steps += 1
@@ -299,36 +301,38 @@ class _Loop:
                 stop = min(float(ts[i_save]), next_sample)
                 h = min(STEP_NORM / max(mode.norm, 1e-300), stop - t)
                 if eng.user is None:
-                    s, row, z_new = step_to_event(
+                    assert mode.csr is not None and mode.g_pairs is not None
+                    s, row, z_new, within, n_near = advance(
+                        *mode.csr,
                         mode.A,
                         mode.b,
                         self.z,
                         mode.G,
                         mode.g0,
+                        mode.kind,
+                        *mode.g_pairs,
                         TAYLOR_DEGREE,
                         h,
                         depart,
-                        eng.xtol(t + h),
                         SUBINTERVALS,
+                        t,
+                        tols,
                     )
                     hit = (s, row) if row >= 0 else None
                 else:
                     s, z_new, hit = self._user_step(mode, t, h, depart)
-                self._account(st, s)
+                    within, n_near = bool(np.all(np.abs(z_new) <= self.max_state)), -1
+                if sliding:
+                    self._account(st, s)
                 t_new = stop if hit is None and h == stop - t else t + s
                 self.z = z_new
-                if not np.all(np.abs(z_new) <= self.max_state):
+                if not within:
                     raise Stop("diverged", f"a state entry exceeded max_state = {self.max_state:g}")
                 t = t_new
                 changed = False
                 plain = None
-                if (
-                    hit is not None
-                    and self.fast
-                    and self.idle < STALL_RETRIES
-                    and not st.sliding.any()
-                ):
-                    plain = self._plain(st, mode, t, hit[1])
+                if hit is not None and self.fast and self.idle < STALL_RETRIES and not sliding:
+                    plain = self._plain(st, mode, t, hit[1], n_near)
                 if plain is not None:
                     mode, depart = plain
                 elif hit is not None:
@@ -358,6 +362,7 @@ class _Loop:
                     mode, depart = self._relocate(
                         st, eng.cache.get(eng.sys, eng.grid, st, eng.sampled), t
                     )
+                    sliding = bool(st.sliding.any())
                 elif depart.any():
                     depart = np.zeros(depart.size, dtype=bool)
                 while i_save < ts.size and hit is None and t >= ts[i_save]:
@@ -371,7 +376,7 @@ class _Loop:
         return self._result(status, message, t)
 
     def _plain(
-        self, st: State, mode: Mode, t: float, row: int
+        self, st: State, mode: Mode, t: float, row: int, n_near: int
     ) -> tuple[Mode, NDArray[np.bool_]] | None:
         """The common switching point, decided without the general resolution: one channel
         on its bound (row ``row``), no other row within tolerance, no sliding set, and the
@@ -389,8 +394,6 @@ class _Loop:
         """
         eng = self.eng
         grid, z = eng.grid, self.z
-        xt = eng.xtol(t)
-        _, n_near, _ = scan_rows(mode.G, mode.g0, mode.A, mode.b, z, xt, EPS16, mode.kind, row)
         kind = int(mode.kind[row])
         if n_near != 1 or kind > CH_HI:
             return None
@@ -428,7 +431,9 @@ class _Loop:
         self._count_events(1, t)
         self.idle = 0
         mode = eng.cache.get(eng.sys, grid, st, eng.sampled)
-        near, _, n_over = scan_rows(mode.G, mode.g0, mode.A, mode.b, z, xt, EPS16, mode.kind, -1)
+        near, _, n_over = scan_rows(
+            mode.G, mode.g0, mode.A, mode.b, z, eng.xtol(t), EPS16, mode.kind, -1
+        )
         if n_over:
             return self._relocate(st, mode, t)
         return mode, near
@@ -532,9 +537,8 @@ class _Loop:
         return hits, kinks
 
     def _account(self, st: State, s: float) -> None:
-        if st.sliding.any():
-            self.slide_time[st.sliding] += s
-            self.any_slide += s
+        self.slide_time[st.sliding] += s
+        self.any_slide += s
 
     def _count_events(self, n: int, t: float) -> None:
         self.n_events += n
@@ -559,9 +563,12 @@ class _Loop:
             )
         if n <= 0 or len(self.recent) < 4 * n + 1:
             return
-        tt = list(self.recent)
-        spans = [tt[(b + 1) * n] - tt[b * n] for b in range(4)]
+        tt = self.recent
         r = self.zeno_ratio
+        spans = [tt[n] - tt[0], tt[2 * n] - tt[n]]
+        if not spans[1] <= r * spans[0]:
+            return  # (the usual case: decided on the first two blocks)
+        spans += [tt[3 * n] - tt[2 * n], tt[4 * n] - tt[3 * n]]
         if all(spans[b + 1] <= r * spans[b] for b in range(3)):
             rho = spans[3] / spans[2] if spans[2] > 0 else 0.0
             t_acc = t + spans[3] * rho / (1.0 - rho) if rho < 1 else t

@@ -8,7 +8,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
-from ._roots import derive_levels, first_zero
+from ._roots import derive_levels, first_zero, rows_of, rows_pairs
 from .cells import CellGrid
 from .system import LoopSystem
 
@@ -78,6 +78,10 @@ class Mode:
     lo_row: NDArray[np.int64] = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
     hi_row: NDArray[np.int64] = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
     box_row: NDArray[np.int64] = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
+    # A in compressed rows (pointers, columns, values; ``_roots.rows_of``), shared like A
+    csr: tuple[NDArray[np.int64], NDArray[np.int64], Array] | None = None
+    # the entries +-1 of the rows of G (``_roots.rows_pairs``; empty on a sliding set)
+    g_pairs: tuple[NDArray[np.int64], Array] | None = None
 
 
 @dataclass
@@ -228,6 +232,8 @@ def _derived(parent: Mode, st: State, b: Array, b0: Array, q_h: Array, g0: Array
         parent.lo_row,
         parent.hi_row,
         parent.box_row,
+        parent.csr,
+        parent.g_pairs,
     )
 
 
@@ -306,6 +312,8 @@ def build_mode(sys_: LoopSystem, grid: CellGrid, st: State, sampled: bool) -> Mo
         lo_row,
         hi_row,
         box_row,
+        rows_of(A),
+        rows_pairs(G),
     )
 
 
