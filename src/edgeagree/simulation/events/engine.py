@@ -258,13 +258,10 @@ class _Loop:
         self.idle = 0
         self.at_instant = 0
         self.plus, self.minus = _channel_ends(sys_.C)
-        # the compiled fast path of a plain crossing (see _plain): built-in models, grids
-        # whose neighbouring cell and level are closed-form, continuous measurement
+        # the fast path of a plain crossing (see _plain): built-in models, continuous
+        # measurement, a grid with bounds (not "none")
         self.fast = (
-            eng.user is None
-            and not eng.sampled
-            and grid.kind in ("uniform", "midtread", "hysteretic")
-            and self.plus.size > 0
+            eng.user is None and not eng.sampled and grid.kind != "none" and self.plus.size > 0
         )
 
     def _save(self, i: int, mode: Mode) -> None:
