@@ -25,7 +25,7 @@ from ...errors import ConfigError
 from ...graph import Digraph
 from ...models import AgentModel
 from ...quantizers import Quantizer
-from ._roots import step_to_event, switch_values
+from ._roots import advance, scan_rows, switch_values
 from .cells import CellGrid
 from .modes import (
     CH_HI,
@@ -257,6 +257,12 @@ class _Loop:
         self.n_events = 0
         self.idle = 0
         self.at_instant = 0
+        self.plus, self.minus = _channel_ends(sys_.C)
+        # the fast path of a plain crossing (see _plain): built-in models, continuous
+        # measurement, a grid with bounds (not "none")
+        self.fast = (
+            eng.user is None and not eng.sampled and grid.kind != "none" and self.plus.size > 0
+        )
 
     def _save(self, i: int, mode: Mode) -> None:
         self.out_z[i] = self.z
@@ -282,6 +288,8 @@ class _Loop:
         t_end = float(ts[-1])
         next_report = 0.01
         depart = self._departing(mode, self.z, t)
+        tols = np.array([eng.rtol, eng.atol, EPS16, self.max_state])
+        sliding = bool(st.sliding.any())  # kept with `mode` (the sliding set is in its key)
         try:
             while i_save < ts.size:
                 self.steps += 1
@@ -290,29 +298,41 @@ class _Loop:
                 stop = min(float(ts[i_save]), next_sample)
                 h = min(STEP_NORM / max(mode.norm, 1e-300), stop - t)
                 if eng.user is None:
-                    s, row, z_new = step_to_event(
+                    assert mode.csr is not None and mode.g_pairs is not None
+                    s, row, z_new, within, n_near = advance(
+                        *mode.csr,
                         mode.A,
                         mode.b,
                         self.z,
                         mode.G,
                         mode.g0,
+                        mode.kind,
+                        *mode.g_pairs,
                         TAYLOR_DEGREE,
                         h,
                         depart,
-                        eng.xtol(t + h),
                         SUBINTERVALS,
+                        t,
+                        tols,
                     )
                     hit = (s, row) if row >= 0 else None
                 else:
                     s, z_new, hit = self._user_step(mode, t, h, depart)
-                self._account(st, s)
+                    within, n_near = bool(np.all(np.abs(z_new) <= self.max_state)), -1
+                if sliding:
+                    self._account(st, s)
                 t_new = stop if hit is None and h == stop - t else t + s
                 self.z = z_new
-                if not np.all(np.abs(z_new) <= self.max_state):
+                if not within:
                     raise Stop("diverged", f"a state entry exceeded max_state = {self.max_state:g}")
                 t = t_new
                 changed = False
-                if hit is not None:
+                plain = None
+                if hit is not None and self.fast and self.idle < STALL_RETRIES and not sliding:
+                    plain = self._plain(st, mode, t, hit[1], n_near)
+                if plain is not None:
+                    mode, depart = plain
+                elif hit is not None:
                     hits, kinks = self._on_bounds(st, mode, t, hit[1])
                     n0 = len(eng.log)
                     if self.idle >= STALL_RETRIES and hits:
@@ -339,6 +359,7 @@ class _Loop:
                     mode, depart = self._relocate(
                         st, eng.cache.get(eng.sys, eng.grid, st, eng.sampled), t
                     )
+                    sliding = bool(st.sliding.any())
                 elif depart.any():
                     depart = np.zeros(depart.size, dtype=bool)
                 while i_save < ts.size and hit is None and t >= ts[i_save]:
@@ -350,6 +371,69 @@ class _Loop:
         except Stop as stop_exc:
             status, message = stop_exc.status, stop_exc.message
         return self._result(status, message, t)
+
+    def _plain(
+        self, st: State, mode: Mode, t: float, row: int, n_near: int
+    ) -> tuple[Mode, NDArray[np.bool_]] | None:
+        """The common switching point, decided without the general resolution: one channel
+        on its bound (row ``row``), no other row within tolerance, no sliding set, and the
+        channel crosses into its neighbouring cell.
+
+        The decisions and the mode cache's calls are those of
+        [resolve][edgeagree.simulation.events.resolution.Resolver.resolve] for this case (so
+        the result is the same bit for bit): a position channel crosses where its velocity
+        channel points through the bound, a velocity channel of a non-sliding grid where its
+        rate does; a velocity channel of a sliding grid crosses up when the rate in the cell
+        above is positive, down when the rate in the cell below is negative. Anything else (a
+        touch, a sliding candidate, a tie with another row, a kink) returns None, and the
+        caller resolves it in full; nothing has been changed then but the cache's entries.
+        Returns the new mode and the rows that start on their bound.
+        """
+        eng = self.eng
+        grid, z = eng.grid, self.z
+        kind = int(mode.kind[row])
+        if n_near != 1 or kind > CH_HI:
+            return None
+        ch, at_hi = int(mode.index[row]), kind == CH_HI
+        cell = (int(st.s[ch]), int(st.k[ch]))
+        other = grid.step(*cell, up=at_hi)
+        Ld = eng.sys.L * eng.sys.dim
+        if ch < Ld or not grid.slides:
+            if ch < Ld:  # the velocity channel: (C z)[ch + Ld], two entries +-1 (exact)
+                r = float(z[self.plus[ch + Ld]] - z[self.minus[ch + Ld]])
+            else:
+                rz = mode.A @ z + mode.b
+                r = float(rz[self.plus[ch]] - rz[self.minus[ch]])
+            if r == 0.0 or (r > 0.0) != at_hi:
+                return None
+        else:
+            st.s[ch], st.k[ch] = other
+            m_other = eng.cache.get(eng.sys, grid, st, eng.sampled)
+            st.s[ch], st.k[ch] = cell
+            if not at_hi:  # as _cross_one: the cell below, then the one above
+                eng.cache.get(eng.sys, grid, st, eng.sampled)
+            lo_mode, hi_mode = (mode, m_other) if at_hi else (m_other, mode)
+            j, i = self.plus[ch], self.minus[ch]
+            rz = hi_mode.A @ z + hi_mode.b
+            r_hi = float(rz[j] - rz[i])
+            rz = lo_mode.A @ z + lo_mode.b
+            r_lo = float(rz[j] - rz[i])
+            # r_hi > 0: into the cell above; r_lo < 0: into the one below; the crossing is
+            # the move into `other` (the cell above when at_hi)
+            if not ((r_hi > 0.0) if at_hi else (not r_hi > 0.0 and r_lo < 0.0)):
+                return None
+        new = other
+        st.s[ch], st.k[ch] = new
+        eng._log(t, ch, "crossing", grid.bounds(*cell)[1 if at_hi else 0])
+        self._count_events(1, t)
+        self.idle = 0
+        mode = eng.cache.get(eng.sys, grid, st, eng.sampled)
+        near, _, n_over = scan_rows(
+            mode.G, mode.g0, mode.A, mode.b, z, eng.xtol(t), EPS16, mode.kind, -1
+        )
+        if n_over:
+            return self._relocate(st, mode, t)
+        return mode, near
 
     def _user_step(
         self, mode: Mode, t: float, h: float, depart: NDArray[np.bool_]
@@ -450,9 +534,8 @@ class _Loop:
         return hits, kinks
 
     def _account(self, st: State, s: float) -> None:
-        if st.sliding.any():
-            self.slide_time[st.sliding] += s
-            self.any_slide += s
+        self.slide_time[st.sliding] += s
+        self.any_slide += s
 
     def _count_events(self, n: int, t: float) -> None:
         self.n_events += n
@@ -477,9 +560,12 @@ class _Loop:
             )
         if n <= 0 or len(self.recent) < 4 * n + 1:
             return
-        tt = list(self.recent)
-        spans = [tt[(b + 1) * n] - tt[b * n] for b in range(4)]
+        tt = self.recent
         r = self.zeno_ratio
+        spans = [tt[n] - tt[0], tt[2 * n] - tt[n]]
+        if not spans[1] <= r * spans[0]:
+            return  # (the usual case: decided on the first two blocks)
+        spans += [tt[3 * n] - tt[2 * n], tt[4 * n] - tt[3 * n]]
         if all(spans[b + 1] <= r * spans[b] for b in range(3)):
             rho = spans[3] / spans[2] if spans[2] > 0 else 0.0
             t_acc = t + spans[3] * rho / (1.0 - rho) if rho < 1 else t
@@ -519,6 +605,16 @@ class _Loop:
             channel_sliding=(self.slide_time[L * d :] / span).reshape(L, d),
             steps=self.steps,
         )
+
+
+def _channel_ends(C: Array) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
+    """The columns of the ``+1`` and ``-1`` entries of each row of ``C`` (empty unless every
+    row is ``z_j - z_i``)."""
+    plus = np.argmax(C == 1.0, axis=1)
+    minus = np.argmax(C == -1.0, axis=1)
+    if not (np.all(np.count_nonzero(C, axis=1) == 2) and np.all(C.sum(axis=1) == 0.0)):
+        return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
+    return plus.astype(np.int64), minus.astype(np.int64)
 
 
 def integrate_events_batch(
