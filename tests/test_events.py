@@ -487,3 +487,17 @@ def test_user_model_dop853_matches_exact_linear() -> None:
     np.testing.assert_allclose(ru.events["time"], rl.events["time"], rtol=0, atol=1e-7)
     np.testing.assert_allclose(ru.x, rl.x, rtol=0, atol=1e-7)
     np.testing.assert_allclose(ru.v, rl.v, rtol=0, atol=1e-7)
+
+
+def test_logarithmic_passes_through_zero_in_succession_are_not_zeno() -> None:
+    """The paper's logarithmic case, delta_l = 1, from initial.seed = 1: channels pass through 0
+    one after another, each a finite burst of geometrically shrinking then growing intervals.
+    The Zeno test took two such bursts for an accumulation (at t = 1.31 s, and at 2.44 s with
+    the shrinking-within-the-last-block condition alone)."""
+    sc = ea.load_scenario("paper-logarithmic").with_overrides(
+        {"simulation.method": "events", "simulation.t_end": 60.0, "simulation.save_every": 100,
+         "quantizer.delta": 1.0}
+    )  # fmt: skip
+    ds = ea.simulate(sc, seed=1).ds
+    assert str(ds["status"].values) == "ok", str(ds["stop_reason"].values)
+    assert ds["z_T_norm"].values[-1] < 1e-3 * ds["z_T_norm"].values[0]

@@ -137,13 +137,14 @@ def integrate_events(
         Event budget; exhausting it stops the run with status ``"interrupted"``.
     zeno_window : (int, float)
         ``(n, rho)``: the run stops with status ``"zeno"`` when four consecutive blocks of
-        ``n`` switching instants each last at most ``rho`` times the previous block
-        (switching times accumulating geometrically; the message estimates the accumulation
+        ``n`` switching instants each last at most ``rho`` times the previous block and the
+        intervals still shrink within the last one (its second half no longer than its first:
+        switching times accumulating geometrically; the message estimates the accumulation
         point), or when more than ``4 n`` events fall on one instant. Events within the event
         tolerance of each other are one instant (a crossing and the slide starts and ends it
         causes). ``n = 0`` disables both tests. For the
-        logarithmic quantizer ``n`` is raised to the number of cells above the fine zone
-        (``-k_0 + 1``), since a channel crossing 0 makes a finite burst of that many shrinking
+        logarithmic quantizer ``n`` is raised to twice the number of cells above the fine zone
+        (``2 (-k_0 + 1)``), since a channel crossing 0 makes a finite burst of that many shrinking
         intervals.
     max_state : float
         A state entry above this in magnitude stops the run with status ``"diverged"``.
@@ -239,9 +240,10 @@ class _Loop:
         self.zeno_n, self.zeno_ratio = int(zeno_window[0]), float(zeno_window[1])
         grid = eng.grid
         if grid.kind == "logarithmic" and self.zeno_n > 0:
-            # a channel crossing 0 passes its ~ln(1/r_0)/delta cells above the fine zone with
-            # geometrically shrinking, then growing, intervals: a finite burst, not Zeno
-            burst = math.ceil(-grid.k0 * 1.0) + 1
+            # a channel crossing 0 passes its ~ln(1/r_0)/delta cells above the fine zone on
+            # each side with geometrically shrinking, then growing, intervals: a finite burst
+            # of twice that many instants, not Zeno
+            burst = 2 * (math.ceil(-grid.k0 * 1.0) + 1)
             self.zeno_n = max(self.zeno_n, burst)
         self.recent: deque[float] = deque(maxlen=4 * max(self.zeno_n, 1) + 1)
         self.max_state = max_state
@@ -566,7 +568,13 @@ class _Loop:
         if not spans[1] <= r * spans[0]:
             return  # (the usual case: decided on the first two blocks)
         spans += [tt[3 * n] - tt[2 * n], tt[4 * n] - tt[3 * n]]
-        if all(spans[b + 1] <= r * spans[b] for b in range(3)):
+        mid = 3 * n + n // 2
+        if all(spans[b + 1] <= r * spans[b] for b in range(3)) and (
+            tt[4 * n] - tt[mid] <= tt[mid] - tt[3 * n]
+        ):
+            # (the second condition: still shrinking inside the last block; a channel of the
+            # logarithmic map passing through 0 makes a burst whose intervals shrink towards
+            # the fine zone and grow after it: finite, and not an accumulation)
             rho = spans[3] / spans[2] if spans[2] > 0 else 0.0
             t_acc = t + spans[3] * rho / (1.0 - rho) if rho < 1 else t
             raise Stop(
