@@ -25,9 +25,7 @@ __all__ = [
     "rows_of",
     "rows_pairs",
     "scan_rows",
-    "step_to_event",
     "switch_values",
-    "taylor_rows",
 ]
 
 
@@ -165,24 +163,6 @@ def first_zero(
 
 
 @numba.njit(cache=True)
-def taylor_rows(
-    A: NDArray[np.float64],
-    b: NDArray[np.float64],
-    z: NDArray[np.float64],
-    G: NDArray[np.float64],
-    g0: NDArray[np.float64],
-    K: int,
-) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """Taylor coefficients of ``z' = A z + b`` and of the switching rows ``G z + g0``.
-
-    Returns ``Zc`` of shape ``(K+1, n)`` (``z(t0 + s) = sum_k Zc[k] s^k``) and ``Pg`` of shape
-    ``(K+1, rows)``, the coefficients of ``G z(t0 + s) + g0``.
-    """
-    a_ptr, a_col, a_val = rows_of(A)
-    return _taylor_csr(a_ptr, a_col, a_val, b, z, G, g0, K)
-
-
-@numba.njit(cache=True)
 def _taylor_csr(
     a_ptr: NDArray[np.int64],
     a_col: NDArray[np.int64],
@@ -193,8 +173,9 @@ def _taylor_csr(
     g0: NDArray[np.float64],
     K: int,
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """[taylor_rows][edgeagree.simulation.events._roots.taylor_rows] with ``A`` given by its
-    compressed rows (``rows_of``)."""
+    """Taylor coefficients of ``z' = A z + b`` (``A`` in compressed rows, ``rows_of``) and of
+    the switching rows ``G z + g0``: ``Zc`` of shape ``(K+1, n)`` (``z(t0 + s) = sum_k Zc[k]
+    s^k``) and ``Pg`` of shape ``(K+1, rows)``, the coefficients of ``G z(t0 + s) + g0``."""
     n = z.size
     # the nonzeros of A (a few per row): the same sums in the same order as the dense loop
     Zc = np.empty((K + 1, n))
@@ -235,25 +216,6 @@ def rows_of(
                 nz += 1
         ptr[i + 1] = nz
     return ptr, col, val
-
-
-@numba.njit(cache=True)
-def step_to_event(
-    A: NDArray[np.float64],
-    b: NDArray[np.float64],
-    z: NDArray[np.float64],
-    G: NDArray[np.float64],
-    g0: NDArray[np.float64],
-    K: int,
-    h: float,
-    depart: NDArray[np.bool_],
-    xtol: float,
-    sub: int,
-) -> tuple[float, int, NDArray[np.float64]]:
-    """One propagation step: Taylor coefficients, the first switching zero in ``(0, h]``
-    and the state there (``(s, row, z(t0 + s))``; ``row = -1`` and ``s = h`` when none)."""
-    a_ptr, a_col, a_val = rows_of(A)
-    return _step_csr(a_ptr, a_col, a_val, b, z, G, g0, K, h, depart, xtol, sub)
 
 
 @numba.njit(cache=True)
@@ -368,10 +330,11 @@ def advance(
     t: float,
     tols: NDArray[np.float64],
 ) -> tuple[float, int, NDArray[np.float64], bool, int]:
-    """[step_to_event][edgeagree.simulation.events._roots.step_to_event] from ``t`` with
-    ``A`` in compressed rows (``rows_of(A)``, kept with the mode), followed by what the loop
-    checks next: whether every entry of the new state is at most ``max_state`` in magnitude,
-    and, at a switching zero, the number of rows on their bound there
+    """One propagation step from ``t`` (Taylor coefficients, the first switching zero in
+    ``(0, h]`` and the state there: ``(s, row, z(t0 + s))``, ``row = -1`` and ``s = h`` when
+    none), with ``A`` in compressed rows (``rows_of(A)``, kept with the mode), followed by
+    what the loop checks next: whether every entry of the new state is at most ``max_state``
+    in magnitude, and, at a switching zero, the number of rows on their bound there
     ([scan_rows][edgeagree.simulation.events._roots.scan_rows], the zero's row included).
 
     ``tols = (rtol, atol, eps, max_state)``; the event tolerance is ``max(atol, rtol |t|)``

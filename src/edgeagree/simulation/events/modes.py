@@ -8,7 +8,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
-from ._roots import derive_levels, first_zero, rows_of, rows_pairs
+from ._roots import derive_levels, rows_of, rows_pairs
 from .cells import CellGrid
 from .system import LoopSystem
 
@@ -20,7 +20,6 @@ __all__ = [
     "EPS16",
     "KINK_HI",
     "KINK_LO",
-    "POWERS",
     "STEP_NORM",
     "SUBINTERVALS",
     "TAYLOR_DEGREE",
@@ -31,11 +30,9 @@ __all__ = [
     "build_mode",
     "derive_mode",
     "equivalent_values",
-    "first_zero_of",
     "kink_rows",
     "levels",
     "mode_key",
-    "taylor_at",
 ]
 
 Array = NDArray[np.float64]
@@ -44,7 +41,6 @@ Array = NDArray[np.float64]
 TAYLOR_DEGREE = 20
 STEP_NORM = 1.0
 SUBINTERVALS = 8  # subintervals per step for bracketing zeros
-POWERS = np.arange(TAYLOR_DEGREE + 1, dtype=np.float64)
 EPS16 = 16.0 * float(np.finfo(np.float64).eps)  # rounding scale of a channel value
 
 #: grid kinds whose levels derive_levels computes in closed form (its codes)
@@ -364,20 +360,3 @@ def kink_rows(sys_: LoopSystem, st: State, rows: list[tuple[Array, float, int, i
             rows.append((e, 1.0 if r == 1 else -1.0, KINK_LO, i))  # v1 - (-1 or 1) >= 0
         if r <= 1:
             rows.append((-e, 1.0 if r == 1 else -1.0, KINK_HI, i))  # (1 or -1) - v1 >= 0
-
-
-# ------------------------------------------------------------------------- propagation
-def taylor_at(Zc: Array, s: float) -> Array:
-    """The state at ``s`` from its Taylor coefficients ``Zc`` (rows: powers of time)."""
-    out: Array = (s**POWERS) @ Zc
-    return out
-
-
-def first_zero_of(
-    Pg: Array, h: float, depart: NDArray[np.bool_], xtol: float
-) -> tuple[float, int] | None:
-    """First zero in ``(0, h]`` of the polynomials ``Pg[:, r]`` (ascending coefficients)."""
-    if Pg.shape[1] == 0:
-        return None
-    s, row = first_zero(Pg, h, depart, xtol, SUBINTERVALS)
-    return None if row < 0 else (float(s), int(row))
