@@ -56,7 +56,7 @@ def main() -> None:
     best = dict.fromkeys(cases, np.inf)
     for _ in range(3):
         for k, f in cases.items():
-            best[k] = min(best[k], BS._timeit(f, repeat=1))
+            best[k] = min(best[k], BS.best_seconds(f, repeat=1))
     a, b = ds["logarithmic, ln/exp"], ds["logarithmic, tables"]
     same = all(a[n].values.tobytes() == b[n].values.tobytes() for n in a.data_vars)
     per = {k: v / (args.runs * args.steps) * 1e9 for k, v in best.items()}

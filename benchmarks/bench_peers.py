@@ -17,11 +17,11 @@ scenarios:
   the scanned run, and ``jax.vmap`` of ``diffrax.diffeqsolve`` (``RK4``, ``ConstantStepSize``),
   per run-step.
 
-The JAX right-hand side is what a JAX user writes: gather the tails and heads, quantize with
-``jnp.floor`` (and ``jnp.log``/``jnp.exp`` for the logarithmic map), ``.at[heads].add``. A
-short run of each is compared with edgeagree's to show it is the same system (the maps may
-differ in the last bit of ``ln``, so a difference of a cell can appear, then grow: the check
-is over 20 steps).
+The JAX right-hand side is what a JAX user writes (the RK4 step around it is the numpy
+baselines' ``common.rk4_step``): gather the tails and heads, quantize with ``jnp.floor`` (and
+``jnp.log``/``jnp.exp`` for the logarithmic map), ``.at[heads].add``. A short run of each is
+compared with edgeagree's to show it is the same system (the maps may differ in the last bit
+of ``ln``, so a difference of a cell can appear, then grow: the check is over 20 steps).
 """
 
 from __future__ import annotations
@@ -30,10 +30,11 @@ import argparse
 import os
 import sys
 
-import bench_simulate as BS  # the paper's parts and the timing helper (same directory)
 import numpy as np
+from common import AL, BE, SIGMA, best_seconds, paper_parts, rk4_step  # same directory
 
 from edgeagree.kernels import logcells
+from edgeagree.simulation import simulate_system
 
 os.environ.setdefault("XLA_FLAGS", "--xla_force_host_platform_device_count=1")
 try:
@@ -48,7 +49,7 @@ DT = 0.01
 
 def _jax_parts(kind):
     """The paper's system as JAX arrays and a jitted RK4 step ``(x, v) -> (x, v)``."""
-    g, m, q, x0, v0 = BS.paper_parts(kind)
+    g, m, q, x0, v0 = paper_parts(kind)
     tails, heads = jnp.asarray(g.tails), jnp.asarray(g.heads)
     w = jnp.asarray(g.weights)[:, None]
     zeta, tau, chi, a, b = (float(p) for p in m.param_vector)
@@ -68,18 +69,11 @@ def _jax_parts(kind):
         l = b * v1 + 0.5 * (a - b) * (jnp.abs(v1 + 1.0) - jnp.abs(v1 - 1.0))
         f = jnp.stack([zeta * (-v1 + v2 - l), tau * (v1 - v2 + v3), -chi * v2], axis=-1)
         dx, dv = x[tails] - x[heads], v[tails] - v[heads]
-        u = jnp.zeros_like(v).at[heads].add(w * (BS.AL * quant(dx) + BS.BE * quant(dv)))
+        u = jnp.zeros_like(v).at[heads].add(w * (AL * quant(dx) + BE * quant(dv)))
         return v, f + u
 
     def step(y, _):
-        x, v = y
-        k1 = rhs(x, v)
-        k2 = rhs(x + DT / 2 * k1[0], v + DT / 2 * k1[1])
-        k3 = rhs(x + DT / 2 * k2[0], v + DT / 2 * k2[1])
-        k4 = rhs(x + DT * k3[0], v + DT * k3[1])
-        x = x + DT / 6 * (k1[0] + 2 * k2[0] + 2 * k3[0] + k4[0])
-        v = v + DT / 6 * (k1[1] + 2 * k2[1] + 2 * k3[1] + k4[1])
-        return (x, v), None
+        return rk4_step(rhs, *y, DT), None
 
     return (g, m, q, x0, v0), rhs, step
 
@@ -132,8 +126,8 @@ def _block(fn):
 
 def _ours(parts, X, V, steps):
     g, m, q, _, _ = parts
-    return lambda: BS.S.simulate_system(
-        g, m, q, X, V, t_end=steps * DT, dt=DT, sigma=BS.SIGMA, save_every=steps
+    return lambda: simulate_system(
+        g, m, q, X, V, t_end=steps * DT, dt=DT, sigma=SIGMA, save_every=steps
     )
 
 
@@ -155,7 +149,7 @@ def _interleaved(fns, repeat):
     best = dict.fromkeys(fns, np.inf)
     for _ in range(repeat):
         for k, f in fns.items():
-            best[k] = min(best[k], BS._timeit(f, repeat=1))
+            best[k] = min(best[k], best_seconds(f, repeat=1))
     return best
 
 

@@ -69,14 +69,14 @@ def step_time(g, steps):
 
     step()
     far = int(np.count_nonzero(np.abs(tails.astype(np.int64) - heads) > NEAR))
-    return BS._timeit(step, repeat=steps), far
+    return BS.best_seconds(step, repeat=steps), far
 
 
 def copy_bandwidth():
     big = np.empty(64 * 2**20)
     dst = np.empty_like(big)
     big[:] = 1.0
-    return 2 * big.nbytes / BS._timeit(lambda: np.copyto(dst, big), repeat=3)
+    return 2 * big.nbytes / BS.best_seconds(lambda: np.copyto(dst, big), repeat=3)
 
 
 def main() -> None:

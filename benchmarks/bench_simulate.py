@@ -15,7 +15,8 @@ Baselines (all in this file):
   (sign folded in) as sparse products, the quantizer and Chua's ``f`` in numpy; checked
   against the kernel's step from the same state before it is timed.
 
-The baselines quantize with :func:`plain_numpy_quantizer` (numpy's own ``log``/``exp``).
+The baselines quantize with :func:`plain_numpy_quantizer` (numpy's own ``log``/``exp``) and
+step with ``common.rk4_step``, the RK4 step the JAX peer uses too.
 
 Every figure is the best of several repeats, the baselines' too (best of 3 for the single-run
 loop, of 5 for the batch loop: a single repeat let a busy moment of the shared machine move
@@ -40,6 +41,7 @@ from pathlib import Path
 import numba
 import numpy as np
 import scipy.sparse as sp
+from common import AL, BE, SIGMA, best_seconds, paper_parts, rk4_step  # same directory
 from scipy.integrate import solve_ivp
 
 import edgeagree.simulation as S
@@ -49,10 +51,6 @@ from edgeagree.integrators import METHODS
 from edgeagree.kernels import llvm
 from edgeagree.models import resolve_model
 from edgeagree.quantizers import make_quantizer
-from edgeagree.scenario import load_scenario
-
-SIGMA = 1.64
-AL, BE = SIGMA**2, SIGMA**3
 
 
 # ----------------------------------------------------------------------------- baselines
@@ -85,13 +83,11 @@ def _numpy_rhs(g, model, q, x, v):
 
 
 def numpy_rk4(g, model, q, x, v, dt, n):
+    def rhs(x, v):
+        return _numpy_rhs(g, model, q, x, v)
+
     for _ in range(n):
-        k1 = _numpy_rhs(g, model, q, x, v)
-        k2 = _numpy_rhs(g, model, q, x + dt / 2 * k1[0], v + dt / 2 * k1[1])
-        k3 = _numpy_rhs(g, model, q, x + dt / 2 * k2[0], v + dt / 2 * k2[1])
-        k4 = _numpy_rhs(g, model, q, x + dt * k3[0], v + dt * k3[1])
-        x = x + dt / 6 * (k1[0] + 2 * k2[0] + 2 * k3[0] + k4[0])
-        v = v + dt / 6 * (k1[1] + 2 * k2[1] + 2 * k3[1] + k4[1])
+        x, v = rk4_step(rhs, x, v, dt)
     return x, v
 
 
@@ -115,32 +111,12 @@ def sparse_rk4_step(g, model, q):
         return v, model.f(x, v, 0.0) + H @ (AL * Q(D @ x) + BE * Q(D @ v))
 
     def step(x, v, dt):
-        k1 = rhs(x, v)
-        k2 = rhs(x + dt / 2 * k1[0], v + dt / 2 * k1[1])
-        k3 = rhs(x + dt / 2 * k2[0], v + dt / 2 * k2[1])
-        k4 = rhs(x + dt * k3[0], v + dt * k3[1])
-        x = x + dt / 6 * (k1[0] + 2 * k2[0] + 2 * k3[0] + k4[0])
-        v = v + dt / 6 * (k1[1] + 2 * k2[1] + 2 * k3[1] + k4[1])
-        return x, v
+        return rk4_step(rhs, x, v, dt)
 
     return step
 
 
-def _timeit(fn, repeat=3):
-    best = np.inf
-    for _ in range(repeat):
-        t = time.perf_counter()
-        fn()
-        best = min(best, time.perf_counter() - t)
-    return best
-
-
 # ----------------------------------------------------------------------------- cases
-def paper_parts(kind):
-    sc = load_scenario("paper-uniform" if kind == "uniform" else "paper-logarithmic")
-    return sc.digraph(), sc.model(), sc.make_quantizer(), *sc.initial_state()
-
-
 def compile_time():
     t = time.perf_counter()
     g, m, q, x0, v0 = paper_parts("uniform")
@@ -152,7 +128,6 @@ _COLD = """
 import time, numpy as np
 t = time.perf_counter()
 import edgeagree.simulation as S
-from edgeagree.scenario import load_scenario
 sc = load_scenario("paper-uniform")
 g, m, q, (x0, v0) = sc.digraph(), sc.model(), sc.make_quantizer(), sc.initial_state()
 S.simulate_system(g, m, q, x0, v0, t_end=0.02, dt=0.01)
@@ -174,13 +149,13 @@ def cold_compile():
 def bench_single(steps, base_steps):
     g, m, q, x0, v0 = paper_parts("uniform")
     dt = 0.01
-    comp = _timeit(
+    comp = best_seconds(
         lambda: S.simulate_system(
             g, m, q, x0, v0, t_end=steps * dt, dt=dt, sigma=SIGMA, save_every=steps
         )
     )
     qp = plain_numpy_quantizer(q)
-    base = _timeit(lambda: numpy_rk4(g, m, qp, x0, v0, dt, base_steps), repeat=3)
+    base = best_seconds(lambda: numpy_rk4(g, m, qp, x0, v0, dt, base_steps), repeat=3)
     per_c, per_b = comp / steps, base / base_steps
     return {"compiled_s_per_step": per_c, "numpy_s_per_step": per_b, "ratio": per_b / per_c}
 
@@ -191,14 +166,14 @@ def bench_batch(kind, B, steps, base_steps):
     X = rng.uniform(-3, 3, (B, *x0.shape))
     V = rng.uniform(-3, 3, (B, *v0.shape))
     dt = 0.01
-    comp = _timeit(
+    comp = best_seconds(
         lambda: S.simulate_system(
             g, m, q, X, V, t_end=steps * dt, dt=dt, sigma=SIGMA, save_every=steps
         ),
         repeat=2,
     )
     qp = plain_numpy_quantizer(q)
-    base = _timeit(lambda: numpy_rk4(g, m, qp, X, V, dt, base_steps), repeat=5)
+    base = best_seconds(lambda: numpy_rk4(g, m, qp, X, V, dt, base_steps), repeat=5)
     per_c, per_b = comp / (steps * B), base / (base_steps * B)
     ns_edge_rhs = per_c / (g.num_edges * 4) * 1e9
     return {
@@ -222,7 +197,7 @@ def bench_solve_ivp(t_end):
 
     y0 = np.concatenate([x0.ravel(), v0.ravel()])
     n = round(t_end / 0.01)
-    comp = _timeit(
+    comp = best_seconds(
         lambda: S.simulate_system(g, m, q, x0, v0, t_end=t_end, dt=0.01, sigma=SIGMA, save_every=n)
     )
     out = {"t_end": t_end, "compiled_s": comp}
@@ -320,27 +295,27 @@ def bench_large(N, L, steps):
 
     step = step_with(q)
     step()  # warm-up (compiles if needed)
-    t_step = _timeit(step, repeat=steps)
+    t_step = best_seconds(step, repeat=steps)
     sparse = _sparse_baseline(g, m, q, X, V, step_with, Y, steps)
     call = _one_csr_step(g, m, q, tab)
-    t_call = _timeit(call, repeat=2)
+    t_call = best_seconds(call, repeat=2)
     # memory: what one step adds (state copies, scratch), per node, at two sizes
     small = _big_graph(N // 4, L // 4)
     mem = {n.num_nodes: _peak_extra_bytes(_one_csr_step(n, m, q, tab)) for n in (small, g)}
     step_log = step_with(make_quantizer("logarithmic", 0.01))
     step_log()
-    t_log = _timeit(step_log, repeat=steps)
+    t_log = best_seconds(step_log, repeat=steps)
     big = np.empty(64 * 2**20)  # 512 MB
     dst = np.empty_like(big)
     big[:] = 1.0
-    t_copy = _timeit(lambda: np.copyto(dst, big), repeat=3)
+    t_copy = best_seconds(lambda: np.copyto(dst, big), repeat=3)
     bandwidth = 2 * big.nbytes / t_copy  # read + write
     half = big.size // 2
     a1, a2 = kernel.aligned_zeros(half), kernel.aligned_zeros(half)
     b1, b2 = kernel.aligned_zeros(half), kernel.aligned_zeros(half)
     a1[:], a2[:] = 1.0, 2.0
     _copy_2x_nt(b1, b2, a1, a2, nt)
-    t_nt = _timeit(lambda: _copy_2x_nt(b1, b2, a1, a2, nt), repeat=3)
+    t_nt = best_seconds(lambda: _copy_2x_nt(b1, b2, a1, a2, nt), repeat=3)
     bw_nt = 4 * a1.nbytes / t_nt
     Sz = 8 * d * N  # one of x, v: bytes, without the kernel's padding
     Lr = tails.size
@@ -401,9 +376,9 @@ def _sparse_baseline(g, m, q, X, V, step_with, Y, steps):
     one()
     t_sparse = t_kernel = t_one = np.inf
     for _ in range(steps):
-        t_kernel = min(t_kernel, _timeit(step, repeat=1))
-        t_sparse = min(t_sparse, _timeit(lambda: sparse(X, V, 0.01), repeat=1))
-        t_one = min(t_one, _timeit(one, repeat=1))
+        t_kernel = min(t_kernel, best_seconds(step, repeat=1))
+        t_sparse = min(t_sparse, best_seconds(lambda: sparse(X, V, 0.01), repeat=1))
+        t_one = min(t_one, best_seconds(one, repeat=1))
     return {
         "scipy_sparse_s_per_step": t_sparse,
         "scipy_sparse_kernel_s_per_step": t_kernel,
