@@ -1,7 +1,8 @@
 """edgeagree against its peers, JAX and diffrax, on the same work (issue 15).
 
 Run ``python benchmarks/bench_peers.py [--quick]`` (needs the ``bench`` extra: jax, jaxlib,
-diffrax; without them it says so and exits). Every figure is measured in this one process,
+diffrax; without them it says so and exits); ``bench_simulate.py`` runs the same as its
+``peers`` case (``run`` and ``report`` here). Every figure is measured in this one process,
 best of 5 repeats interleaved between the contenders (a busy moment of the shared machine then
 hits them alike), compilation excluded (every function is called once first; edgeagree's
 logarithmic tables are built then too).
@@ -187,44 +188,97 @@ def bench_batch(kind, B, steps, jax_steps, dfx_steps, repeat):
     return out
 
 
+KINDS = ("uniform", "logarithmic")
+# issue 15's goals, as ratios of the peer's time to edgeagree's (at least these)
+TARGETS = {
+    "single_vs_scan": {"uniform": 2, "logarithmic": 2},
+    "batch_vs_vmap": {"uniform": 5, "logarithmic": 3},
+    "batch_vs_diffrax": {"uniform": 30, "logarithmic": 30},
+}
+LOG_OVER_UNIFORM_BATCH = 2  # edgeagree's logarithmic batch over its uniform one, at most
+MISSING = "jax, jaxlib and diffrax are not importable: pip install -e '.[bench]'"
+
+
+def run(quick):
+    """Every peer figure, both quantizers, and the goals they are held to (a JSON-able dict).
+
+    ``quick`` runs the batches on fewer steps (300, 100 and 30 for edgeagree, ``vmap`` and
+    diffrax instead of 1,000, 300 and 100); the single runs are 30,000 steps either way.
+    """
+    jax.config.update("jax_enable_x64", True)
+    logcells.cells_for(0.01)  # edgeagree's warm-up, as JAX's jit: the logarithmic tables
+    steps = (300, 100, 30) if quick else (1000, 300, 100)
+    res = {
+        "versions": {"jax": jax.__version__, "diffrax": diffrax.__version__},
+        "load_average": list(os.getloadavg()),
+        "targets": {**TARGETS, "log_over_uniform_batch": LOG_OVER_UNIFORM_BATCH},
+    }
+    for kind in KINDS:
+        res[kind] = {
+            "check_max_abs_diff_20_steps": same_system(kind),
+            "single": bench_single(kind, 30_000, 5),
+            "batch": bench_batch(kind, 1000, *steps, 5),
+        }
+    return res
+
+
+def _against(ratio, target, at_most=False):
+    """``ratio`` with its target and whether it meets it."""
+    met = ratio <= target if at_most else ratio >= target
+    bound = "<=" if at_most else ">="
+    return f"{ratio:.2f}x (target {bound} {target}x): {'met' if met else 'NOT met'}"
+
+
+def report(res):
+    """The lines ``run``'s figures print as, one per goal of issue 15, each with its target
+    and whether it is met."""
+    load = ", ".join(f"{x:.1f}" for x in res["load_average"])
+    v = res["versions"]
+    lines = [
+        f"peers (JAX {v['jax']}, diffrax {v['diffrax']}, float64 on the CPU, jitted and warm; "
+        f"best of 5 interleaved; load average {load} on {os.cpu_count()} cores)"
+    ]
+    for kind in KINDS:
+        d = res[kind]["check_max_abs_diff_20_steps"]
+        lines.append(f"  {kind}: edgeagree vs JAX after 20 steps, max |diff| = {d:.2e}")
+    for kind in KINDS:
+        s = res[kind]["single"]
+        lines.append(
+            f"  single run, {kind}: edgeagree {s['edgeagree_s'] * 1e6:.3f} us/step vs JAX "
+            f"lax.scan {s['jax_scan_s'] * 1e6:.3f}: "
+            + _against(s["ratio"], TARGETS["single_vs_scan"][kind])
+        )
+    for kind in KINDS:
+        b = res[kind]["batch"]
+        ours = f"  batch 1000, {kind}: edgeagree {b['edgeagree_s'] * 1e9:.1f} ns/run-step vs"
+        lines.append(
+            f"{ours} JAX vmap {b['jax_vmap_s'] * 1e9:.1f}: "
+            + _against(b["ratio_jax"], TARGETS["batch_vs_vmap"][kind])
+        )
+        lines.append(
+            f"{ours} diffrax vmap RK4 {b['diffrax_vmap_s'] * 1e9:.0f}: "
+            + _against(b["ratio_diffrax"], TARGETS["batch_vs_diffrax"][kind])
+        )
+    u, lg = res["uniform"]["batch"], res["logarithmic"]["batch"]
+    lines.append(
+        "  batch 1000, logarithmic / uniform (edgeagree): "
+        + _against(lg["edgeagree_s"] / u["edgeagree_s"], LOG_OVER_UNIFORM_BATCH, at_most=True)
+    )
+    lines.append(
+        "  batch 1000, uniform / its compute floor (target <= 3x): not measured "
+        "(bench_simulate.py has no floor for the batch)"
+    )
+    return lines
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="fewer steps")
     args = ap.parse_args()
     if jax is None:
-        print("jax, jaxlib and diffrax are not importable: pip install 'edgeagree[bench]'")
+        print(MISSING)
         sys.exit(1)
-    jax.config.update("jax_enable_x64", True)
-    logcells.cells_for(0.01)  # edgeagree's warm-up, as JAX's jit: the logarithmic tables
-    qk = args.quick
-    targets = {"uniform": (5, 30), "logarithmic": (3, 30)}
-    res = {}
-    for kind in ("uniform", "logarithmic"):
-        res[kind] = {
-            "check_max_abs_diff_20_steps": same_system(kind),
-            "single": bench_single(kind, 30_000, 5),
-            "batch": bench_batch(kind, 1000, *((300, 100, 30) if qk else (1000, 300, 100)), 5),
-        }
-    _print(res, targets)
-
-
-def _print(res, targets) -> None:
-    load = ", ".join(f"{x:.1f}" for x in os.getloadavg())
-    print(f"load average {load} on {os.cpu_count()} cores (the machine is shared)")
-    for kind, r in res.items():
-        s, b = r["single"], r["batch"]
-        tj, td = targets[kind]
-        print(f"{kind}: edgeagree vs JAX after 20 steps, max |diff| = "
-              f"{r['check_max_abs_diff_20_steps']:.2e}")  # fmt: skip
-        print(f"  single run : edgeagree {s['edgeagree_s'] * 1e6:.3f} us/step, JAX lax.scan "
-              f"{s['jax_scan_s'] * 1e6:.3f}: {s['ratio']:.2f}x (target >= 2x)")  # fmt: skip
-        print(f"  batch 1000 : edgeagree {b['edgeagree_s'] * 1e9:.1f} ns/run-step, JAX vmap "
-              f"{b['jax_vmap_s'] * 1e9:.1f}: {b['ratio_jax']:.2f}x (target >= {tj}x); "
-              f"diffrax vmap RK4 {b['diffrax_vmap_s'] * 1e9:.0f}: {b['ratio_diffrax']:.1f}x "
-              f"(target >= {td}x)")  # fmt: skip
-    u, lg = res["uniform"]["batch"], res["logarithmic"]["batch"]
-    print(f"logarithmic batch / uniform batch (edgeagree): "
-          f"{lg['edgeagree_s'] / u['edgeagree_s']:.2f} (target <= 2)")  # fmt: skip
+    print("\n".join(report(run(args.quick))))
 
 
 if __name__ == "__main__":

@@ -18,6 +18,10 @@ Baselines (all in this file):
 The baselines quantize with :func:`plain_numpy_quantizer` (numpy's own ``log``/``exp``) and
 step with ``common.rk4_step``, the RK4 step the JAX peer uses too.
 
+The ``peers`` case, last, runs ``bench_peers.py``'s comparison with JAX ``lax.scan``, ``vmap``
+and diffrax in this process and prints each of issue 15's ratios with its target; without the
+``bench`` extra it prints that it was skipped and how to install it.
+
 Every figure is the best of several repeats, the baselines' too (best of 3 for the single-run
 loop, of 5 for the batch loop: a single repeat let a busy moment of the shared machine move
 the ratios by up to 1.6x).
@@ -390,7 +394,20 @@ def _sparse_baseline(g, m, q, X, V, step_with, Y, steps):
     }
 
 
-CASES = ("compile", "cold", "single", "batch", "solve_ivp", "large")
+def peers(quick):
+    """The JAX and diffrax peers of ``bench_peers.py``, run in this process, or why not.
+
+    Imported here, not at the top: JAX is an optional extra, and its import (and the threads
+    of its CPU backend) stays out of the other cases, which run first.
+    """
+    import bench_peers  # same directory
+
+    if bench_peers.jax is None:
+        return {"skipped": bench_peers.MISSING}
+    return bench_peers.run(quick)
+
+
+CASES = ("compile", "cold", "single", "batch", "solve_ivp", "large", "peers")
 
 
 def main() -> None:
@@ -401,6 +418,8 @@ def main() -> None:
     args = ap.parse_args()
     q = args.quick
     cases = set(args.cases.split(","))
+    if unknown := sorted(cases - set(CASES)):
+        ap.error(f"--cases: expected names from {', '.join(CASES)}; got {', '.join(unknown)}")
     res: dict = {}
     if "compile" in cases:
         res["compile_s (first call, may be from cache)"] = compile_time()
@@ -417,6 +436,8 @@ def main() -> None:
         res["solve_ivp"] = bench_solve_ivp(10.0)
     if "large" in cases:
         res["large_1e6"] = bench_large(10**6, 2 * 10**6, 3 if q else 5)
+    if "peers" in cases:
+        res["peers"] = peers(q)
     _print(res)
     if args.save:
         out = Path(__file__).parent / "results"
@@ -500,9 +521,20 @@ def _print(res: dict) -> None:
             f"{lg['scipy_sparse_max_abs_diff']:.1e}, "
             f"{lg['scipy_sparse_fraction_equal_bits'] * 100:.1f} % of entries bit for bit)",
         ))  # fmt: skip
-    width = max(len(k) for k, _ in rows)
+    width = max((len(k) for k, _ in rows), default=0)
     for k, v in rows:
         print(f"{k:<{width}} : {v}")
+    if "peers" in res:
+        _print_peers(res["peers"])
+
+
+def _print_peers(res: dict) -> None:
+    if "skipped" in res:
+        print(f"peers skipped: {res['skipped']}")
+        return
+    import bench_peers  # same directory
+
+    print("\n".join(bench_peers.report(res)))
 
 
 if __name__ == "__main__":
