@@ -230,10 +230,10 @@ def _against(ratio, target, at_most=False):
 
 
 def report(res):
-    """The lines ``run``'s figures print as, one per goal of issue 15, each with its target
-    and whether it is met."""
+    """The lines ``run``'s figures print as, one per goal of issue 15, each with the target
+    saved beside the figures and whether it is met."""
     load = ", ".join(f"{x:.1f}" for x in res["load_average"])
-    v = res["versions"]
+    v, t = res["versions"], res["targets"]
     lines = [
         f"peers (JAX {v['jax']}, diffrax {v['diffrax']}, float64 on the CPU, jitted and warm; "
         f"best of 5 interleaved; load average {load} on {os.cpu_count()} cores)"
@@ -246,23 +246,23 @@ def report(res):
         lines.append(
             f"  single run, {kind}: edgeagree {s['edgeagree_s'] * 1e6:.3f} us/step vs JAX "
             f"lax.scan {s['jax_scan_s'] * 1e6:.3f}: "
-            + _against(s["ratio"], TARGETS["single_vs_scan"][kind])
+            + _against(s["ratio"], t["single_vs_scan"][kind])
         )
     for kind in KINDS:
         b = res[kind]["batch"]
         ours = f"  batch 1000, {kind}: edgeagree {b['edgeagree_s'] * 1e9:.1f} ns/run-step vs"
         lines.append(
             f"{ours} JAX vmap {b['jax_vmap_s'] * 1e9:.1f}: "
-            + _against(b["ratio_jax"], TARGETS["batch_vs_vmap"][kind])
+            + _against(b["ratio_jax"], t["batch_vs_vmap"][kind])
         )
         lines.append(
             f"{ours} diffrax vmap RK4 {b['diffrax_vmap_s'] * 1e9:.0f}: "
-            + _against(b["ratio_diffrax"], TARGETS["batch_vs_diffrax"][kind])
+            + _against(b["ratio_diffrax"], t["batch_vs_diffrax"][kind])
         )
     u, lg = res["uniform"]["batch"], res["logarithmic"]["batch"]
     lines.append(
         "  batch 1000, logarithmic / uniform (edgeagree): "
-        + _against(lg["edgeagree_s"] / u["edgeagree_s"], LOG_OVER_UNIFORM_BATCH, at_most=True)
+        + _against(lg["edgeagree_s"] / u["edgeagree_s"], t["log_over_uniform_batch"], at_most=True)
     )
     lines.append(
         "  batch 1000, uniform / its compute floor (target <= 3x): not measured "
