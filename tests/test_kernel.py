@@ -97,6 +97,51 @@ def test_single_run_kernels_equal_a_batch_member_bitwise(monkeypatch, method, ki
     assert np.allclose(serial["x"][-1], xr, rtol=0, atol=1e-12)
 
 
+def test_uniform_coupling_on_cell_bounds_takes_the_division_where_the_product_is_unsure():
+    # states on the grid of delta = 0.1: their differences are cell bounds, where a * (1/d)
+    # and a / d fall in different cells (0.3 * 10 = 3, 0.3 / 0.1 = 2.9999999999999996), so
+    # the kernels' multiplication is unsure there and must give way to the division
+    from numba import njit
+
+    from edgeagree.kernels import couple_block
+    from edgeagree.kernels.scalar import q_uniform_r, qu_floor
+
+    @njit
+    def unsure(a, d):
+        n = 0
+        for i in range(a.size):
+            n += not q_uniform_r(a[i], d, 1.0 / d, qu_floor(d))[1]
+        return n
+
+    d, model = 0.1, resolve_model("chua", {}, 3)
+    q = make_quantizer("uniform", d)
+    rng = np.random.default_rng(3)
+    x0 = rng.integers(-30, 31, (5, 3)) * d
+    v0 = rng.integers(-30, 31, (5, 3)) * d
+    dx = (x0[G.tails] - x0[G.heads]).ravel()
+    assert unsure(dx, d) > 0
+    # the coupling, row by row, against numpy's map in the same order: the same bits
+    B = 6
+    X = np.repeat(x0[:, :, None], B, axis=2) + np.arange(B) * d  # runs shifted by cells
+    V = np.repeat(v0[:, :, None], B, axis=2)
+    al, be, de = np.full(B, 2.7), np.full(B, 4.4), np.full(B, d)
+    KV, ref = np.zeros_like(X), np.zeros_like(X)
+    w = np.asarray(G.weights, dtype=float)
+    couple_block(X, V, KV, np.asarray(G.tails), np.asarray(G.heads), w, al, be, de, 1)
+    for k in range(G.num_edges):
+        j, i = G.tails[k], G.heads[k]
+        ref[i] = ref[i] + w[k] * (al * q(X[j] - X[i]) + be * q(V[j] - V[i]))
+    assert np.array_equal(KV, ref)
+    # whole steps: the batch kernel and the serial CSR loop against the numpy reference (a
+    # coupling one cell off would move x by about 1e-6 after the first steps)
+    kw = {"t_end": 0.05, "dt": 0.01, "sigma": 1.64}
+    one = S.simulate_system(G, model, q, x0, v0, **kw)
+    batch = S.simulate_system(G, model, q, np.stack([x0, x0 + d]), np.stack([v0, v0]), **kw)
+    xr, _ = reference_run(G, model, q, 1.64**2, 1.64**3, x0, v0, 0.01, 5)
+    assert np.allclose(one["x"][-1], xr, rtol=0, atol=1e-13)
+    assert np.array_equal(one["x"].values, batch["x"].isel(run=0).values)
+
+
 def test_compiled_quantizers_equal_the_numpy_maps_bitwise():
     # the kernel evaluates the operations of edgeagree.quantizers in the same order (for the
     # logarithmic map: the same written-out ln and exp), so even cell boundaries, signed zeros,

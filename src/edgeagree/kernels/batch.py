@@ -11,7 +11,7 @@ import numpy as np
 from numba import njit, prange
 
 from .logcells import term8
-from .scalar import q_log, q_midtread, q_uniform, stop_code
+from .scalar import QU_DMAX, QU_DMIN, q_log, q_midtread, q_uniform, q_uniform_r, qu_floor, stop_code
 
 __all__ = [
     "couple_block",
@@ -56,18 +56,49 @@ def _model_block(mcode, mp, X, V, KV):
 
 
 @njit(cache=True, error_model="numpy")
-def _couple_uniform(X, V, KV, tails, heads, w, al, be, de):
+def _couple_uniform(X, V, KV, tails, heads, w, al, be, de, ur, T):
     """`couple_block()` for the uniform quantizer (its own function: compiled inside the
-    one for every quantizer it ran about 10 % slower)."""
+    one for every quantizer it ran about 10 % slower), ``T`` ``(nb,)`` scratch.
+
+    ``ur = (1 / de, qu_floor(de), fast)`` (`recip()`): with ``fast`` the map multiplies by
+    ``1 / de`` instead of dividing (`q_uniform_r`), and a row with an entry it is not sure
+    of (a few in 10^15) is quantized again with the division (`q_uniform`) and added to the
+    sums it had before, kept in ``T``, so the bits are `q_uniform`'s either way."""
     dim, nb = X.shape[1], X.shape[2]
+    rd, tt, fast = ur
     for k in range(tails.size):
         j, i, wk = tails[k], heads[k], w[k]
         for c in range(dim):
             xj, xi, vj, vi, kv = X[j, c], X[i, c], V[j, c], V[i, c], KV[i, c]
-            for b in range(nb):
-                qx = q_uniform(xj[b] - xi[b], de[b])
-                qv = q_uniform(vj[b] - vi[b], de[b])
-                kv[b] += wk * (al[b] * qx + be[b] * qv)
+            sure = fast
+            if fast:  # T keeps the sums before the terms, for the rows it is not sure of
+                for b in range(nb):
+                    qx, sx = q_uniform_r(xj[b] - xi[b], de[b], rd[b], tt[b])
+                    qv, sv = q_uniform_r(vj[b] - vi[b], de[b], rd[b], tt[b])
+                    T[b] = kv[b]
+                    kv[b] = kv[b] + wk * (al[b] * qx + be[b] * qv)
+                    sure = sure & sx & sv
+            else:
+                for b in range(nb):
+                    T[b] = kv[b]
+            if not sure:
+                for b in range(nb):
+                    qx, qv = q_uniform(xj[b] - xi[b], de[b]), q_uniform(vj[b] - vi[b], de[b])
+                    kv[b] = T[b] + wk * (al[b] * qx + be[b] * qv)
+
+
+@njit(cache=True, error_model="numpy")
+def recip(de):
+    """The uniform map's multiplication data for the steps ``de`` (`_couple_uniform`):
+    ``(1 / de, qu_floor(de), fast)``, ``fast`` when every step lies in
+    ``[QU_DMIN, QU_DMAX]``."""
+    rd, tt = np.empty(de.size), np.empty(de.size)
+    fast = True
+    for b in range(de.size):
+        d = de[b]
+        rd[b], tt[b] = 1.0 / d, qu_floor(d)
+        fast = fast and QU_DMIN <= d <= QU_DMAX
+    return rd, tt, fast
 
 
 @njit(cache=True, error_model="numpy")
@@ -122,11 +153,11 @@ def _couple_other(X, V, KV, tails, heads, w, al, be, de, qcode):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _couple_any(X, V, KV, tails, heads, w, al, be, de, qcode, qx, qv, cells):
-    """`couple_block()` with the scratch and tables of the logarithmic one supplied (the hot
-    loop)."""
+def _couple_any(X, V, KV, tails, heads, w, al, be, de, ur, qcode, qx, qv, cells):
+    """`couple_block()` with the uniform map's `recip()`, the scratch and the logarithmic
+    tables supplied (the hot loop)."""
     if qcode == 1:
-        _couple_uniform(X, V, KV, tails, heads, w, al, be, de)
+        _couple_uniform(X, V, KV, tails, heads, w, al, be, de, ur, qx)
     elif qcode == 3:
         _couple_log(X, V, KV, tails, heads, w, al, be, de, qx, qv, cells)
     else:
@@ -140,10 +171,23 @@ def couple_block(X, V, KV, tails, heads, w, al, be, de, qcode):
     The loop over runs ``b`` is innermost, contiguous and branch-free (the quantizer branch is
     outside it), so the compiler vectorises it.
     """
-    nb = X.shape[2] if qcode == 3 else 0  # scratch only the logarithmic coupling uses
+    nb = X.shape[2]
     i0 = np.empty(0, dtype=np.int64)
     cells = (np.empty(0, dtype=np.int32), i0, np.empty(0), i0, i0)  # no tables: ln/exp
-    _couple_any(X, V, KV, tails, heads, w, al, be, de, qcode, np.empty(nb), np.empty(nb), cells)
+    qx, qv = np.empty(nb), np.empty(nb)
+    _couple_any(X, V, KV, tails, heads, w, al, be, de, recip(de), qcode, qx, qv, cells)
+
+
+@njit(cache=True, error_model="numpy")
+def chain_tableau(A):
+    """Whether the explicit tableau ``A`` (s, s) has only a nonzero sub-diagonal (Euler,
+    Heun, RK4): each stage state then needs only the stage before it."""
+    s = A.shape[0]
+    for i in range(s):
+        for j in range(s):
+            if (A[i, j] != 0.0) != (j == i - 1):
+                return False
+    return True
 
 
 @njit(cache=True, error_model="numpy")
@@ -178,7 +222,11 @@ def _block(
     """Integrate one block of runs over the whole horizon (the hot loop; long by necessity).
 
     Stage ``i`` has state ``(XS_i, VS_i)`` (stage 0: ``(X, V)`` itself) and slopes
-    ``(VS_i, KV_i)``; every update is a flat loop over ``N dim nb`` contiguous entries.
+    ``(VS_i, KV_i)``; every update is a flat loop over ``N dim nb`` contiguous entries. For a
+    tableau with only a sub-diagonal (`chain_tableau()`: Euler, Heun, RK4) measured at every
+    stage, each stage's slopes go into the step sums and the next stage state in one pass,
+    and only one stage state and one slope array are kept (1.1-1.2x, the same operations in
+    the same order); other tableaux and the zero-order hold keep every stage.
     """
     N, dim, nb = X.shape
     s = bw.size
@@ -188,11 +236,15 @@ def _block(
     XS = np.empty((N, dim, nb))
     U = np.zeros((N, dim, nb))
     AX, AV = np.empty(M), np.empty(M)
-    QX, QV = np.empty(nb), np.empty(nb)  # scratch of _couple_log
+    QX, QV = np.empty(nb), np.empty(nb)  # scratch of the couplings
+    ur = recip(de)
     ok = np.ones(nb, dtype=np.bool_)
     alive = np.ones(nb, dtype=np.bool_)
     x, v, xs = X.reshape(M), V.reshape(M), XS.reshape(M)
     vsf, kvf = VS.reshape((s, M)), KV.reshape((s, M))
+    chain = sample_steps == 0 and chain_tableau(A)
+    VS1, kv0 = VS[min(1, s - 1)], KV[0]  # the chain's stage state and slopes
+    vs1, kvf0 = vsf[min(1, s - 1)], kvf[0]
     n_alive = nb
     for b in range(nb):
         if status[b0 + b] != 0:
@@ -204,57 +256,91 @@ def _block(
         _save(X, V, alive, out_x, out_v, 0, b0)
     s_idx = 1 - s0
     for step in range(n_steps):
-        if sample_steps > 0 and step % sample_steps == 0:
-            U[:] = 0.0
-            _couple_any(X, V, U, tails, heads, w, al, be, de, qcode, QX, QV, cells)
-        for i in range(s):
-            if i == 0:
-                Xi, Vi = X, V
-            else:
-                # stage state: X + sum_j (h a_ij) K_j over the nonzero a_ij, in j order
-                vi = vsf[i]
-                first = True
-                for jj in range(i):
-                    if A[i, jj] != 0.0:
-                        ha = dt * A[i, jj]
-                        kx = v if jj == 0 else vsf[jj]
-                        kv = kvf[jj]
-                        if first:
-                            for m in range(M):
-                                xs[m] = x[m] + ha * kx[m]
-                                vi[m] = v[m] + ha * kv[m]
-                            first = False
-                        else:
-                            for m in range(M):
-                                xs[m] = xs[m] + ha * kx[m]
-                                vi[m] = vi[m] + ha * kv[m]
-                if first:
-                    xs[:] = x
-                    vi[:] = v
-                Xi, Vi = XS, VS[i]
-            _model_block(mcode, mp, Xi, Vi, KV[i])
-            if sample_steps > 0:
-                kvi, uf = kvf[i], U.reshape(M)
+        if chain:
+            # a sub-diagonal tableau, every stage measured: stage i's slopes are folded into
+            # the step sums (A, left to right as below) and into stage i + 1's state in one
+            # pass, so one stage state and one slope array suffice (VS[1], KV[0])
+            _model_block(mcode, mp, X, V, kv0)
+            _couple_any(X, V, kv0, tails, heads, w, al, be, de, ur, qcode, QX, QV, cells)
+            for i in range(1, s):
+                bp, ha = bw[i - 1], dt * A[i, i - 1]
+                if i == 1:
+                    for m in range(M):
+                        AX[m] = bp * v[m]
+                        AV[m] = bp * kvf0[m]
+                        xs[m] = x[m] + ha * v[m]
+                        vs1[m] = v[m] + ha * kvf0[m]
+                else:
+                    for m in range(M):
+                        AX[m] = AX[m] + bp * vs1[m]
+                        AV[m] = AV[m] + bp * kvf0[m]
+                        xs[m] = x[m] + ha * vs1[m]
+                        vs1[m] = v[m] + ha * kvf0[m]
+                _model_block(mcode, mp, XS, VS1, kv0)
+                _couple_any(XS, VS1, kv0, tails, heads, w, al, be, de, ur, qcode, QX, QV, cells)
+            bl = bw[s - 1]
+            if s == 1:
                 for m in range(M):
-                    kvi[m] = kvi[m] + uf[m]
-            else:
-                _couple_any(Xi, Vi, KV[i], tails, heads, w, al, be, de, qcode, QX, QV, cells)
-        # X += h (b_0 k_0 + b_1 k_1 + ...), the sum left to right; the check fused in
-        for i in range(s):
-            bi = bw[i]
-            kx = v if i == 0 else vsf[i]
-            kv = kvf[i]
-            if i == 0:
-                for m in range(M):
-                    AX[m] = bi * kx[m]
-                    AV[m] = bi * kv[m]
+                    x[m] = x[m] + dt * (bl * v[m])
+                    v[m] = v[m] + dt * (bl * kvf0[m])
             else:
                 for m in range(M):
-                    AX[m] = AX[m] + bi * kx[m]
-                    AV[m] = AV[m] + bi * kv[m]
-        for m in range(M):
-            x[m] = x[m] + dt * AX[m]
-            v[m] = v[m] + dt * AV[m]
+                    x[m] = x[m] + dt * (AX[m] + bl * vs1[m])
+                    v[m] = v[m] + dt * (AV[m] + bl * kvf0[m])
+        else:
+            if sample_steps > 0 and step % sample_steps == 0:
+                U[:] = 0.0
+                _couple_any(X, V, U, tails, heads, w, al, be, de, ur, qcode, QX, QV, cells)
+            for i in range(s):
+                if i == 0:
+                    Xi, Vi = X, V
+                else:
+                    # stage state: X + sum_j (h a_ij) K_j over the nonzero a_ij, in j order
+                    vi = vsf[i]
+                    first = True
+                    for jj in range(i):
+                        if A[i, jj] != 0.0:
+                            ha = dt * A[i, jj]
+                            kx = v if jj == 0 else vsf[jj]
+                            kv = kvf[jj]
+                            if first:
+                                for m in range(M):
+                                    xs[m] = x[m] + ha * kx[m]
+                                    vi[m] = v[m] + ha * kv[m]
+                                first = False
+                            else:
+                                for m in range(M):
+                                    xs[m] = xs[m] + ha * kx[m]
+                                    vi[m] = vi[m] + ha * kv[m]
+                    if first:
+                        xs[:] = x
+                        vi[:] = v
+                    Xi, Vi = XS, VS[i]
+                _model_block(mcode, mp, Xi, Vi, KV[i])
+                if sample_steps > 0:
+                    kvi, uf = kvf[i], U.reshape(M)
+                    for m in range(M):
+                        kvi[m] = kvi[m] + uf[m]
+                else:
+                    _couple_any(
+                        Xi, Vi, KV[i], tails, heads, w, al, be, de, ur, qcode, QX, QV, cells
+                    )
+            # X += h (b_0 k_0 + b_1 k_1 + ...), the sum left to right; the check fused in
+            for i in range(s):
+                bi = bw[i]
+                kx = v if i == 0 else vsf[i]
+                kv = kvf[i]
+                if i == 0:
+                    for m in range(M):
+                        AX[m] = bi * kx[m]
+                        AV[m] = bi * kv[m]
+                else:
+                    for m in range(M):
+                        AX[m] = AX[m] + bi * kx[m]
+                        AV[m] = AV[m] + bi * kv[m]
+            for m in range(M):
+                x[m] = x[m] + dt * AX[m]
+                v[m] = v[m] + dt * AV[m]
         for n in range(N):
             for c in range(dim):
                 xr, vr = X[n, c], V[n, c]

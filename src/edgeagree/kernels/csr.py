@@ -26,7 +26,18 @@ from .llvm import (
     term4,
 )
 from .logcells import cells8, cells_for, worth_building
-from .scalar import agent_stop_code, q_log, q_midtread, q_none, q_uniform, stop_code
+from .scalar import (
+    QU_DMAX,
+    QU_DMIN,
+    agent_stop_code,
+    q_log,
+    q_midtread,
+    q_none,
+    q_uniform,
+    q_uniform_r,
+    qu_floor,
+    stop_code,
+)
 
 __all__ = [
     "aligned_zeros",
@@ -253,7 +264,13 @@ def _csr_serial(
     nl = dim * L
     P = (nl + 7) // 8 * 8
     NG = 8 * L if D == 8 else 2 * P
-    G = np.zeros(NG)  # D = 8: the edges' row differences; else [dx, 0.., dv, 0..]
+    # G[:NG]: D = 8: the edges' row differences; else [dx, 0.., dv, 0..]. The uniform map
+    # writes its result to G[NG:] (it reads G[:NG] again where it was not sure), the others
+    # in place: the quantized values start at qo.
+    G = np.zeros(2 * NG)
+    qo = NG if qcode == 1 else 0
+    rde, tde = 1.0 / de, qu_floor(de)
+    fast = QU_DMIN <= de <= QU_DMAX
     T = np.zeros(P)
     WE = np.zeros(P)  # the weights, one per entry of G's first half
     TO, HO = np.empty(L, dtype=np.int64), np.empty(L, dtype=np.int64)
@@ -296,12 +313,19 @@ def _csr_serial(
                     for c in range(dim):
                         G[c * L + p] = Z[oj + c] - Z[oi + c]
                         G[P + c * L + p] = Z[oj + dp + c] - Z[oi + dp + c]
-            # G = Q(G): one flat loop per quantizer, vectorised (the divisions four or eight
+            # G = Q(G): one flat loop per quantizer, vectorised (four or eight entries
             # at a time); written out here, not in a function: an array passed to an inlined
             # function is reference-counted at every call, which cost more than the loop
-            if qcode == 1:
-                for t in range(NG):
-                    G[t] = q_uniform(G[t], de)
+            if qcode == 1:  # with the multiplication by 1 / de where it is sure of the bits
+                sure = fast
+                if fast:
+                    for t in range(NG):
+                        q, st = q_uniform_r(G[t], de, rde, tde)
+                        G[NG + t] = q
+                        sure = sure & st
+                if not sure:
+                    for t in range(NG):
+                        G[NG + t] = q_uniform(G[t], de)
             elif qcode == 2:
                 for t in range(NG):
                     G[t] = q_midtread(G[t], de)
@@ -315,10 +339,10 @@ def _csr_serial(
                     G[t] = q_log(G[t], de)
             if D == 8:  # (+0.0 on the pad lane of dim 3: it stays 0)
                 for p in range(L):
-                    term4(K, HO[p] + dp, G, p * 8, w[p], al, be, dim)
+                    term4(K, HO[p] + dp, G, qo + p * 8, w[p], al, be, dim)
             else:
                 for t in range(P):
-                    T[t] = WE[t] * (al * G[t] + be * G[P + t])
+                    T[t] = WE[t] * (al * G[qo + t] + be * G[qo + P + t])
                 for p in range(L):
                     kh = HO[p] + dp
                     for c in range(dim):

@@ -46,6 +46,8 @@ __all__ = [
     "q_midtread",
     "q_none",
     "q_uniform",
+    "q_uniform_r",
+    "qu_floor",
     "quantize",
     "qz",
     "stop_code",
@@ -75,6 +77,48 @@ def q_uniform(a, d):
     q = q if q >= -FMAX else -FMAX
     q = q if q <= FMAX else FMAX
     return q if abs(a) < GRID * d else a
+
+
+#: ``q_uniform_r``'s relative margin: ``r = fl(1 / d)`` and ``fl(a r)`` are two roundings,
+#: ``fl(a / d)`` one, so ``fl(a r)`` and ``fl(a / d)`` differ by less than ``3.0001 u |a r|``
+#: (``u = 2^-53``) while both are normal; the test asks for ``8 u = 2^-50``.
+QU_REL = 2.0**-50
+#: The steps ``d`` that `q_uniform_r` takes: ``r = 1 / d`` and ``k d`` stay far from overflow.
+QU_DMIN, QU_DMAX = 2.0**-500, 2.0**500
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def qu_floor(d):
+    """`q_uniform_r`'s absolute margin for the step ``d``: 0 for ``d <= 1``, else ``2^-1000``."""
+    return 0.0 if d <= 1.0 else 2.0**-1000
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def q_uniform_r(a, d, r, t):
+    """`q_uniform` ``(a, d)`` with a multiplication by ``r = fl(1 / d)`` for the division, and
+    whether the result is certain to be `q_uniform`'s bits: ``(q, sure)``. For a step ``d`` in
+    ``[QU_DMIN, QU_DMAX]`` and ``t = qu_floor(d)``; where it is not sure, the caller computes
+    `q_uniform` itself. Branch-free, so loops over it vectorise.
+
+    With ``y = fl(a r)``, sure means that the distance from ``y`` to the nearest integer,
+    ``|y - rint(y)|`` (exact: Sterbenz), is at least ``e = QU_REL |y| + t``. Then
+    ``floor(fl(a / d)) = floor(y)``:
+
+    * ``y`` normal: ``fl(a / d)`` lies within ``3.0001 u |y| < e`` of ``y``, so no integer
+      lies between them.
+    * ``y`` subnormal or zero, ``d <= 1`` (``t = 0``): ``a = 0`` gives ``y = ±0`` and
+      ``a / d = ±0``, both floors 0 after ``+ 1/2``; ``a != 0`` has ``|a| >= 2^-1074``, so
+      ``|a r|`` and ``|a / d|`` are at least ``2^-1074``: both nonzero, of ``a``'s sign and
+      below 1, the same floor (0 or -1).
+    * ``d > 1``: ``y`` below ``2^-1000`` is never sure (``a r`` may round to 0 while
+      ``a / d`` does not).
+    * ``e <= 1/2`` needs ``|y| < 2^49``: inside the grid (``|a| < 2^52 d``), and ``|k + 1/2| d``
+      far below the float range, so `q_uniform`'s clamp and grid test change nothing; NaN and
+      infinities are never sure (the comparison with NaN is false).
+    """
+    y = a * r
+    sure = abs(y - np.rint(y)) >= abs(y) * QU_REL + t
+    return d * (np.floor(y) + 0.5), sure
 
 
 @njit(cache=True, error_model="numpy", inline="always")
