@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+import xarray as xr
 from scipy.linalg import expm
 
 import edgeagree.kernels as kernel
@@ -289,3 +290,52 @@ def test_scenario_max_state_is_the_default_threshold():
     rb = S.simulate_batch(sc, sigma=[0.05, 0.05])
     assert rb["status"].values.tolist() == ["diverged", "diverged"]
     assert S.simulate(sc, sigma=0.05, max_state=1e8).ok  # an explicit max_state wins
+
+
+def _same_structure(a, b):
+    """``a.identical(b)``, and the same variable order, wrappers, dtypes and indexes."""
+    assert a.identical(b)
+    assert list(a.variables) == list(b.variables) and list(a.coords) == list(b.coords)
+    assert list(a.dims) == list(b.dims)
+    for k in a.variables:
+        va, vb = a.variables[k], b.variables[k]
+        assert (type(va), type(va._data), va.dtype) == (type(vb), type(vb._data), vb.dtype), k
+    assert list(a.xindexes) == list(b.xindexes)
+    for k in a.xindexes:
+        ia, ib = a.xindexes[k], b.xindexes[k]
+        assert type(ia) is type(ib) and ia.equals(ib), k
+        assert (ia.index.dtype, ia.coord_dtype) == (ib.index.dtype, ib.coord_dtype), k
+
+
+@pytest.mark.parametrize(
+    "kw",
+    [
+        {},
+        {"delta": [0.5, 1.0]},
+        {"method": "events"},
+    ],
+    ids=["single", "batch", "events"],
+)
+def test_the_direct_dataset_equals_the_public_constructors(monkeypatch, kw):
+    # build_dataset skips xr.Dataset's merge through private xarray API; the public
+    # constructor is the reference (and the fallback where that API changes)
+    import edgeagree.simulation.result as R
+
+    sc = load_scenario("paper-uniform").with_overrides(
+        {"simulation.t_end": 0.5, "simulation.method": kw.get("method", "rk4")}
+    )
+    if "delta" in kw:
+        x0, v0 = sc.initial_state()
+        run = lambda: S.simulate_batch(sc, x0=[x0, x0], v0=[v0, v0], delta=kw["delta"]).ds  # noqa: E731
+    else:
+        run = lambda: S.simulate(sc).ds  # noqa: E731
+
+    def refuse(*args, **kwargs):
+        raise AssertionError("build_dataset called the public constructor")
+
+    assert R._direct_available()
+    with monkeypatch.context() as m:
+        m.setattr(xr.Dataset, "__init__", refuse)
+        direct = run()
+    monkeypatch.setattr(R, "_direct_available", lambda: False)
+    _same_structure(direct, run())

@@ -8,10 +8,11 @@ describe what the runs share (graph, model, quantizer kind, engine, horizon).
 from __future__ import annotations
 
 import json
-from collections.abc import Mapping
+from collections.abc import Hashable, Mapping
 from dataclasses import dataclass
+from functools import cache
 from os import PathLike
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import xarray as xr
@@ -24,6 +25,9 @@ from ..edgespace import EdgeSpace
 from ..kernels import STOP_REASONS
 from .engine import Engine, RawRun
 from .problem import Gains, Problem
+
+if TYPE_CHECKING:
+    from xarray.indexes import Index
 
 __all__ = ["SimulationResult", "build_dataset", "load_result"]
 
@@ -242,26 +246,102 @@ def build_dataset(
             vals = np.take(np.asarray(vals), np.arange(keep), axis=1 + dims.index("time"))
         variables[k] = ((R, *dims), vals, meta) if batch else (dims, vals[0], meta)
     variables.update(raw.tables)
-    ds = xr.Dataset(
-        variables,
-        coords={
-            "time": ("time", time, {"long_name": "time", "units": "s"}),
-            "agent": ("agent", [str(n) for n in g.nodes], {"long_name": "agent (node label)"}),
-            "component": ("component", np.arange(xs.shape[3]), {"long_name": "state component"}),
-            "edge": ("edge", np.arange(g.num_edges), {"long_name": "edge position in the graph"}),
-            "edge_tail": ("edge", [str(g.nodes[j]) for j in g.tails], {"long_name": "tail j"}),
-            "edge_head": ("edge", [str(g.nodes[i]) for i in g.heads], {"long_name": "head i"}),
-            "edge_weight": ("edge", np.asarray(g.weights), {"long_name": "edge weight w_k"}),
-            "tree_edge": ("tree_edge", np.asarray(tree), {"long_name": "spanning-tree edge"}),
-            "part": ("part", ["x", "v"], {"long_name": "part of z_T (x_T or v_T)"}),
-        },
-        attrs={**attrs, **_problem_attrs(p, engine)},
-    )
+    coords = {
+        "time": ("time", time, {"long_name": "time", "units": "s"}),
+        "agent": ("agent", _labels(g.nodes), {"long_name": "agent (node label)"}),
+        "component": ("component", np.arange(xs.shape[3]), {"long_name": "state component"}),
+        "edge": ("edge", np.arange(g.num_edges), {"long_name": "edge position in the graph"}),
+        "edge_tail": ("edge", _labels(g.nodes[j] for j in g.tails), {"long_name": "tail j"}),
+        "edge_head": ("edge", _labels(g.nodes[i] for i in g.heads), {"long_name": "head i"}),
+        "edge_weight": ("edge", np.asarray(g.weights), {"long_name": "edge weight w_k"}),
+        "tree_edge": ("tree_edge", np.asarray(tree), {"long_name": "spanning-tree edge"}),
+        "part": ("part", np.array(["x", "v"]), {"long_name": "part of z_T (x_T or v_T)"}),
+    }
+    ds = _dataset(variables, coords, {**attrs, **_problem_attrs(p, engine)})
     title = (
         f"edgeagree simulation: {p.model.name} agents on a {g.num_nodes}-node, "
         f"{g.num_edges}-edge digraph, {p.kind} quantizer"
     )
     return add_cf_attrs(ds, title, f"edgeagree simulation, engine {engine.name} ({p.method})")
+
+
+def _labels(nodes: Any) -> NDArray[np.str_]:
+    """Node labels as the string array a coordinate holds."""
+    return np.array([str(n) for n in nodes], dtype=str)
+
+
+Spec = tuple[Any, Any, Mapping[str, Any]]
+
+
+def _dataset(
+    variables: Mapping[str, Spec], coords: Mapping[str, Spec], attrs: dict[str, Any]
+) -> xr.Dataset:
+    """``xr.Dataset(variables, coords=coords, attrs=attrs)``, built without its merge.
+
+    The constructor merges and aligns its arguments (1.2 ms of a 2 ms single run of the paper's
+    system) and wraps each array through a check that imports ``dask.array`` (1-2 s of the
+    cold start of ``edgeagree simulate``). These variables are numpy arrays on consistent
+    dimensions, so the dataset is assembled directly, as the constructor would: each variable
+    as it is, a default index for each dimension coordinate, a variable named after a
+    dimension made a coordinate, then ``Dataset._construct_direct`` (0.5 ms). That is private
+    xarray API: where its signature is not the one known here, or a value is not a plain
+    numpy array, the public constructor builds it. Both give identical datasets (tested).
+    """
+    parts = _direct_parts(variables, coords) if _direct_available() else None
+    if parts is None:
+        return xr.Dataset(dict(variables), coords=dict(coords), attrs=attrs)
+    out, names, indexes = parts
+    return xr.Dataset._construct_direct(out, names, None, attrs, indexes)
+
+
+def _direct_parts(
+    variables: Mapping[str, Spec], coords: Mapping[str, Spec]
+) -> tuple[dict[Hashable, xr.Variable], set[Hashable], dict[Hashable, Index]] | None:
+    """The variables, coordinate names and indexes of ``_dataset``, or None where it must
+    use the public constructor (a value not plain numpy, a data variable that would be an
+    index)."""
+    if not all(_plain(values) for _, values, _ in (*variables.values(), *coords.values())):
+        return None
+    from xarray.indexes import PandasIndex
+
+    out: dict[Hashable, xr.Variable] = {k: _variable(*spec) for k, spec in variables.items()}
+    cvars = {k: _variable(*spec) for k, spec in coords.items()}
+    dims = {d for var in (*out.values(), *cvars.values()) for d in var.dims}
+    names = {k for k in out if k in dims}
+    if any(out[k].dims == (k,) for k in names):
+        return None
+    indexes: dict[Hashable, Index] = {}
+    for k, var in cvars.items():
+        if var.dims == (k,):
+            indexes[k] = PandasIndex.from_variables({k: var}, options={})
+            var = indexes[k].create_variables({k: var})[k]
+        out[k] = var
+        names.add(k)
+    return out, names, indexes
+
+
+def _plain(values: Any) -> bool:
+    """A numpy array or scalar that xarray keeps as it is (not object, datetime, timedelta)."""
+    return isinstance(values, np.ndarray | np.generic) and values.dtype.kind not in "OMm"
+
+
+def _variable(dims: Any, values: Any, attrs: Mapping[str, Any]) -> xr.Variable:
+    return xr.Variable(
+        (dims,) if isinstance(dims, str) else dims, np.asarray(values), attrs, fastpath=True
+    )
+
+
+@cache
+def _direct_available() -> bool:
+    """True when ``Dataset._construct_direct`` and ``Variable(fastpath=)`` are as used here."""
+    import inspect
+
+    direct = getattr(xr.Dataset, "_construct_direct", None)
+    if direct is None:
+        return False
+    known = ["variables", "coord_names", "dims", "attrs", "indexes"]
+    params = list(inspect.signature(direct).parameters)[: len(known)]
+    return params == known and "fastpath" in inspect.signature(xr.Variable).parameters
 
 
 def _status_names(status: NDArray[np.int64], engine: Engine) -> NDArray[np.str_]:
