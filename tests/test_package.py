@@ -79,9 +79,29 @@ def test_simulate_command_imports_only_what_a_fixed_step_run_needs(tmp_path) -> 
         f"assert main(['simulate', 'paper-uniform', '--t-end', '0.5', '--out', {str(out)!r}, "
         "'--no-progress']) == 0"
     )
-    unneeded = (*NEVER_AT_START, "networkx", "scipy.optimize", "scipy.integrate")
+    unneeded = (*NEVER_AT_START, "networkx", "scipy.optimize", "scipy.integrate", "dask.array")
     assert modules_after(code, unneeded) == []
     assert out.is_file()
+
+
+def test_dask_arrays_are_still_seen_after_a_run_without_dask() -> None:
+    # the stand-in for xarray's record of dask answers "no Dask array type" only while
+    # dask.array is not imported; then xarray's own record (and a masked Dask array is
+    # filled as xarray fills it)
+    code = (
+        "import numpy as np, xarray as xr\n"
+        "from xarray.namedarray.pycompat import array_type\n"
+        "from edgeagree.simulation import simulate\n"
+        "ds = simulate('paper-uniform', t_end=0.1).ds\n"
+        "assert array_type('dask') == () and 'dask.array' not in __import__('sys').modules\n"
+        "import dask.array as da\n"
+        "assert array_type('dask') == (da.Array,)\n"
+        "m = da.ma.masked_array(da.arange(3.0), mask=[False, True, False])\n"
+        "v = xr.Variable(('x',), m)\n"
+        "assert v.chunks is not None and np.isnan(v.values[1]) and v.values[2] == 2.0\n"
+        "assert xr.Dataset({'a': ds['x'].chunk()}).chunks"
+    )
+    assert modules_after(code, ("dask.array",)) == ["dask.array"]
 
 
 def test_the_event_engine_is_found_on_first_use() -> None:

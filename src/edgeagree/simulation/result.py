@@ -21,6 +21,7 @@ from numpy.typing import NDArray
 from .._cf import add_cf_attrs
 from .._files import write_with
 from .._html import html_table
+from .._xarray import defer_dask_array
 from ..edgespace import EdgeSpace
 from ..kernels import STOP_REASONS
 from .engine import Engine, RawRun
@@ -32,6 +33,8 @@ if TYPE_CHECKING:
 __all__ = ["SimulationResult", "build_dataset", "load_result"]
 
 Array = NDArray[np.float64]
+
+defer_dask_array()  # a dataset of numpy arrays, written or read, does not import dask.array
 
 
 @dataclass(frozen=True, eq=False)
@@ -302,6 +305,7 @@ def _direct_parts(
     index)."""
     if not all(_plain(values) for _, values, _ in (*variables.values(), *coords.values())):
         return None
+    import pandas as pd
     from xarray.indexes import PandasIndex
 
     out: dict[Hashable, xr.Variable] = {k: _variable(*spec) for k, spec in variables.items()}
@@ -313,7 +317,8 @@ def _direct_parts(
     indexes: dict[Hashable, Index] = {}
     for k, var in cvars.items():
         if var.dims == (k,):
-            indexes[k] = PandasIndex.from_variables({k: var}, options={})
+            # PandasIndex.from_variables would ask whether the array is Dask's (importing dask)
+            indexes[k] = PandasIndex(pd.Index(var.data, name=k), k, coord_dtype=var.dtype)
             var = indexes[k].create_variables({k: var})[k]
         out[k] = var
         names.add(k)
