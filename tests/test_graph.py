@@ -8,10 +8,12 @@ import pytest
 import scipy.sparse as sp
 from scipy.sparse.csgraph import laplacian as cs_laplacian
 
+import edgeagree.graph as graph_mod
 from edgeagree.errors import GraphError, NotQuasiStronglyConnectedError, TooLargeError
 from edgeagree.graph import (
     Digraph,
     adjacency,
+    bfs_tree_edges,
     check_dense_size,
     edge_laplacian,
     in_incidence,
@@ -19,6 +21,7 @@ from edgeagree.graph import (
     incidence_from_networkx_sign,
     is_quasi_strongly_connected,
     laplacian,
+    reachable,
     require_quasi_strongly_connected,
     roots,
     weight_matrix,
@@ -169,6 +172,39 @@ def test_not_quasi_strongly_connected_names_the_groups() -> None:
     assert not is_quasi_strongly_connected(g)
     with pytest.raises(NotQuasiStronglyConnectedError, match=r"3 groups.*\[1\]; \[3\]; \[4\]"):
         require_quasi_strongly_connected(g)
+
+
+def _random_digraph(rng: np.random.Generator) -> Digraph:
+    """A digraph of 1-12 nodes, its edges in a random order, often with a spanning tree."""
+    N = int(rng.integers(1, 13))
+    pairs = [(j, i) for j in range(N) for i in range(N) if j != i]
+    k = int(rng.integers(0, len(pairs) + 1)) if pairs else 0
+    pick = rng.permutation(len(pairs))[: min(k, int(rng.integers(N - 1, 3 * N + 1)))]
+    return Digraph.from_edges([pairs[p] for p in pick], nodes=list(range(N)))
+
+
+def _search(g: Digraph) -> tuple:
+    """Everything the graph searches return, errors included."""
+    try:
+        req: object = require_quasi_strongly_connected(g)
+    except NotQuasiStronglyConnectedError as exc:
+        req = str(exc)
+    found = [reachable(g, n).tolist() for n in range(g.num_nodes)]
+    trees = [bfs_tree_edges(g, g.nodes.index(r)).tolist() for r in roots(g)]
+    return roots(g), is_quasi_strongly_connected(g), req, found, trees
+
+
+def test_python_searches_equal_scipy_csgraph(monkeypatch) -> None:
+    # small graphs are searched in Python (no scipy.sparse at a cold start); scipy's
+    # connected_components and breadth_first_order are the reference, orders included
+    rng = np.random.default_rng(15)
+    graphs = [_random_digraph(rng) for _ in range(300)]
+    graphs.append(Digraph.from_edges(PAPER_EDGES, PAPER_W))
+    python = [_search(g) for g in graphs]
+    monkeypatch.setattr(graph_mod, "PY_SEARCH_MAX_EDGES", -1)
+    scipy_ = [_search(g) for g in graphs]
+    assert python == scipy_
+    assert sum(r[1] for r in python) > 100 and sum(not r[1] for r in python) > 50
 
 
 def test_dense_size_guard() -> None:

@@ -79,7 +79,10 @@ def test_simulate_command_imports_only_what_a_fixed_step_run_needs(tmp_path) -> 
         f"assert main(['simulate', 'paper-uniform', '--t-end', '0.5', '--out', {str(out)!r}, "
         "'--no-progress']) == 0"
     )
-    unneeded = (*NEVER_AT_START, "networkx", "scipy.optimize", "scipy.integrate", "dask.array")
+    unneeded = (
+        *NEVER_AT_START, "networkx", "scipy.optimize", "scipy.integrate", "scipy.sparse",
+        "dask.array",
+    )  # fmt: skip
     assert modules_after(code, unneeded) == []
     assert out.is_file()
 

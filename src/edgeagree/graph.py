@@ -683,8 +683,73 @@ def _out_csr(g: Digraph) -> sp.csr_array:
     return sp.csr_array((np.ones(g.num_edges), (g.tails, g.heads)), shape=(N, N))
 
 
+#: Graphs with at most this many edges are searched in Python (breadth first over adjacency
+#: lists, the same orders as scipy.sparse.csgraph's): importing scipy.sparse.csgraph is 0.2-0.4 s
+#: of a cold start, while a search of the paper's 5 agents takes microseconds; larger graphs
+#: are searched by scipy's compiled code.
+PY_SEARCH_MAX_EDGES = 4096
+
+
+def _successors(g: Digraph) -> list[list[int]] | None:
+    """Each node's heads in ascending order (the rows of ``_out_csr``), or None for a graph
+    above ``PY_SEARCH_MAX_EDGES`` edges."""
+    if g.num_edges > PY_SEARCH_MAX_EDGES:
+        return None
+    out: list[list[int]] = [[] for _ in range(g.num_nodes)]
+    order = np.lexsort((g.heads, g.tails))
+    for j, i in zip(g.tails[order].tolist(), g.heads[order].tolist(), strict=True):
+        out[j].append(i)
+    return out
+
+
+def _bfs(succ: list[list[int]], source: int) -> tuple[list[int], list[int]]:
+    """Breadth-first order from ``source`` and each node's predecessor (-9999 if unreached),
+    as ``scipy.sparse.csgraph.breadth_first_order`` returns them."""
+    pred = [-9999] * len(succ)
+    order = [source]
+    for n in order:
+        for m in succ[n]:
+            if pred[m] == -9999 and m != source:
+                pred[m] = n
+                order.append(m)
+    return order, pred
+
+
+def _py_root_positions(succ: list[list[int]]) -> NDArray[np.int64] | None:
+    """The roots in ascending position, or None where there are none.
+
+    Searches from the first node not reached yet, each through the nodes no earlier search
+    reached, reach every node once; the node that starts the last one is a root if any node
+    is (the search that reaches a root reaches every node left, so it is the last, and its
+    start reaches the root). The roots are the nodes that reach it.
+    """
+    N = len(succ)
+    seen = [False] * N
+    last = 0
+    for s in range(N):
+        if seen[s]:
+            continue
+        last, seen[s], queue = s, True, [s]
+        for n in queue:
+            for m in succ[n]:
+                if not seen[m]:
+                    seen[m] = True
+                    queue.append(m)
+    if len(_bfs(succ, last)[0]) != N:
+        return None
+    pred: list[list[int]] = [[] for _ in range(N)]
+    for j, heads in enumerate(succ):
+        for i in heads:
+            pred[i].append(j)
+    return np.sort(np.array(_bfs(pred, last)[0], dtype=np.int64))
+
+
 def _root_positions(g: Digraph) -> tuple[NDArray[np.int64], list[NDArray[np.int64]]]:
     """Positions of all roots, and the source components of the condensation."""
+    succ = _successors(g)
+    pos = None if succ is None else _py_root_positions(succ)
+    if pos is not None:
+        return pos, [pos]
     from scipy.sparse.csgraph import connected_components  # it imports scipy.linalg: lazily
 
     A = _out_csr(g)
@@ -736,6 +801,9 @@ def require_quasi_strongly_connected(g: Digraph) -> tuple[Hashable, ...]:
 
 def reachable(g: Digraph, source: int) -> NDArray[np.int64]:
     """Positions of the nodes reachable from node position ``source`` (itself included)."""
+    succ = _successors(g)
+    if succ is not None:
+        return np.array(_bfs(succ, source)[0], dtype=np.int64)
     from scipy.sparse.csgraph import breadth_first_order
 
     return np.asarray(
@@ -750,10 +818,8 @@ def bfs_tree_edges(g: Digraph, root: int) -> NDArray[np.int64]:
     The tree's edges point away from the root; they are returned ordered by the breadth-first
     discovery order of their heads, so that a parent's edge precedes its children's.
     """
-    from scipy.sparse.csgraph import breadth_first_order
-
     N = g.num_nodes
-    order, pred = breadth_first_order(_out_csr(g), root, directed=True, return_predecessors=True)
+    order, pred = _breadth_first(g, root)
     if order.size != N:
         raise NotQuasiStronglyConnectedError(
             f"node {g.nodes[root]!r} does not reach every node; choose a root from {roots(g)}"
@@ -768,3 +834,14 @@ def bfs_tree_edges(g: Digraph, root: int) -> NDArray[np.int64]:
     rank = np.empty(N, dtype=np.int64)
     rank[children] = np.arange(children.size)
     return np.asarray(found[np.argsort(rank[g.heads[found]], kind="stable")], dtype=np.int64)
+
+
+def _breadth_first(g: Digraph, root: int) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
+    """``scipy.sparse.csgraph.breadth_first_order`` from ``root`` with predecessors."""
+    succ = _successors(g)
+    if succ is not None:
+        order, pred = _bfs(succ, root)
+        return np.array(order, dtype=np.int64), np.array(pred, dtype=np.int64)
+    from scipy.sparse.csgraph import breadth_first_order
+
+    return breadth_first_order(_out_csr(g), root, directed=True, return_predecessors=True)
