@@ -188,3 +188,21 @@ def test_wrong_argument_types() -> None:
     assert [c.holds for c in check_lemmas(g)] == [True] * 4  # a Digraph is decomposed
     with pytest.raises(TypeError, match="expected an EdgeSpace or a Digraph, got int"):
         check_lemmas(3)  # type: ignore[arg-type]
+
+
+def test_the_automatic_split_is_remembered_by_structure_not_by_object() -> None:
+    # decompose keeps the automatic splits by (N, tails, heads): a graph of the same
+    # structure shares the split but keeps its own labels; a changed structure is split anew
+    edges = [(1, 2), (2, 3), (3, 4), (3, 5), (5, 1)]
+    g = Digraph.from_edges(edges)
+    h = Digraph.from_edges([(str(j), str(i)) for j, i in edges], nodes=list("12345"))
+    a, b = decompose(g), decompose(h)
+    assert (a.graph, b.graph, a.root, b.root) == (g, h, 1, "1")
+    assert a.tree_edges.tolist() == b.tree_edges.tolist() == [0, 1, 2, 3]
+    assert decompose(g).tree_edges.tolist() == [0, 1, 2, 3]
+    heads = np.array([1, 2, 3, 3], dtype=np.int64)
+    k = Digraph(tuple(range(4)), np.array([0, 1, 2, 0]), heads[:], np.ones(4))
+    assert decompose(k).tree_edges.tolist() == [0, 1, 3]
+    heads[3] = 2  # the array under the view k.heads changes: the edge (0, 3) becomes (0, 2)
+    fresh = Digraph.from_edges([(0, 1), (1, 2), (2, 3), (0, 2)], nodes=range(4))
+    assert decompose(k).tree_edges.tolist() == decompose(fresh).tree_edges.tolist() == [0, 2, 3]

@@ -299,6 +299,31 @@ def decompose(
             field="g",
         )
     g = as_digraph(g)
+    automatic = tree_edges is None and root is None and g.num_edges <= _SPLITS_MAX_EDGES
+    key = (g.num_nodes, g.tails.tobytes(), g.heads.tobytes()) if automatic else None
+    split = _SPLITS.get(key) if key is not None else None
+    if split is None:
+        split = _split(g, tree_edges, root)
+        if key is not None:
+            if len(_SPLITS) >= _SPLITS_KEPT:
+                del _SPLITS[next(iter(_SPLITS))]
+            _SPLITS[key] = split
+    root_pos, tree, cotree, parent = split
+    return EdgeSpace(g, g.nodes[root_pos], tree, cotree, parent)
+
+
+Split = tuple[int, NDArray[np.int64], NDArray[np.int64], NDArray[np.int64]]
+
+#: The automatic splits of the last graphs, by their structure (node count, tails, heads: all
+#: the split depends on), so that a key cannot go stale: a run of ``simulate_system`` without
+#: an edge space splits the same graph each call (0.1 ms of a 1 ms run of the paper's system).
+_SPLITS: dict[tuple[int, bytes, bytes], Split] = {}
+_SPLITS_KEPT = 32
+_SPLITS_MAX_EDGES = 100_000
+
+
+def _split(g: Digraph, tree_edges: Sequence[int] | None, root: Hashable | None) -> Split:
+    """The root position, tree, co-tree and parent edges of ``decompose``, read-only."""
     roots = require_quasi_strongly_connected(g)
     if tree_edges is None:
         r = _choose_root(g, roots, root)
@@ -311,7 +336,7 @@ def decompose(
     in_tree = np.zeros(g.num_edges, dtype=bool)
     in_tree[tree] = True
     cotree = np.flatnonzero(~in_tree)
-    return EdgeSpace(g, g.nodes[root_pos], read_only(tree), read_only(cotree), read_only(parent))
+    return root_pos, read_only(tree), read_only(cotree), read_only(parent)
 
 
 def _choose_root(g: Digraph, roots: tuple[Hashable, ...], root: Hashable | None) -> Hashable:
