@@ -337,5 +337,8 @@ def test_the_direct_dataset_equals_the_public_constructors(monkeypatch, kw):
     with monkeypatch.context() as m:
         m.setattr(xr.Dataset, "__init__", refuse)
         direct = run()
+    again = run()  # shares the small indexes, not the variables
+    direct["agent"].attrs["long_name"] = "changed"
+    assert again["agent"].attrs["long_name"] == "agent (node label)"
     monkeypatch.setattr(R, "_direct_available", lambda: False)
-    _same_structure(direct, run())
+    _same_structure(again, run())

@@ -11,8 +11,6 @@ from __future__ import annotations
 
 from typing import Any
 
-import numpy as np
-
 __all__ = ["CONVENTIONS", "DOCS_URL", "add_cf_attrs"]
 
 CONVENTIONS = "CF-1.10"
@@ -22,6 +20,10 @@ _REFERENCE = (
     "Zeng, Wang, Zheng: edge agreement of multi-agent systems with quantized measurements "
     "via the directed edge Laplacian; errata: " + DOCS_URL + "errata/"
 )
+
+
+#: The dtype kinds of ``np.issubdtype(dtype, np.number)`` (timedelta included) and bool.
+_NUMERIC_KINDS = "biufcm"
 
 
 def add_cf_attrs(ds: Any, title: str, history: str) -> Any:
@@ -35,10 +37,10 @@ def add_cf_attrs(ds: Any, title: str, history: str) -> Any:
 
     for name, var in ds.variables.items():
         var.attrs.setdefault("long_name", str(name).replace("_", " "))
-        if np.issubdtype(var.dtype, np.number) or var.dtype == bool:
+        if var.dtype.kind in _NUMERIC_KINDS:
             var.attrs.setdefault("units", "1")
     if "time" in ds.variables:
-        ds["time"].attrs.update(standard_name="time", axis="T", units="s")
+        ds.variables["time"].attrs.update(standard_name="time", axis="T", units="s")
     ds.attrs.update(
         Conventions=CONVENTIONS,
         title=title,

@@ -305,9 +305,6 @@ def _direct_parts(
     index)."""
     if not all(_plain(values) for _, values, _ in (*variables.values(), *coords.values())):
         return None
-    import pandas as pd
-    from xarray.indexes import PandasIndex
-
     out: dict[Hashable, xr.Variable] = {k: _variable(*spec) for k, spec in variables.items()}
     cvars = {k: _variable(*spec) for k, spec in coords.items()}
     dims = {d for var in (*out.values(), *cvars.values()) for d in var.dims}
@@ -317,12 +314,37 @@ def _direct_parts(
     indexes: dict[Hashable, Index] = {}
     for k, var in cvars.items():
         if var.dims == (k,):
-            # PandasIndex.from_variables would ask whether the array is Dask's (importing dask)
-            indexes[k] = PandasIndex(pd.Index(var.data, name=k), k, coord_dtype=var.dtype)
+            indexes[k] = _default_index(k, var.data)
             var = indexes[k].create_variables({k: var})[k]
         out[k] = var
         names.add(k)
     return out, names, indexes
+
+
+def _default_index(name: str, values: NDArray[Any]) -> Index:
+    """``PandasIndex.from_variables`` of a 1-D numpy coordinate, shared between datasets
+    where the coordinate is small (as xarray shares an index between shallow copies).
+
+    ``from_variables`` would ask whether the array is Dask's (importing dask); building the
+    pandas index is most of the cost of a small dataset (a string index is an Arrow array):
+    the indexes of the last coordinates are kept by name, dtype and bytes, a key that cannot
+    go stale.
+    """
+    import pandas as pd
+    from xarray.indexes import PandasIndex
+
+    key = (name, values.dtype.str, values.tobytes()) if values.size <= 4096 else None
+    index = _INDEXES.get(key) if key is not None else None
+    if index is None:
+        index = PandasIndex(pd.Index(values, name=name), name, coord_dtype=values.dtype)
+        if key is not None:
+            if len(_INDEXES) >= 64:
+                del _INDEXES[next(iter(_INDEXES))]
+            _INDEXES[key] = index
+    return index
+
+
+_INDEXES: dict[tuple[str, str, bytes], Index] = {}
 
 
 def _plain(values: Any) -> bool:
