@@ -306,7 +306,7 @@ def decompose(
         split = _split(g, tree_edges, root)
         if key is not None:
             if len(_SPLITS) >= _SPLITS_KEPT:
-                del _SPLITS[next(iter(_SPLITS))]
+                _SPLITS.clear()  # atomic: runs on threads may share the cache
             _SPLITS[key] = split
     root_pos, tree, cotree, parent = split
     return EdgeSpace(g, g.nodes[root_pos], tree, cotree, parent)
@@ -315,8 +315,9 @@ def decompose(
 Split = tuple[int, NDArray[np.int64], NDArray[np.int64], NDArray[np.int64]]
 
 #: The automatic splits of the last graphs, by their structure (node count, tails, heads: all
-#: the split depends on), so that a key cannot go stale: a run of ``simulate_system`` without
-#: an edge space splits the same graph each call (0.1 ms of a 1 ms run of the paper's system).
+#: the split depends on), so that a key cannot go stale; up to 32, then forgotten at once. A
+#: run of ``simulate_system`` without an edge space splits the same graph each call (0.1 ms
+#: of a 1 ms run of the paper's system).
 _SPLITS: dict[tuple[int, bytes, bytes], Split] = {}
 _SPLITS_KEPT = 32
 _SPLITS_MAX_EDGES = 100_000

@@ -328,7 +328,7 @@ def _default_index(name: str, values: NDArray[Any]) -> Index:
     ``from_variables`` would ask whether the array is Dask's (importing dask); building the
     pandas index is most of the cost of a small dataset (a string index is an Arrow array):
     the indexes of the last coordinates are kept by name, dtype and bytes, a key that cannot
-    go stale.
+    go stale (up to 64, then forgotten at once).
     """
     import pandas as pd
     from xarray.indexes import PandasIndex
@@ -339,7 +339,7 @@ def _default_index(name: str, values: NDArray[Any]) -> Index:
         index = PandasIndex(pd.Index(values, name=name), name, coord_dtype=values.dtype)
         if key is not None:
             if len(_INDEXES) >= 64:
-                del _INDEXES[next(iter(_INDEXES))]
+                _INDEXES.clear()  # atomic: runs on threads may share the cache
             _INDEXES[key] = index
     return index
 
