@@ -448,7 +448,7 @@ def pack_state(X, V):
     gather brings both states of a tail.
     """
     N, dim = X.shape
-    dp = padded_dim(dim)
+    dp = padded_dim.py_func(dim)  # not the compiled one: its cache load is 0.1-0.3 s cold
     Y = aligned_zeros(N * 2 * dp).reshape(N, 2 * dp)
     Y[:, :dim], Y[:, dp : dp + dim] = X, V
     return Y
