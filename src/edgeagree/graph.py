@@ -801,15 +801,7 @@ def require_quasi_strongly_connected(g: Digraph) -> tuple[Hashable, ...]:
 
 def reachable(g: Digraph, source: int) -> NDArray[np.int64]:
     """Positions of the nodes reachable from node position ``source`` (itself included)."""
-    succ = _successors(g)
-    if succ is not None:
-        return np.array(_bfs(succ, source)[0], dtype=np.int64)
-    from scipy.sparse.csgraph import breadth_first_order
-
-    return np.asarray(
-        breadth_first_order(_out_csr(g), source, directed=True, return_predecessors=False),
-        dtype=np.int64,
-    )
+    return np.asarray(_breadth_first(g, source)[0], dtype=np.int64)
 
 
 def bfs_tree_edges(g: Digraph, root: int) -> NDArray[np.int64]:

@@ -268,9 +268,9 @@ def build_dataset(
     return add_cf_attrs(ds, title, f"edgeagree simulation, engine {engine.name} ({p.method})")
 
 
-def _labels(nodes: Any) -> NDArray[np.str_]:
-    """Node labels as the string array a coordinate holds."""
-    return np.array([str(n) for n in nodes], dtype=str)
+def _labels(nodes: Any) -> NDArray[Any]:
+    """Node labels as the array xarray makes of their list (float for none, as it did)."""
+    return np.asarray([str(n) for n in nodes])
 
 
 Spec = tuple[Any, Any, Mapping[str, Any]]
