@@ -342,3 +342,29 @@ def test_the_direct_dataset_equals_the_public_constructors(monkeypatch, kw):
     assert again["agent"].attrs["long_name"] == "agent (node label)"
     monkeypatch.setattr(R, "_direct_available", lambda: False)
     _same_structure(again, run())
+
+
+def test_the_direct_dataset_is_refused_where_xarray_changed(monkeypatch):
+    # build_dataset falls back to the public constructor when the private API it uses is
+    # missing or has another signature (xarray may change it in any release)
+    import edgeagree.simulation.result as R
+
+    check = R._direct_available.__wrapped__  # the cached answer is left alone
+    assert check() is True
+    other = classmethod(lambda cls, variables, coord_names, attrs=None: None)
+    monkeypatch.setattr(xr.Dataset, "_construct_direct", other)
+    assert check() is False
+    monkeypatch.delattr(xr.Dataset, "_construct_direct")
+    assert check() is False
+
+
+def test_the_dask_stand_in_is_not_installed_where_xarray_changed(monkeypatch):
+    from xarray.namedarray import pycompat
+
+    from edgeagree._xarray import defer_dask_array
+
+    monkeypatch.setattr(pycompat, "_cached_duck_array_modules", None)
+    assert defer_dask_array() is False
+    monkeypatch.delattr(pycompat, "DuckArrayModule")
+    monkeypatch.setattr(pycompat, "_cached_duck_array_modules", {})
+    assert defer_dask_array() is False
