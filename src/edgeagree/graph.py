@@ -45,6 +45,7 @@ if TYPE_CHECKING:  # both imported where they are used: ~1 s of every cold start
 
 __all__ = [
     "DENSE_MAX_BYTES",
+    "PY_SEARCH_MAX_EDGES",
     "Digraph",
     "adjacency",
     "as_digraph",
