@@ -3,9 +3,9 @@
 Run ``python benchmarks/bench_peers.py [--quick]`` (needs the ``bench`` extra: jax, jaxlib,
 diffrax; without them it says so and exits); ``bench_simulate.py`` runs the same as its
 ``peers`` case (``run`` and ``report`` here). Every figure is measured in this one process,
-best of 5 repeats interleaved between the contenders (a busy moment of the shared machine then
-hits them alike), compilation excluded (every function is called once first; edgeagree's
-logarithmic tables are built then too).
+best of 15 repeats (single runs) or 5 (batches) interleaved between the contenders (a busy
+moment of the shared machine then hits them alike), compilation excluded (every function is
+called once first; edgeagree's logarithmic tables are built then too).
 
 The work is the paper's system (Sec. 4: 5 Chua agents, dim 3, the scenario's graph and
 weights, ``sigma = 1.64``, ``alpha = sigma^2``, ``beta = sigma^3``), RK4 with ``dt = 0.01``,
@@ -32,7 +32,15 @@ import os
 import sys
 
 import numpy as np
-from common import AL, BE, SIGMA, best_seconds, paper_parts, rk4_step  # same directory
+from common import (  # same directory
+    AL,
+    BE,
+    SIGMA,
+    batch_compute_floor,
+    best_seconds,
+    paper_parts,
+    rk4_step,
+)
 
 from edgeagree.kernels import logcells
 from edgeagree.simulation import simulate_system
@@ -144,7 +152,8 @@ def same_system(kind):
 
 def _interleaved(fns, repeat):
     """Best seconds of each callable (each called once first), the repeats interleaved so
-    that a busy moment of the shared machine hits every contender alike."""
+    that a busy moment of the shared machine hits every contender alike (back to back, with
+    no pause: a pause lets the cores clock down, and the next call starts slow)."""
     for f in fns.values():
         f()
     best = dict.fromkeys(fns, np.inf)
@@ -196,6 +205,7 @@ TARGETS = {
     "batch_vs_diffrax": {"uniform": 30, "logarithmic": 30},
 }
 LOG_OVER_UNIFORM_BATCH = 2  # edgeagree's logarithmic batch over its uniform one, at most
+UNIFORM_BATCH_OVER_FLOOR = 3  # edgeagree's uniform batch over its compute floor, at most
 MISSING = "jax, jaxlib and diffrax are not importable: pip install -e '.[bench]'"
 
 
@@ -211,14 +221,19 @@ def run(quick):
     res = {
         "versions": {"jax": jax.__version__, "diffrax": diffrax.__version__},
         "load_average": list(os.getloadavg()),
-        "targets": {**TARGETS, "log_over_uniform_batch": LOG_OVER_UNIFORM_BATCH},
+        "targets": {
+            **TARGETS,
+            "log_over_uniform_batch": LOG_OVER_UNIFORM_BATCH,
+            "uniform_batch_over_floor": UNIFORM_BATCH_OVER_FLOOR,
+        },
     }
     for kind in KINDS:
         res[kind] = {
             "check_max_abs_diff_20_steps": same_system(kind),
-            "single": bench_single(kind, 30_000, 5),
+            "single": bench_single(kind, 30_000, 15),
             "batch": bench_batch(kind, 1000, *steps, 5),
         }
+    res["uniform_batch_floor_s"] = batch_compute_floor("uniform")
     return res
 
 
@@ -236,7 +251,8 @@ def report(res):
     v, t = res["versions"], res["targets"]
     lines = [
         f"peers (JAX {v['jax']}, diffrax {v['diffrax']}, float64 on the CPU, jitted and warm; "
-        f"best of 5 interleaved; load average {load} on {os.cpu_count()} cores)"
+        f"best of 15 (single runs) and 5 (batches) interleaved; load average {load} on "
+        f"{os.cpu_count()} cores)"
     ]
     for kind in KINDS:
         d = res[kind]["check_max_abs_diff_20_steps"]
@@ -264,9 +280,11 @@ def report(res):
         "  batch 1000, logarithmic / uniform (edgeagree): "
         + _against(lg["edgeagree_s"] / u["edgeagree_s"], t["log_over_uniform_batch"], at_most=True)
     )
+    fl = res["uniform_batch_floor_s"]
     lines.append(
-        "  batch 1000, uniform / its compute floor (target <= 3x): not measured "
-        "(bench_simulate.py has no floor for the batch)"
+        f"  batch 1000, uniform / its compute floor ({fl * 1e9:.1f} ns/run-step: "
+        "common.batch_compute_floor): "
+        + _against(u["edgeagree_s"] / fl, t["uniform_batch_over_floor"], at_most=True)
     )
     return lines
 

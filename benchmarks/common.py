@@ -47,3 +47,53 @@ def best_seconds(fn, repeat=3):
         fn()
         best = min(best, time.perf_counter() - t)
     return best
+
+
+def batch_ops_per_run_step(g, dim):
+    """The double-precision operations one RK4 step of the paper's uniform system needs per
+    run, counted on the cheapest evaluation of its expressions (the compute floor's work):
+
+    * per stage and edge component: the two differences (2), the two quantizations, each a
+      multiplication by ``1 / delta``, a floor, ``+ 1/2`` and a product (8), the term
+      ``w (alpha qx + beta qv)`` (4) and its sum onto the head (1): 15;
+    * per stage and node: Chua's ``f`` as the kernels write it, 15;
+    * the stage states of stages 2-4 (``y + h a k``: 2 per entry of ``x`` and ``v``), the step
+      sums ``b_i k_i`` (2 per entry and stage) and the update ``y + h sum`` (2 per entry).
+    """
+    n_e, n_s = g.num_edges * dim, g.num_nodes * dim
+    stage = 15 * n_e + 15 * g.num_nodes
+    return 4 * stage + 3 * 2 * 2 * n_s + 4 * 2 * 2 * n_s + 2 * 2 * n_s
+
+
+def peak_flops():
+    """Floating-point operations per second this process reaches on all numba threads, on the
+    kernels' own terms (no fastmath, so no fused multiply-add): a vectorised loop over data in
+    L1, eight dependent multiply-adds per entry and independent entries, timed best of 9."""
+    import numba
+    from numba import njit, prange
+
+    @njit(parallel=True, error_model="numpy")
+    def chains(x, b, c, reps):
+        for t in prange(x.shape[0]):
+            xt = x[t]
+            for _ in range(reps):
+                for i in range(xt.size):
+                    y = xt[i]
+                    for _k in range(8):
+                        y = y * b + c
+                    xt[i] = y
+
+    nt = numba.get_num_threads()
+    x = np.zeros((nt, 2048))
+    reps = 2000
+    chains(x, 0.5, 0.25, 1)
+    t = best_seconds(lambda: chains(x, 0.5, 0.25, reps), repeat=9)
+    return 16 * x.size * reps / t
+
+
+def batch_compute_floor(kind="uniform"):
+    """Seconds per run-step that the paper's batch could not go below on this machine: its
+    operation count (`batch_ops_per_run_step`) at the measured `peak_flops`. An estimate (it
+    counts floor and compare as one operation each, and no loads or stores)."""
+    g, _, _, x0, _ = paper_parts(kind)
+    return batch_ops_per_run_step(g, x0.shape[1]) / peak_flops()
