@@ -132,6 +132,7 @@ _COLD = """
 import time, numpy as np
 t = time.perf_counter()
 import edgeagree.simulation as S
+from edgeagree.scenario import load_scenario
 sc = load_scenario("paper-uniform")
 g, m, q, (x0, v0) = sc.digraph(), sc.model(), sc.make_quantizer(), sc.initial_state()
 S.simulate_system(g, m, q, x0, v0, t_end=0.02, dt=0.01)
