@@ -24,12 +24,11 @@ import time
 
 def child(kind: str, mode: str, steps: int, runs: int) -> None:
     import numpy as np
+    from common import SIGMA, paper_parts  # same directory
 
-    from edgeagree.scenario import load_scenario
     from edgeagree.simulation import simulate_system
 
-    sc = load_scenario("paper-uniform" if kind == "uniform" else "paper-logarithmic")
-    g, m, q, (x0, v0) = sc.digraph(), sc.model(), sc.make_quantizer(), sc.initial_state()
+    g, m, q, x0, v0 = paper_parts(kind)
     if mode == "batch":
         rng = np.random.default_rng(0)
         x0, v0 = rng.uniform(-3, 3, (runs, *x0.shape)), rng.uniform(-3, 3, (runs, *v0.shape))
@@ -37,7 +36,7 @@ def child(kind: str, mode: str, steps: int, runs: int) -> None:
 
     def call():
         return simulate_system(
-            g, m, q, x0, v0, t_end=steps * 0.01, dt=0.01, sigma=1.64, save_every=steps
+            g, m, q, x0, v0, t_end=steps * 0.01, dt=0.01, sigma=SIGMA, save_every=steps
         ).ds
 
     ds = call()

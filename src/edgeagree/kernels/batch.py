@@ -171,11 +171,11 @@ def couple_block(X, V, KV, tails, heads, w, al, be, de, qcode):
     The loop over runs ``b`` is innermost, contiguous and branch-free (the quantizer branch is
     outside it), so the compiler vectorises it.
     """
-    nb = X.shape[2]
+    nb = X.shape[2] if qcode == 1 or qcode == 3 else 0  # scratch only these couplings use
     i0 = np.empty(0, dtype=np.int64)
     cells = (np.empty(0, dtype=np.int32), i0, np.empty(0), i0, i0)  # no tables: ln/exp
-    qx, qv = np.empty(nb), np.empty(nb)
-    _couple_any(X, V, KV, tails, heads, w, al, be, de, recip(de), qcode, qx, qv, cells)
+    ur = recip(de if qcode == 1 else de[:0])  # the multiplication data only the uniform uses
+    _couple_any(X, V, KV, tails, heads, w, al, be, de, ur, qcode, np.empty(nb), np.empty(nb), cells)
 
 
 @njit(cache=True, error_model="numpy")
