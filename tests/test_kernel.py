@@ -104,13 +104,14 @@ def test_uniform_coupling_on_cell_bounds_takes_the_division_where_the_product_is
     from numba import njit
 
     from edgeagree.kernels import couple_block
-    from edgeagree.kernels.scalar import q_uniform_r, qu_floor
+    from edgeagree.kernels.scalar import q_uniform_r, qu_brackets
 
     @njit
     def unsure(a, d):
         n = 0
+        h, r1, r2 = qu_brackets(d)
         for i in range(a.size):
-            n += not q_uniform_r(a[i], d, 1.0 / d, qu_floor(d))[1]
+            n += not q_uniform_r(a[i], d, h, r1, r2)[1]
         return n
 
     d, model = 0.1, resolve_model("chua", {}, 3)

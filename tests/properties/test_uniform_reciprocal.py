@@ -1,6 +1,7 @@
-"""The uniform map by a multiplication (`kernels.scalar.q_uniform_r`): where it says it is
+"""The uniform map by multiplications (`kernels.scalar.q_uniform_r`): where it says it is
 sure, it has `q_uniform`'s bits, over the whole float range, at and beside every cell bound,
-for steps on both sides of 1; and it is sure almost everywhere (else it would save nothing).
+for steps on both sides of 1; it is sure almost everywhere (else it would save nothing); and
+without its brackets of ``1 / d`` it would be wrong (so these tests can fail).
 """
 
 from __future__ import annotations
@@ -10,23 +11,26 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from numba import njit
 
-from edgeagree.kernels.scalar import QU_DMAX, QU_DMIN, q_uniform, q_uniform_r, qu_floor
+from edgeagree.kernels.scalar import QU_DMAX, QU_DMIN, q_uniform, q_uniform_r, qu_brackets
 
 
 @njit  # not cached: a cached copy would not see a change of the maps it inlines
-def _both(a, d):
-    """``(q_uniform, q_uniform_r, sure)`` of every entry of ``a`` at the step ``d``."""
+def _both(a, d, widen=True):
+    """``(q_uniform, q_uniform_r, sure)`` of every entry of ``a`` at the step ``d``
+    (``widen=False``: both factors ``fl(1 / d)``, no brackets: the map's broken variant)."""
     ref, fast, sure = np.empty(a.size), np.empty(a.size), np.empty(a.size, dtype=np.bool_)
-    r, t = 1.0 / d, qu_floor(d)
+    h, r1, r2 = qu_brackets(d)
+    if not widen:
+        r1 = r2 = 1.0 / d
     for i in range(a.size):
         ref[i] = q_uniform(a[i], d)
-        fast[i], sure[i] = q_uniform_r(a[i], d, r, t)
+        fast[i], sure[i] = q_uniform_r(a[i], d, h, r1, r2)
     return ref, fast, sure
 
 
-def _wrong(a, d):
+def _wrong(a, d, widen=True):
     """The entries of ``a`` where the map is sure but its bits differ from `q_uniform`'s."""
-    ref, fast, sure = _both(np.asarray(a, dtype=np.float64), d)
+    ref, fast, sure = _both(np.asarray(a, dtype=np.float64), d, widen)
     return np.asarray(a)[sure & (ref.view(np.int64) != fast.view(np.int64))]
 
 
@@ -47,11 +51,29 @@ STEPS = (0.01, 0.1, 0.3, 0.7, 1.0, 1.5, 5.0, 1e3, QU_DMIN, QU_DMAX, 2.0**-499 * 
 
 def test_sure_results_are_q_uniform_bits_at_and_beside_every_cell_bound():
     rng = np.random.default_rng(11)
+    broken = 0
     for d in STEPS:
         ks = np.concatenate([np.arange(-300, 301), rng.integers(-(2**48), 2**48, 2000)])
         a = _near_bounds(d, ks.astype(np.float64))
         assert _wrong(a, d).size == 0, d
         assert _wrong(-a, d).size == 0, d
+        broken += _wrong(a, d, widen=False).size
+    # the same points catch the map without its brackets (one product, "sure" when its
+    # floor is its own): the brackets are what makes it right
+    assert broken > 100
+
+
+def test_the_brackets_enclose_one_over_d():
+    from fractions import Fraction
+
+    rng = np.random.default_rng(14)
+    steps = np.concatenate([STEPS, 2.0 ** rng.uniform(-500, 500, 2000), rng.uniform(0, 10, 2000)])
+    for d in steps[(steps >= QU_DMIN) & (steps <= QU_DMAX)]:
+        h, r1, r2 = qu_brackets(d)
+        inv = 1 / Fraction(d)
+        assert Fraction(r1) < inv < Fraction(r2), d
+        assert Fraction(r2) - Fraction(r1) > 28 * Fraction(2) ** -53 * inv, d
+        assert h == d / 2
 
 
 def test_sure_results_are_q_uniform_bits_for_tiny_zero_and_special_inputs():
@@ -93,7 +115,8 @@ def test_it_is_sure_of_almost_every_measurement():
     for d in (0.01, 0.1, 1.0, 5.0):
         _, _, sure = _both(a, d)
         assert sure.mean() > 0.999999, d
-    # and exact zeros (identical agents) are sure for every step up to 1
-    assert _both(np.zeros(8), 0.1)[2].all()
+    # and exact zeros (identical agents) are sure for every step
+    for d in (0.1, 3.0, QU_DMAX):
+        assert _both(np.array([0.0, -0.0]), d)[2].all()
     # where it is not sure: a product on a cell bound (0.3 / 0.1 rounds below 3, 0.3 * 10 to 3)
     assert not _both(np.array([0.3]), 0.1)[2][0]

@@ -11,7 +11,16 @@ import numpy as np
 from numba import njit, prange
 
 from .logcells import term8
-from .scalar import QU_DMAX, QU_DMIN, q_log, q_midtread, q_uniform, q_uniform_r, qu_floor, stop_code
+from .scalar import (
+    QU_DMAX,
+    QU_DMIN,
+    q_log,
+    q_midtread,
+    q_uniform,
+    q_uniform_r,
+    qu_brackets,
+    stop_code,
+)
 
 __all__ = [
     "couple_block",
@@ -60,12 +69,12 @@ def _couple_uniform(X, V, KV, tails, heads, w, al, be, de, ur, T):
     """`couple_block()` for the uniform quantizer (its own function: compiled inside the
     one for every quantizer it ran about 10 % slower), ``T`` ``(nb,)`` scratch.
 
-    ``ur = (1 / de, qu_floor(de), fast)`` (`recip()`): with ``fast`` the map multiplies by
-    ``1 / de`` instead of dividing (`q_uniform_r`), and a row with an entry it is not sure
-    of (a few in 10^15) is quantized again with the division (`q_uniform`) and added to the
-    sums it had before, kept in ``T``, so the bits are `q_uniform`'s either way."""
+    ``ur = (de / 2, r1, r2, fast)`` (`recip()`): with ``fast`` the map multiplies by
+    brackets of ``1 / de`` instead of dividing (`q_uniform_r`), and a row with an entry it is
+    not sure of (a few in 10^15) is quantized again with the division (`q_uniform`) and added
+    to the sums it had before, kept in ``T``, so the bits are `q_uniform`'s either way."""
     dim, nb = X.shape[1], X.shape[2]
-    rd, tt, fast = ur
+    hd, r1, r2, fast = ur
     for k in range(tails.size):
         j, i, wk = tails[k], heads[k], w[k]
         for c in range(dim):
@@ -73,8 +82,8 @@ def _couple_uniform(X, V, KV, tails, heads, w, al, be, de, ur, T):
             sure = fast
             if fast:  # T keeps the sums before the terms, for the rows it is not sure of
                 for b in range(nb):
-                    qx, sx = q_uniform_r(xj[b] - xi[b], de[b], rd[b], tt[b])
-                    qv, sv = q_uniform_r(vj[b] - vi[b], de[b], rd[b], tt[b])
+                    qx, sx = q_uniform_r(xj[b] - xi[b], de[b], hd[b], r1[b], r2[b])
+                    qv, sv = q_uniform_r(vj[b] - vi[b], de[b], hd[b], r1[b], r2[b])
                     T[b] = kv[b]
                     kv[b] = kv[b] + wk * (al[b] * qx + be[b] * qv)
                     sure = sure & sx & sv
@@ -90,15 +99,15 @@ def _couple_uniform(X, V, KV, tails, heads, w, al, be, de, ur, T):
 @njit(cache=True, error_model="numpy")
 def recip(de):
     """The uniform map's multiplication data for the steps ``de`` (`_couple_uniform`):
-    ``(1 / de, qu_floor(de), fast)``, ``fast`` when every step lies in
+    ``(de / 2, r1, r2, fast)`` (`qu_brackets` of each step), ``fast`` when every step lies in
     ``[QU_DMIN, QU_DMAX]``."""
-    rd, tt = np.empty(de.size), np.empty(de.size)
+    hd, r1, r2 = np.empty(de.size), np.empty(de.size), np.empty(de.size)
     fast = True
     for b in range(de.size):
         d = de[b]
-        rd[b], tt[b] = 1.0 / d, qu_floor(d)
+        hd[b], r1[b], r2[b] = qu_brackets(d)
         fast = fast and QU_DMIN <= d <= QU_DMAX
-    return rd, tt, fast
+    return hd, r1, r2, fast
 
 
 @njit(cache=True, error_model="numpy")

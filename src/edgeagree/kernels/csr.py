@@ -35,7 +35,7 @@ from .scalar import (
     q_none,
     q_uniform,
     q_uniform_r,
-    qu_floor,
+    qu_brackets,
     stop_code,
 )
 
@@ -269,7 +269,7 @@ def _csr_serial(
     # in place: the quantized values start at qo.
     G = np.zeros(2 * NG)
     qo = NG if qcode == 1 else 0
-    rde, tde = 1.0 / de, qu_floor(de)
+    hde, r1e, r2e = qu_brackets(de)
     fast = QU_DMIN <= de <= QU_DMAX
     T = np.zeros(P)
     WE = np.zeros(P)  # the weights, one per entry of G's first half
@@ -320,7 +320,7 @@ def _csr_serial(
                 sure = fast
                 if fast:
                     for t in range(NG):
-                        q, st = q_uniform_r(G[t], de, rde, tde)
+                        q, st = q_uniform_r(G[t], de, hde, r1e, r2e)
                         G[NG + t] = q
                         sure = sure & st
                 if not sure:

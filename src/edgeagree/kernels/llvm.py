@@ -21,6 +21,7 @@ __all__ = [
     "copy4",
     "diff8",
     "f2i",
+    "fma",
     "i2f",
     "prefetch",
     "put4",
@@ -46,6 +47,21 @@ f2i: Any = intrinsic(_f2i_typing)
 
 
 i2f: Any = intrinsic(_i2f_typing)
+
+
+def _fma_typing(typingctx, a, b, c):
+    """``a b + c`` rounded once (``llvm.fma.f64``; the loop vectoriser widens it), where
+    numba, which does not contract without ``fastmath``, would round twice."""
+
+    def codegen(context, builder, sig, args):
+        fnty = ir.FunctionType(ir.DoubleType(), [ir.DoubleType()] * 3)
+        fn = cgutils.get_or_insert_function(builder.module, fnty, "llvm.fma.f64")
+        return builder.call(fn, args)
+
+    return types.float64(types.float64, types.float64, types.float64), codegen
+
+
+fma: Any = intrinsic(_fma_typing)
 
 
 def _prefetch_typing(typingctx, arr, idx):

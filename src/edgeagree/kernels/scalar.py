@@ -35,7 +35,7 @@ from .._fdlibm import (
     SQRT2,
     TINY,
 )
-from .llvm import f2i, i2f
+from .llvm import f2i, fma, i2f
 
 __all__ = [
     "FMAX",
@@ -47,7 +47,7 @@ __all__ = [
     "q_none",
     "q_uniform",
     "q_uniform_r",
-    "qu_floor",
+    "qu_brackets",
     "quantize",
     "qz",
     "stop_code",
@@ -79,46 +79,54 @@ def q_uniform(a, d):
     return q if abs(a) < GRID * d else a
 
 
-#: ``q_uniform_r``'s relative margin: ``r = fl(1 / d)`` and ``fl(a r)`` are two roundings,
-#: ``fl(a / d)`` one, so ``fl(a r)`` and ``fl(a / d)`` differ by less than ``3.0001 u |a r|``
-#: (``u = 2^-53``) while both are normal; the test asks for ``8 u = 2^-50``.
-QU_REL = 2.0**-50
-#: The steps ``d`` that `q_uniform_r` takes: ``r = 1 / d`` and ``k d`` stay far from overflow.
+#: `qu_brackets`' relative widening of ``fl(1 / d)``: ``16 u`` (``u = 2^-53``), so that the
+#: two factors bracket ``1 / d`` whatever the roundings and lie far enough apart that a sure
+#: result is well inside the grid (`q_uniform_r`).
+QU_WIDEN = 2.0**-49
+#: The steps ``d`` that `q_uniform_r` takes: ``1 / d`` and ``k d`` stay far from overflow and
+#: from subnormals.
 QU_DMIN, QU_DMAX = 2.0**-500, 2.0**500
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def qu_floor(d):
-    """`q_uniform_r`'s absolute margin for the step ``d``: 0 for ``d <= 1``, else ``2^-1000``."""
-    return 0.0 if d <= 1.0 else 2.0**-1000
+def qu_brackets(d):
+    """`q_uniform_r`'s data for the step ``d`` in ``[QU_DMIN, QU_DMAX]``: ``(d / 2, r1, r2)``
+    with ``r1 = fl(r (1 - 2^-49))``, ``r2 = fl(r (1 + 2^-49))``, ``r = fl(1 / d)``, so that
+    ``r1 < 1 / d < r2`` exactly and ``r2 - r1 > 28 u / d``."""
+    r = 1.0 / d
+    return 0.5 * d, r * (1.0 - QU_WIDEN), r * (1.0 + QU_WIDEN)
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def q_uniform_r(a, d, r, t):
-    """`q_uniform` ``(a, d)`` with a multiplication by ``r = fl(1 / d)`` for the division, and
-    whether the result is certain to be `q_uniform`'s bits: ``(q, sure)``. For a step ``d`` in
-    ``[QU_DMIN, QU_DMAX]`` and ``t = qu_floor(d)``; where it is not sure, the caller computes
-    `q_uniform` itself. Branch-free, so loops over it vectorise.
+def q_uniform_r(a, d, h, r1, r2):
+    """`q_uniform` ``(a, d)`` by two multiplications instead of a division, and whether the
+    result is certain to be `q_uniform`'s bits: ``(q, sure)``, for ``(h, r1, r2) =
+    qu_brackets(d)``; where it is not sure, the caller computes `q_uniform` itself.
+    Branch-free, so loops over it vectorise.
 
-    With ``y = fl(a r)``, sure means that the distance from ``y`` to the nearest integer,
-    ``|y - rint(y)|`` (exact: Sterbenz), is at least ``e = QU_REL |y| + t``. Then
-    ``floor(fl(a / d)) = floor(y)``:
+    With ``k1 = floor(fl(a r1))``, ``k2 = floor(fl(a r2))``, sure means ``k1 - k2 == 0``, and
+    then ``q = fma(d, k1, h)``. Proof, with ``u = 2^-53`` and ``Q = fl(a / d)``:
 
-    * ``y`` normal: ``fl(a / d)`` lies within ``3.0001 u |y| < e`` of ``y``, so no integer
-      lies between them.
-    * ``y`` subnormal or zero, ``d <= 1`` (``t = 0``): ``a = 0`` gives ``y = ±0`` and
-      ``a / d = ±0``, both floors 0 after ``+ 1/2``; ``a != 0`` has ``|a| >= 2^-1074``, so
-      ``|a r|`` and ``|a / d|`` are at least ``2^-1074``: both nonzero, of ``a``'s sign and
-      below 1, the same floor (0 or -1).
-    * ``d > 1``: ``y`` below ``2^-1000`` is never sure (``a r`` may round to 0 while
-      ``a / d`` does not).
-    * ``e <= 1/2`` needs ``|y| < 2^49``: inside the grid (``|a| < 2^52 d``), and ``|k + 1/2| d``
-      far below the float range, so `q_uniform`'s clamp and grid test change nothing; NaN and
-      infinities are never sure (the comparison with NaN is false).
+    * Bracket: ``r <= (1 + u) / d``, so ``r1 <= (1 + u)^2 (1 - 16 u) / d < 1 / d``, and
+      likewise ``r2 > 1 / d`` (``r`` and the factors are normal for these steps). So ``a / d``
+      lies between ``a r1`` and ``a r2`` (in either order, by the sign of ``a``).
+    * Rounding to nearest is monotone (through underflow to a signed zero and overflow to an
+      infinity alike), and so is ``floor``: ``floor(Q)`` lies between ``k1`` and ``k2``, and
+      equals them when they are equal (as values: ``-0 == 0``, and ``±0 + 1/2`` is ``1/2``).
+      A NaN ``a``, or infinite ``k1`` and ``k2``, make ``k1 - k2`` NaN or infinite: not sure.
+    * Inside the grid: ``|a r2 - a r1| > 28 u |a / d|`` while each rounding moves a product
+      by at most ``u (1 + 17 u) |a / d|``, so equal floors (``|fl(a r1) - fl(a r2)| < 1``)
+      need ``26 u |a / d| < 1``: ``|a| < 2^49 d``, so `q_uniform`'s grid test passes and
+      ``|k1 + 1/2| d <= 2^550`` does not reach its clamp.
+    * Bits: ``k1 + 1/2`` is exact (``|k1| < 2^49``) and ``h = d / 2`` is exact (``d`` normal), so
+      ``fma(d, k1, h)`` rounds the same real ``d (k1 + 1/2)`` once, as ``d (floor(Q) + 0.5)``.
+
+    An entry is unsure only where ``a / d`` lies within a relative ``2^-48`` of a cell bound
+    (a few in 10^15 of a run's measurements, and the bounds themselves: states on the grid).
     """
-    y = a * r
-    sure = abs(y - np.rint(y)) >= abs(y) * QU_REL + t
-    return d * (np.floor(y) + 0.5), sure
+    k1 = np.floor(a * r1)
+    k2 = np.floor(a * r2)
+    return fma(d, k1, h), k1 - k2 == 0.0
 
 
 @njit(cache=True, error_model="numpy", inline="always")
