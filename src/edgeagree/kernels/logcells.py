@@ -63,9 +63,13 @@ Tables exist for `delta >= 2**-(MAX_BITS - 2)` (`MAX_BITS = 11`: `delta` from ab
 from __future__ import annotations
 
 import functools
+import hashlib
+import io
 import math
 import os
+import zipfile
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -76,6 +80,7 @@ from numba.core import cgutils
 from numba.extending import intrinsic
 from numpy.typing import ArrayLike, NDArray
 
+from .. import _files
 from ..quantizers import make_quantizer
 from .llvm import f2i
 
@@ -198,10 +203,107 @@ def _transitions(delta: float) -> tuple[NDArray[np.int64], NDArray[np.float64]]:
     return _keys(B.view(np.float64)), np.concatenate([ql[:1], qh])
 
 
+#: The environment variable naming the folder where built tables are kept between processes
+#: (default ``$XDG_CACHE_HOME/edgeagree``, else ``~/.cache/edgeagree``); ``off`` keeps them
+#: in memory only.
+CACHE_ENV = "EDGEAGREE_CACHE_DIR"
+
+
+def cache_dir() -> Path | None:
+    """The folder of the tables kept on disk (``<cache>/logcells``), or ``None`` when
+    ``EDGEAGREE_CACHE_DIR`` is ``off`` (or empty) or no home folder is known."""
+    v = os.environ.get(CACHE_ENV)
+    if v is not None:
+        return None if v.strip().lower() in ("", "off", "none", "0") else Path(v) / "logcells"
+    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    if base.startswith("~"):  # no home folder to expand
+        return None
+    return Path(base) / "edgeagree" / "logcells"
+
+
+@functools.cache
+def _fingerprint() -> str:
+    """What the tables depend on: the sources of the map (`edgeagree.quantizers`, the written-out
+    ``ln``/``exp``) and of this module, numpy's version and the file format. A change of any
+    gives other file names, so stale tables are never read."""
+    h = hashlib.sha256(b"logcells-v1\0" + np.__version__.encode())
+    here = Path(__file__).resolve()
+    for src in (here, here.parents[1] / "quantizers.py", here.parents[1] / "_fdlibm.py"):
+        h.update(src.read_bytes())
+    return h.hexdigest()[:24]
+
+
+def _cache_file(delta: float) -> Path | None:
+    root = cache_dir()
+    return None if root is None else root / f"{_fingerprint()}_{float(delta).hex()}.npz"
+
+
+def _delta_bits(delta: float) -> int:
+    return int(np.float64(delta).view(np.int64))
+
+
+def _digest(bucket, bound, level, meta) -> NDArray[np.uint8]:
+    h = hashlib.sha256()
+    for a in (bucket, bound, level, meta):
+        h.update(np.ascontiguousarray(a).tobytes())
+    return np.frombuffer(h.digest(), dtype=np.uint8)
+
+
+def _save(c: LogCells) -> None:
+    """Keep ``c`` on disk (atomically); a folder that cannot be written is left alone (the
+    tables are only a speed-up)."""
+    path = _cache_file(c.delta)
+    if path is None:
+        return
+    meta = np.array([c.shift, c.offset, _delta_bits(c.delta)], dtype=np.int64)
+    buf = io.BytesIO()
+    np.savez(buf, bucket=c.bucket, bound=c.bound, level=c.level, meta=meta,
+             digest=_digest(c.bucket, c.bound, c.level, meta))  # fmt: skip
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        _files.atomic_write_bytes(path, buf.getvalue())
+    except OSError:
+        pass
+
+
+def _load(delta: float, m: int) -> LogCells | None:
+    """The tables of ``delta`` from disk, or ``None`` if absent or not exactly what `cells_for`
+    would build: wrong names, types, sizes, offsets, step or checksum (a damaged file is
+    rebuilt)."""
+    path = _cache_file(delta)
+    if path is None or not path.is_file():
+        return None
+    try:
+        with open(path, "rb") as fh, np.load(fh, allow_pickle=False) as z:  # closed on errors
+            bucket, bound, level, meta, digest = (
+                z[k] for k in ("bucket", "bound", "level", "meta", "digest")
+            )
+        shapes_ok = (
+            bucket.dtype == np.int32
+            and bound.dtype == np.int64
+            and level.dtype == np.float64
+            and meta.dtype == np.int64
+            and bucket.shape == (_NBINADES << m,)
+            and bound.ndim == 1
+            and bound.shape == level.shape
+            and meta.tolist() == [52 - m, _SUB_EXP << m, _delta_bits(delta)]
+        )
+        if not shapes_ok or not np.array_equal(digest, _digest(bucket, bound, level, meta)):
+            return None
+    except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile):
+        return None
+    return LogCells(float(delta), 52 - m, _SUB_EXP << m, bucket, bound, level)
+
+
+def _bits(delta: float) -> int:
+    return max(0, math.ceil(math.log2(4.0 / delta)))
+
+
 @functools.lru_cache(maxsize=64)
 def cells_for(delta: float) -> LogCells | None:
-    """The tables of the logarithmic map of step ``delta`` (cached), or ``None`` when
-    ``delta < 2**-(MAX_BITS - 2)`` (the ``ln``/``exp`` map is kept for those).
+    """The tables of the logarithmic map of step ``delta`` (cached in memory and on disk, see
+    `cache_dir`), or ``None`` when ``delta < 2**-(MAX_BITS - 2)`` (the ``ln``/``exp`` map is
+    kept for those).
 
     Parameters
     ----------
@@ -215,10 +317,13 @@ def cells_for(delta: float) -> LogCells | None:
     >>> c.shift, quantize_cells([0.5, -3.0], c).tolist()
     (43, [0.49907444798513595, -2.9891826833933632])
     """
-    m = max(0, math.ceil(math.log2(4.0 / delta)))
+    m = _bits(delta)
     if m > MAX_BITS:
         return None
     _BUILT.add(float(delta))
+    kept = _load(float(delta), m)
+    if kept is not None:
+        return kept
     shift = 52 - m
     bk, lev = _transitions(float(delta))
     first = (np.arange(_NBINADES << m, dtype=np.int64) - (_SUB_EXP << m)) << shift
@@ -229,7 +334,9 @@ def cells_for(delta: float) -> LogCells | None:
     if np.any(bound[np.minimum(s1 + 1, bound.size - 1)] <= last + GUARD):
         raise AssertionError("logcells: two transitions reach one bucket")
     level = np.concatenate([lev, [0.0]])
-    return LogCells(float(delta), shift, _SUB_EXP << m, s1.astype(np.int32), bound, level)
+    c = LogCells(float(delta), shift, _SUB_EXP << m, s1.astype(np.int32), bound, level)
+    _save(c)
+    return c
 
 
 _V8 = 8
@@ -478,17 +585,27 @@ _SAVED_S, _BUILD_S_PER_BOUND = 6e-9, 4.5e-6
 _BUILT: set[float] = set()
 
 
+def _on_disk(delta: float) -> bool:
+    if _bits(delta) > MAX_BITS:
+        return False
+    path = _cache_file(delta)
+    return path is not None and path.is_file()
+
+
 def worth_building(delta: float, quantizations: float) -> bool:
     """Whether the tables of ``delta`` pay for themselves over ``quantizations`` evaluations
-    of the map: they are built already (in this process), or building them (about
-    ``1455 / delta`` bisections) costs less than half of what they save.
+    of the map: they are built already (in this process) or kept on disk (`cache_dir`; a load
+    takes milliseconds), or building them (about ``1455 / delta`` bisections) costs less
+    than half of what they save. So the paper's single run (``3.6e6`` evaluations) builds
+    none for ``delta = 0.0123`` where no earlier process left them on disk, and a batch of
+    1,000 such runs always does.
 
     Examples
     --------
-    >>> worth_building(0.0123, 3.6e6), worth_building(0.0123, 3.6e9)  # one paper run; 1,000
-    (False, True)
+    >>> worth_building(0.0123, 3.6e9)  # 1,000 paper runs
+    True
     """
-    if delta in _BUILT:
+    if delta in _BUILT or _on_disk(delta):
         return True
     return quantizations * _SAVED_S > 2.0 * _BUILD_S_PER_BOUND * 1455.0 / delta
 
