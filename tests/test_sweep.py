@@ -525,3 +525,33 @@ def test_theorem_bounds_need_a_proven_xi(tmp_path: Path, monkeypatch: Any) -> No
     assert all(math.isnan(v) for v in theorem_bounds(est).values())
     given = est.with_overrides({"agents.lipschitz": [0.02, 0.01]})
     assert all(v > 0 for v in theorem_bounds(given).values())
+
+
+def test_log_tables_are_built_once_where_the_whole_sweep_pays_for_them(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from edgeagree.kernels import logcells
+    from edgeagree.sweep.run import _log_evaluations, prepare_log_tables
+
+    monkeypatch.setenv(logcells.CACHE_ENV, str(tmp_path))
+    d = 0.0357  # no other test builds this step's tables
+    plan = plan_sweep("paper-logarithmic", {"quantizer.delta": [d]}, 20, chunk_size=4)
+    per_run = _log_evaluations(plan.chunks[0].scenario)
+    assert per_run == 2 * 5 * 3 * 4 * 30_000  # edges, dim, RK4 stages, steps of the paper run
+    # one chunk of 4 runs would not build them, the 20 runs of the sweep do
+    assert not logcells.worth_building(d, 4 * per_run)
+    assert prepare_log_tables(plan.chunks) == [d]
+    assert logcells._on_disk(d)  # where the chunks' processes find them
+    # other quantizers, the event engine and user models make no table evaluations
+    uni = plan_sweep("paper-uniform", {"quantizer.delta": [0.1]}, 20, chunk_size=4)
+    assert _log_evaluations(uni.chunks[0].scenario) == 0.0
+    assert prepare_log_tables(uni.chunks) == []
+    ev = json.loads(json.dumps(plan.chunks[0].scenario))
+    ev["simulation"]["method"] = "events"
+    assert _log_evaluations(ev) == 0.0
+    ev["simulation"]["method"] = "rk4"
+    ev["agents"]["model"] = "mymodels:f"
+    assert _log_evaluations(ev) == 0.0
+    ev["agents"]["model"] = "chua"
+    ev["simulation"]["sample_period"] = 0.1
+    assert _log_evaluations(ev) == 2 * 5 * 3 * 3000

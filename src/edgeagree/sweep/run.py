@@ -13,8 +13,11 @@ import contextlib
 import time
 from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
+from typing import Any
 
 from .._validate import positive_int
+from ..integrators import METHODS
+from ..kernels import logcells
 from ..metrics import DEFAULT_TAIL, DEFAULT_WINDOW
 from .chunk import Runner
 from .executors import Executor, open_executor
@@ -139,9 +142,39 @@ def run_sweep(
             done = store.intact_chunks([c.key for c in plan.chunks]) if resume else set()
             todo = [c for c in plan.chunks if c.key not in done]
             start = time.perf_counter()
+            if runner is None:
+                prepare_log_tables(todo)
             _execute(ex, todo, runner, store, plan, progress)
             seconds = time.perf_counter() - start
         return _finish(plan, store, ex.description, seconds, todo)
+
+
+def _log_evaluations(sc: dict[str, Any]) -> float:
+    """Evaluations of the quantizer one run of the scenario ``sc`` (a dict) makes on the
+    compiled fixed-step path: two per edge component at every stage (or every sample); 0 where
+    the tables are not used (other quantizers, the event engine, user models)."""
+    sim, agents = sc["simulation"], sc["agents"]
+    tab = METHODS.get(sim["method"])
+    if sc["quantizer"]["kind"] != "logarithmic" or tab is None or ":" in agents["model"]:
+        return 0.0
+    period = sim.get("sample_period")
+    samples = sim["t_end"] / period if period else tab.b.size * sim["t_end"] / sim["dt"]
+    return 2.0 * len(sc["graph"]["edges"]) * agents["dim"] * samples
+
+
+def prepare_log_tables(todo: Sequence[ChunkTask]) -> list[float]:
+    """Build the logarithmic map's cell tables (`edgeagree.kernels.logcells`) of every step
+    whose runs, over the whole sweep, pay for them, so that the chunks load them from disk
+    instead of each deciding alone (a chunk of 25 paper runs does not pay for a build; 100
+    such runs do). Returns the steps built or found. Workers that do not share this machine's
+    cache folder decide for themselves, as before."""
+    totals: dict[float, float] = {}
+    for task in todo:
+        n = _log_evaluations(task.scenario)
+        for d in task.delta if n else ():
+            totals[d] = totals.get(d, 0.0) + n
+    ready = [d for d, n in totals.items() if logcells.worth_building(d, n)]
+    return [d for d in ready if logcells.cells_for(d) is not None]
 
 
 def _execute(
