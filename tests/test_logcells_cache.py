@@ -11,6 +11,7 @@ from __future__ import annotations
 import os
 import subprocess
 import sys
+import time
 
 import numpy as np
 import pytest
@@ -148,3 +149,26 @@ def test_a_new_process_loads_the_tables_and_a_short_run_uses_them(fresh):
     out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True)
     assert out.returncode == 0, out.stderr
     assert out.stdout.split() == ["True", str(logcells.cells_for(DELTA).bound.size)]
+
+
+def test_the_folder_is_bounded_least_recently_used_first(fresh, monkeypatch):
+    logcells.cells_for(DELTA)
+    mine = logcells._cache_file(DELTA)
+    size = mine.stat().st_size
+    mine.unlink()
+    _forget()
+    folder = mine.parent
+    old, used = folder / "old_0x1p+0.npz", folder / "used_0x1p+1.npz"
+    old.write_bytes(b"x" * 1000)
+    used.write_bytes(b"x" * 1000)
+    os.utime(old, (1e9, 1e9))
+    os.utime(used, (1.5e9, 1.5e9))
+    monkeypatch.setattr(logcells, "CACHE_MAX_BYTES", size + 1500)
+    logcells.cells_for(DELTA)
+    # the new file and one old one fit: the least recently used one went
+    assert sorted(f.name for f in folder.glob("*.npz")) == sorted([mine.name, used.name])
+    # a file that is read counts as used
+    os.utime(mine, (1e9, 1e9))
+    _forget()
+    logcells.cells_for(DELTA)
+    assert mine.stat().st_mtime > time.time() - 600

@@ -62,6 +62,7 @@ Tables exist for `delta >= 2**-(MAX_BITS - 2)` (`MAX_BITS = 11`: `delta` from ab
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import hashlib
 import io
@@ -263,7 +264,32 @@ def _save(c: LogCells) -> None:
         path.parent.mkdir(parents=True, exist_ok=True)
         _files.atomic_write_bytes(path, buf.getvalue())
     except OSError:
-        pass
+        return
+    _prune(path.parent, keep=path)
+
+
+#: The most the folder of tables may hold (bytes); past it the least recently used files go,
+#: those of older fingerprints (a previous version) first in practice, as nothing reads them.
+CACHE_MAX_BYTES = 256 * 2**20
+
+
+def _prune(folder: Path, keep: Path) -> None:
+    """Delete the least recently used tables (by modification time: `_load` touches a file
+    it reads) until the folder holds at most `CACHE_MAX_BYTES`; never ``keep``."""
+    try:
+        files = [(f.stat().st_mtime, f.stat().st_size, f) for f in folder.glob("*.npz")]
+    except OSError:
+        return
+    total = sum(size for _, size, _ in files)
+    for _, size, f in sorted(files, key=lambda e: e[0]):
+        if total <= CACHE_MAX_BYTES:
+            break
+        if f != keep:
+            try:
+                f.unlink()
+                total -= size
+            except OSError:
+                pass
 
 
 def _load(delta: float, m: int) -> LogCells | None:
@@ -292,6 +318,8 @@ def _load(delta: float, m: int) -> LogCells | None:
             return None
     except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile):
         return None
+    with contextlib.suppress(OSError):
+        os.utime(path)  # recently used: kept by `_prune`
     return LogCells(float(delta), 52 - m, _SUB_EXP << m, bucket, bound, level)
 
 
