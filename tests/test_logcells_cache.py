@@ -109,6 +109,18 @@ def test_stale_tables_have_another_name(fresh, monkeypatch):
     assert logcells._cache_file(DELTA) == old
 
 
+def test_unreadable_sources_mean_no_tables_on_disk(fresh, monkeypatch):
+    logcells._fingerprint.cache_clear()
+    try:
+        with monkeypatch.context() as m:
+            m.setattr(logcells.Path, "read_bytes", lambda self: (_ for _ in ()).throw(OSError()))
+            assert logcells._cache_file(DELTA) is None
+            assert logcells.cells_for(DELTA) is not None  # built, kept in memory
+    finally:
+        logcells._fingerprint.cache_clear()
+    assert not any(fresh.rglob("*.npz"))
+
+
 def test_off_and_unwritable_folders_keep_tables_in_memory_only(tmp_path, monkeypatch, fresh):
     monkeypatch.setenv(logcells.CACHE_ENV, "off")
     assert logcells.cache_dir() is None

@@ -223,20 +223,24 @@ def cache_dir() -> Path | None:
 
 
 @functools.cache
-def _fingerprint() -> str:
+def _fingerprint() -> str | None:
     """What the tables depend on: the sources of the map (`edgeagree.quantizers`, the written-out
     ``ln``/``exp``) and of this module, numpy's version and the file format. A change of any
-    gives other file names, so stale tables are never read."""
+    gives other file names, so stale tables are never read. ``None`` where the sources cannot
+    be read (a frozen application): no tables on disk then."""
     h = hashlib.sha256(b"logcells-v1\0" + np.__version__.encode())
     here = Path(__file__).resolve()
-    for src in (here, here.parents[1] / "quantizers.py", here.parents[1] / "_fdlibm.py"):
-        h.update(src.read_bytes())
+    try:
+        for src in (here, here.parents[1] / "quantizers.py", here.parents[1] / "_fdlibm.py"):
+            h.update(src.read_bytes())
+    except OSError:
+        return None
     return h.hexdigest()[:24]
 
 
 def _cache_file(delta: float) -> Path | None:
-    root = cache_dir()
-    return None if root is None else root / f"{_fingerprint()}_{float(delta).hex()}.npz"
+    root, fp = cache_dir(), _fingerprint()
+    return None if root is None or fp is None else root / f"{fp}_{float(delta).hex()}.npz"
 
 
 def _delta_bits(delta: float) -> int:
