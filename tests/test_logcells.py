@@ -102,15 +102,43 @@ def test_small_steps_have_no_tables_and_batches_stack_each_runs_tables():
     assert cells_for(2.0 ** -(logcells.MAX_BITS - 2)) is not None
     assert cells_for(0.001) is None
     de = np.array([0.1, 0.01, 0.1, 0.001, 3.0])
-    bucket, bound, level, boff, shift = batch_cells(de)
+    entry, soff, level, boff, shift = batch_cells(de)
     assert shift[3] == -1 and (shift[[0, 1, 2, 4]] >= 0).all()
-    assert boff[0] == boff[2] != boff[1]
+    assert boff[0] == boff[2] != boff[1] and soff[0] == soff[2] != soff[1]
     a = np.concatenate([SPECIAL, np.random.default_rng(2).normal(0, 3, 5000)])
     for r in (0, 1, 4):
         out, near = np.empty_like(a), np.empty(a.size, dtype=np.bool_)
-        logcells._quantize_cells(a, out, near, bucket, bound, level, boff[r], shift[r])
+        logcells._quantize_packed(a, out, near, entry, soff[r], level, boff[r], shift[r])
         ref = make_quantizer("logarithmic", de[r])(a)
         assert _same(out, ref).all()
+        # and the packed lookup is the two-table one, value and verdict, near entries too
+        c = cells_for(float(de[r]))
+        o2, n2 = np.empty_like(a), np.empty(a.size, dtype=np.bool_)
+        logcells._quantize_cells(a, o2, n2, c.bucket, c.bound, c.level, c.offset, c.shift)
+        assert _same(out, o2).all() and (near == n2).all()
+
+
+@pytest.mark.parametrize("delta", [0.01, 0.1, 1.0, 3.0, 2.0 ** -(logcells.MAX_BITS - 2)])
+def test_packed_entries_give_each_buckets_transition_and_its_key(delta):
+    # pack_entries: one int64 per bucket holds s and the key of bound[s] (or, where that
+    # transition lies beyond the bucket's reach, a key more than GUARD above the bucket):
+    # every key of the bucket compares with it as with the true key, within GUARD or not
+    c = cells_for(delta)
+    m = 52 - c.shift
+    P = c.shift + 1
+    s = c.entry >> P
+    assert (s == c.bucket).all()
+    first = logcells._firsts(m)
+    b = first + (c.entry & ((1 << P) - 1)) - GUARD
+    true = c.bound[c.bucket]
+    exact = b == true
+    last = first + (1 << c.shift) - 1
+    assert (exact | ((b > last + GUARD) & (true >= b))).all()
+    assert exact.mean() > 0.0  # the buckets with a transition in reach keep its key
+    # keys at both ends of every bucket, and at b and its guard: the same verdicts
+    for key in (first, last, np.clip(b, first, last), np.clip(b - GUARD, first, last)):
+        assert ((key >= b) == (key >= true)).all()
+        assert ((np.abs(key - b) <= GUARD) == (np.abs(key - true) <= GUARD)).all()
 
 
 @pytest.mark.parametrize("hw", [False, logcells._GATHER])
@@ -123,16 +151,16 @@ def test_eight_run_edge_term_equals_the_scalar_term_bitwise(hw):
     t8 = intrinsic(logcells._term8(hw))
 
     @njit
-    def run(kv, xj, xi, vj, vi, wk, al, be, bucket, bound, level, boff, shift):
+    def run(kv, xj, xi, vj, vi, wk, al, be, entry, soff, level, boff, shift):
         near = False
         for b in range(0, kv.size, 8):
-            near |= t8(kv, xj, xi, vj, vi, b, wk, al, be, bucket, bound, level, boff, shift)
+            near |= t8(kv, xj, xi, vj, vi, b, wk, al, be, entry, soff, level, boff, shift)
         return near
 
     rng = np.random.default_rng(5)
     n = 64
     de = rng.choice([0.01, 0.1, 3.0], n)
-    bucket, bound, level, boff, shift = batch_cells(de)
+    cells = batch_cells(de)
     xj, xi, vj, vi = (rng.normal(0, 3, n) for _ in range(4))
     xi[:8] = xj[:8]  # zero differences
     vj[8:16] = np.array([5e-324, -1e-310, 1e300, -1e-300, 7.0, -7.0, 2.5, -0.3])
@@ -143,11 +171,11 @@ def test_eight_run_edge_term_equals_the_scalar_term_bitwise(hw):
         r, q = de == d, make_quantizer("logarithmic", d)
         want[r] = kv[r] + 0.37 * (al[r] * q(xj[r] - xi[r]) + be[r] * q(vj[r] - vi[r]))
     got = kv.copy()
-    assert not run(got, xj, xi, vj, vi, 0.37, al, be, bucket, bound, level, boff, shift)
+    assert not run(got, xj, xi, vj, vi, 0.37, al, be, *cells)
     assert got.tobytes() == want.tobytes()
     got[:] = kv
     xj[20] = xi[20] + 1.0  # exactly on the transition at ln 1 = 0: near, that group untouched
-    assert run(got, xj, xi, vj, vi, 0.37, al, be, bucket, bound, level, boff, shift)
+    assert run(got, xj, xi, vj, vi, 0.37, al, be, *cells)
     assert got[16:24].tobytes() == kv[16:24].tobytes()
     assert got[24:].tobytes() == want[24:].tobytes()
 
@@ -163,17 +191,17 @@ def test_eight_entry_lookup_in_place_equals_the_map_bitwise(hw):
     c8 = intrinsic(logcells._cells8(hw))
 
     @njit
-    def run(g, bucket, bound, level, boff, shift):
+    def run(g, entry, level, boff, shift):
         near = np.zeros(g.size // 8, dtype=np.bool_)
         for t in range(0, g.size, 8):
-            near[t // 8] = c8(g, t, bucket, bound, level, boff, shift)
+            near[t // 8] = c8(g, t, entry, level, boff, shift)
         return near
 
     c = cells_for(0.01)
     rng = np.random.default_rng(8)
     a = np.concatenate([SPECIAL[:14], rng.normal(0, 3, 42), [1.0] + [2.5] * 7])  # 1.0: on ln 1
     g = a.copy()
-    near = run(g, c.bucket, c.bound, c.level, c.offset, c.shift)
+    near = run(g, c.entry, c.level, c.offset, c.shift)
     ref = make_quantizer("logarithmic", 0.01)(a)
     _, lane_near = _raw(a, c)  # the scalar lookup's verdict, entry by entry
     assert near.tolist() == lane_near.reshape(-1, 8).any(axis=1).tolist()

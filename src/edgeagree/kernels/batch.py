@@ -119,7 +119,7 @@ def _couple_log(X, V, KV, tails, heads, w, al, be, de, qx, qv, cells):
     a time (``term8``: the same bits, 3.4x faster); a group of eight with an entry near a cell
     bound, and the runs after the last group, go through ``ln``/``exp``."""
     dim, nb = X.shape[1], X.shape[2]
-    bucket, bound, level, boff, shift = cells
+    entry, soff, level, boff, shift = cells
     tab = shift.size == nb
     for b in range(shift.size):
         tab = tab and shift[b] >= 0
@@ -130,7 +130,7 @@ def _couple_log(X, V, KV, tails, heads, w, al, be, de, qx, qv, cells):
             b0 = 0
             if tab:
                 for b in range(0, nb - 7, 8):
-                    if term8(kv, xj, xi, vj, vi, b, wk, al, be, bucket, bound, level, boff, shift):
+                    if term8(kv, xj, xi, vj, vi, b, wk, al, be, entry, soff, level, boff, shift):
                         for r in range(b, b + 8):
                             qx1, qv1 = q_log(xj[r] - xi[r], de[r]), q_log(vj[r] - vi[r], de[r])
                             kv[r] += wk * (al[r] * qx1 + be[r] * qv1)
@@ -182,7 +182,7 @@ def couple_block(X, V, KV, tails, heads, w, al, be, de, qcode):
     """
     nb = X.shape[2] if qcode == 1 or qcode == 3 else 0  # scratch only these couplings use
     i0 = np.empty(0, dtype=np.int64)
-    cells = (np.empty(0, dtype=np.int32), i0, np.empty(0), i0, i0)  # no tables: ln/exp
+    cells = (i0, i0, np.empty(0), i0, i0)  # no tables: ln/exp
     ur = recip(de if qcode == 1 else de[:0])  # the multiplication data only the uniform uses
     _couple_any(X, V, KV, tails, heads, w, al, be, de, ur, qcode, np.empty(nb), np.empty(nb), cells)
 
@@ -495,7 +495,7 @@ def integrate_batch(
             stop_agent,
             b0,
             skip_first,
-            (cells[0], cells[1], cells[2], cells[3][b0:b1], cells[4][b0:b1]),
+            (cells[0], cells[1][b0:b1], cells[2], cells[3][b0:b1], cells[4][b0:b1]),
         )
         X0[:, :, b0:b1] = X
         V0[:, :, b0:b1] = V

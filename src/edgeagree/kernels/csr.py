@@ -255,7 +255,7 @@ def _csr_serial(
     M = N * D
     Y = Y2.reshape(M)
     s = bw.size
-    bucket, bound, level, off, sh = cells
+    entry, _, level, off, sh = cells
     zeta, tau, chi, ca, cb = (mp[0], mp[1], mp[2], mp[3], mp[4]) if mcode == 1 else (0.0,) * 5
     Z = np.zeros(3 * M)
     Z[:M] = Y
@@ -331,7 +331,7 @@ def _csr_serial(
                     G[t] = q_midtread(G[t], de)
             elif qcode == 3 and sh >= 0:  # the tables, eight entries at a time
                 for t in range(0, NG, 8):
-                    if cells8(G, t, bucket, bound, level, off, sh):  # some entry near a bound
+                    if cells8(G, t, entry, level, off, sh):  # some entry near a bound
                         for r in range(t, t + 8):
                             G[r] = q_log(G[r], de)
             elif qcode == 3:
@@ -540,8 +540,8 @@ def integrate_csr(
         nq = 2 * tails.size * dim * bw.size * n_steps  # evaluations of the map
         c = cells_for(de) if qcode == 3 and worth_building(de, nq) else None  # tables, if any
         i0 = np.zeros(0, dtype=np.int64)
-        none = (i0.astype(np.int32), i0, np.zeros(0), 0, -1)
-        cells = (c.bucket, c.bound, c.level, c.offset, c.shift) if c else none
+        none = (i0, 0, np.zeros(0), 0, -1)
+        cells = (c.entry, 0, c.level, c.offset, c.shift) if c else none
         res = _csr_serial(
             Y, tag, B1, B2, ACC, indptr, tails, heads, w, al, be, de, qcode, mcode, mp, A, bw, dt,
             n_steps, save_every, thr, out_x, out_v, s_idx, cells,

@@ -25,7 +25,10 @@ strictly with `|a|` and have 52 mantissa bits everywhere. Then
 $$ s = \mathrm{bucket}[(\mathrm{key} \gg (52 - m)) + (54 \ll m)], \quad
    q = \operatorname{sign}(a)\, \mathrm{level}[s - 1 + (\mathrm{key} \ge \mathrm{bound}[s])], $$
 
-three table reads, a shift and a comparison; `0`, `inf` and `nan` map to themselves.
+three table reads, a shift and a comparison; `0`, `inf` and `nan` map to themselves. The
+vector lookups (`term8`, `cells8`) read `bucket[..]` and `bound[s]` as one packed `entry` per
+bucket (`pack_entries`): two dependent reads instead of three, the same `s`, the same
+comparisons.
 
 **Why this is the current map for every double.** Let `t = ln |a| / delta`. fdlibm's `ln` errs
 by less than 1 ulp (its error analysis), so `|L - ln |a|| <= 2**-52 |L|`; the division rounds,
@@ -92,6 +95,8 @@ __all__ = [
     "LogCells",
     "batch_cells",
     "cells_for",
+    "pack_entries",
+    "q_packed",
     "quantize_cells",
     "worth_building",
 ]
@@ -127,6 +132,10 @@ class LogCells:
     level : (S + 2,) ndarray of float64
         ``level[j]`` is the map's output (``>= 0``) on ``bound[j] <= key < bound[j + 1]``
         (the last entry, unused, pads it to the length of ``bound``).
+    entry : (2101 << m,) ndarray of int64
+        ``bucket`` and ``bound`` packed for the vector lookups (`pack_entries`): per bucket
+        ``(s << (shift + 1)) | (bound[s] - first + GUARD)``, ``first`` the bucket's lowest
+        key, so one read gives both ``s`` and the key of its transition.
     """
 
     delta: float
@@ -135,6 +144,7 @@ class LogCells:
     bucket: NDArray[np.int32]
     bound: NDArray[np.int64]
     level: NDArray[np.float64]
+    entry: NDArray[np.int64]
 
 
 def _keys(a: NDArray[np.float64]) -> NDArray[np.int64]:
@@ -202,6 +212,31 @@ def _transitions(delta: float) -> tuple[NDArray[np.int64], NDArray[np.float64]]:
     if np.any(qh[:-1] != ql[1:]):
         raise AssertionError("logcells: neighbouring bounds disagree on a cell's level")
     return _keys(B.view(np.float64)), np.concatenate([ql[:1], qh])
+
+
+def _firsts(m: int) -> NDArray[np.int64]:
+    """The lowest key of every bucket of a table with ``m`` mantissa bits."""
+    return (np.arange(_NBINADES << m, dtype=np.int64) - (_SUB_EXP << m)) << (52 - m)
+
+
+def pack_entries(bucket: NDArray[np.int32], bound: NDArray[np.int64], m: int) -> NDArray[np.int64]:
+    """``bucket`` and ``bound`` in one ``int64`` per bucket, ``(s << P) | r`` with
+    ``P = shift + 1``, ``s = bucket[i]`` and ``r = bound[s] - first_i + GUARD`` clipped to
+    ``[0, 2^P - 1]``: the vector lookups (`term8`, `cells8`) then read the transition's key with
+    ``s`` instead of gathering ``bound[s]`` (3.4 -> 2 dependent gathers per map evaluation, the
+    same bits). ``r >= 0`` because ``s`` is the first transition whose guard reaches the
+    bucket; where ``bound[s]`` lies farther above, the clipped key ``first + 2^P - 1 - GUARD``
+    still lies more than ``GUARD`` above every key of the bucket (``2^shift > 2 GUARD``), so
+    ``key >= b`` and ``|key - b| <= GUARD`` are false for both, as for the true key. ``s`` fits
+    in the ``63 - P = 10 + m`` bits left: a table has at most ``1500 / delta + 2 < 2^(9 + m)``
+    transitions."""
+    shift = 52 - m
+    P = shift + 1
+    s = bucket.astype(np.int64)
+    r = bound[s] - _firsts(m) + GUARD
+    if np.any(r < 0) or s.max(initial=0) >= 1 << (63 - P):
+        raise AssertionError("logcells: a bucket's transition does not pack")
+    return (s << P) | np.minimum(r, (1 << P) - 1)
 
 
 #: The environment variable naming the folder where built tables are kept between processes
@@ -324,7 +359,8 @@ def _load(delta: float, m: int) -> LogCells | None:
         return None
     with contextlib.suppress(OSError):
         os.utime(path)  # recently used: kept by `_prune`
-    return LogCells(float(delta), 52 - m, _SUB_EXP << m, bucket, bound, level)
+    entry = pack_entries(bucket, bound, m)
+    return LogCells(float(delta), 52 - m, _SUB_EXP << m, bucket, bound, level, entry)
 
 
 def _bits(delta: float) -> int:
@@ -358,7 +394,7 @@ def cells_for(delta: float) -> LogCells | None:
         return kept
     shift = 52 - m
     bk, lev = _transitions(float(delta))
-    first = (np.arange(_NBINADES << m, dtype=np.int64) - (_SUB_EXP << m)) << shift
+    first = _firsts(m)
     s = np.searchsorted(bk + GUARD, first, side="left")  # 0-based: bound[s + 1] in the table
     bound = np.concatenate([[-(2**62)], bk, [_TOP]]).astype(np.int64)
     s1 = s + 1
@@ -366,7 +402,9 @@ def cells_for(delta: float) -> LogCells | None:
     if np.any(bound[np.minimum(s1 + 1, bound.size - 1)] <= last + GUARD):
         raise AssertionError("logcells: two transitions reach one bucket")
     level = np.concatenate([lev, [0.0]])
-    c = LogCells(float(delta), shift, _SUB_EXP << m, s1.astype(np.int32), bound, level)
+    bucket = s1.astype(np.int32)
+    entry = pack_entries(bucket, bound, m)
+    c = LogCells(float(delta), shift, _SUB_EXP << m, bucket, bound, level, entry)
     _save(c)
     return c
 
@@ -442,10 +480,11 @@ def _ptr8(context, builder, aryty, ary, i, t):
 
 
 def _q8(context, builder, x, tabs, hw):
-    """`q_cells` of the eight lanes of ``x`` in vector IR: ``(q, near)``, ``near`` an
-    ``<8 x i1>``. ``tabs``: ``(bucket, bound, level)`` data pointers, ``boff``, ``shift``
-    vectors."""
-    bk, bd, lv, bo, sh = tabs
+    """`q_cells` of the eight lanes of ``x`` in vector IR, through the packed entries
+    (`pack_entries`, as `q_packed`): ``(q, near)``, ``near`` an ``<8 x i1>``. ``tabs``:
+    ``(entry, level)`` data pointers and the ``boff``, ``soff`` (the table's offset into
+    ``level``), ``shift`` vectors."""
+    en, lv, bo, so, sh = tabs
     v8d = _vec(_F64)
     fabs = cgutils.get_or_insert_function(
         builder.module, ir.FunctionType(v8d, [v8d]), "llvm.fabs.v8f64"
@@ -465,10 +504,12 @@ def _q8(context, builder, x, tabs, hw):
         builder.bitcast(ms, _vec(_I64)),
         builder.select(sub, _cvec(_I64, _SCALE_BITS), _cvec(_I64, 0)),
     )
-    s = builder.sext(
-        _gather(builder, bk, builder.add(bo, builder.ashr(key, sh)), _I32, hw), _vec(_I64)
-    )
-    b = _gather(builder, bd, s, _I64, hw)
+    hi = builder.ashr(key, sh)
+    e = _gather(builder, en, builder.add(bo, hi), _I64, hw)
+    p = builder.add(sh, _cvec(_I64, 1))
+    s = builder.add(builder.ashr(e, p), so)
+    r = builder.and_(e, builder.sub(builder.shl(_cvec(_I64, 1), p), _cvec(_I64, 1)))
+    b = builder.sub(builder.add(builder.shl(hi, sh), r), _cvec(_I64, GUARD))
     up = builder.zext(builder.icmp_signed(">=", key, b), _vec(_I64))
     lev = _gather(builder, lv, builder.add(builder.sub(s, _cvec(_I64, 1)), up), _F64, hw)
     q = builder.select(ok, builder.call(csgn, [lev, x]), x)
@@ -478,21 +519,23 @@ def _q8(context, builder, x, tabs, hw):
 
 
 def _term8(hw):
-    def typing(typingctx, kv, xj, xi, vj, vi, i, wk, al, be, bucket, bound, level, boff, shift):
+    def typing(typingctx, kv, xj, xi, vj, vi, i, wk, al, be, entry, soff, level, boff, shift):
         """Eight runs ``i .. i + 7`` of one edge term of the batch coupling, in vector IR:
         ``kv += wk (al Q(xj - xi) + be Q(vj - vi))`` with ``Q`` the table lookup (the same
         IEEE operations, lane by lane, as the scalar loop; a loop of the scalar lookup does
         not vectorise, since its table reads may alias ``kv``). All arrays but the tables are
-        per run. If any lane is near a transition nothing is written and it returns true:
-        the caller then does these eight runs with the ``ln``/``exp`` map."""
+        per run (``soff``, ``boff``, ``shift`` too: `batch_cells`). If any lane is near a
+        transition nothing is written and it returns true: the caller then does these eight
+        runs with the ``ln``/``exp`` map."""
 
         def codegen(context, builder, sig, args):
             ty = sig.args
             i_ = args[5]
             ld = lambda n, t: builder.load(_ptr8(context, builder, ty[n], args[n], i_, t), align=8)  # noqa: E731
             tabs = (
-                *(_data(context, builder, ty[n], args[n]) for n in (9, 10, 11)),
+                *(_data(context, builder, ty[n], args[n]) for n in (9, 11)),
                 ld(12, _I64),
+                ld(10, _I64),
                 ld(13, _I64),
             )
             qx, nx = _q8(context, builder, builder.fsub(ld(1, _F64), ld(2, _F64)), tabs, hw)
@@ -510,19 +553,19 @@ def _term8(hw):
             builder.store(builder.select(anyn, old, builder.fadd(old, term)), pk, align=8)
             return anyn
 
-        sig = types.boolean(kv, xj, xi, vj, vi, i, wk, al, be, bucket, bound, level, boff, shift)
+        sig = types.boolean(kv, xj, xi, vj, vi, i, wk, al, be, entry, soff, level, boff, shift)
         return sig, codegen
 
     return typing
 
 
-#: ``term8(kv, xj, xi, vj, vi, i, wk, al, be, bucket, bound, level, boff, shift)``: eight
+#: ``term8(kv, xj, xi, vj, vi, i, wk, al, be, entry, soff, level, boff, shift)``: eight
 #: runs of a batch edge term through the tables (see `_term8`); true: none written.
 term8: Any = intrinsic(_term8(_GATHER))
 
 
 def _cells8(hw):
-    def typing(typingctx, g, i, bucket, bound, level, boff, shift):
+    def typing(typingctx, g, i, entry, level, boff, shift):
         """``g[i : i + 8] = q_l(g[i : i + 8])`` through the tables, in vector IR (one run's
         entries eight at a time; `q_cells` lane by lane, the same bits). If any lane is near a
         transition nothing is written and it returns true: the caller then maps these eight
@@ -532,9 +575,10 @@ def _cells8(hw):
             ty = sig.args
             pg = _ptr8(context, builder, ty[0], args[0], args[1], _F64)
             tabs = (
-                *(_data(context, builder, ty[n], args[n]) for n in (2, 3, 4)),
+                *(_data(context, builder, ty[n], args[n]) for n in (2, 3)),
+                _splat(builder, context.cast(builder, args[4], ty[4], types.int64), _I64),
+                _cvec(_I64, 0),
                 _splat(builder, context.cast(builder, args[5], ty[5], types.int64), _I64),
-                _splat(builder, context.cast(builder, args[6], ty[6], types.int64), _I64),
             )
             x = builder.load(pg, align=8)
             q, near = _q8(context, builder, x, tabs, hw)
@@ -544,12 +588,12 @@ def _cells8(hw):
             builder.store(builder.select(anyn, x, q), pg, align=8)
             return anyn
 
-        return types.boolean(g, i, bucket, bound, level, boff, shift), codegen
+        return types.boolean(g, i, entry, level, boff, shift), codegen
 
     return typing
 
 
-#: ``cells8(g, i, bucket, bound, level, boff, shift)``: the map through the tables on
+#: ``cells8(g, i, entry, level, boff, shift)``: the map through the tables on
 #: ``g[i : i + 8]`` in place (see `_cells8`); true: none written, some lane is near a bound.
 cells8: Any = intrinsic(_cells8(_GATHER))
 
@@ -572,10 +616,35 @@ def q_cells(a, bucket, bound, level, boff, shift):
     return (q if ok else a), ok and abs(key - b) <= GUARD
 
 
+@njit(cache=True, error_model="numpy", inline="always")
+def q_packed(a, entry, soff, level, boff, shift):
+    """`q_cells` through the packed entries (`pack_entries`), as the vector lookups do it:
+    ``soff`` is the offset of this ``delta``'s transitions in ``level`` (`batch_cells`)."""
+    mag = abs(a)
+    ok = mag > 0.0 and mag < math.inf
+    m = mag if ok else 1.0
+    sub = m < _TINY
+    key = f2i(m * 2.0**54 if sub else m) - (_SCALE_BITS if sub else 0)
+    hi = key >> shift
+    e = entry[boff + hi]
+    p = shift + 1
+    s = (e >> p) + soff
+    b = (hi << shift) + (e & ((1 << p) - 1)) - GUARD
+    q = level[s - 1 + (1 if key >= b else 0)]
+    q = math.copysign(q, a)
+    return (q if ok else a), ok and abs(key - b) <= GUARD
+
+
 @njit(cache=True, error_model="numpy")
 def _quantize_cells(a, out, near, bucket, bound, level, boff, shift):
     for i in range(a.size):
         out[i], near[i] = q_cells(a[i], bucket, bound, level, boff, shift)
+
+
+@njit(cache=True, error_model="numpy")
+def _quantize_packed(a, out, near, entry, soff, level, boff, shift):
+    for i in range(a.size):
+        out[i], near[i] = q_packed(a[i], entry, soff, level, boff, shift)
 
 
 def quantize_cells(a: ArrayLike, cells: LogCells) -> NDArray[np.float64]:
@@ -603,7 +672,7 @@ def quantize_cells(a: ArrayLike, cells: LogCells) -> NDArray[np.float64]:
 
 #: The empty tables (no run uses them) that a caller without a logarithmic batch passes.
 NO_CELLS = (
-    np.zeros(0, dtype=np.int32),
+    np.zeros(0, dtype=np.int64),
     np.zeros(0, dtype=np.int64),
     np.zeros(0),
     np.zeros(0, dtype=np.int64),
@@ -655,12 +724,14 @@ def batch_cells(de: ArrayLike, quantizations: float = math.inf) -> tuple[Any, ..
 
     Returns
     -------
-    tuple ``(bucket, bound, level, boff, shift)``
-        The tables of the distinct steps concatenated (``bucket`` entries already offset into
-        ``bound`` and ``level``) and, per run, ``boff`` ``(B,)``, its buckets' offset, and
-        ``shift`` ``(B,)``, ``-1`` for a run whose step has no tables (see `cells_for`).
+    tuple ``(entry, soff, level, boff, shift)``
+        The packed entries (`pack_entries`) and the levels of the distinct steps concatenated
+        and, per run, ``soff`` ``(B,)``, its table's offset into ``level``, ``boff`` ``(B,)``,
+        its buckets' offset into ``entry``, and ``shift`` ``(B,)``, ``-1`` for a run whose step
+        has no tables (see `cells_for`).
     """
     de = np.asarray(de, dtype=np.float64)
+    B = de.size
     steps, inv = np.unique(de, return_inverse=True)
     runs = np.bincount(inv, minlength=steps.size)
     tabs = [
@@ -668,33 +739,31 @@ def batch_cells(de: ArrayLike, quantizations: float = math.inf) -> tuple[Any, ..
         for d, n in zip(steps, runs, strict=True)
     ]
     have = [t for t in tabs if t is not None]
+    zeros = np.zeros(B, dtype=np.int64)
     if len(tabs) == len(have) == 1:  # one step: its own arrays, no copies
-        one, B = have[0], de.size
+        one = have[0]
         full = lambda v: np.full(B, v, dtype=np.int64)  # noqa: E731
-        return one.bucket, one.bound, one.level, full(one.offset), full(one.shift)
+        return one.entry, zeros, one.level, full(one.offset), full(one.shift)
     if not have:
-        B = de.size
-        return (*NO_CELLS[:3], np.zeros(B, dtype=np.int64), np.full(B, -1, dtype=np.int64))
-    boffs, shifts, off_b, off_s = [], [], 0, 0
-    buckets, bounds, levels = [], [], []
+        return NO_CELLS[0], zeros, NO_CELLS[2], zeros, np.full(B, -1, dtype=np.int64)
+    boffs, soffs, shifts, off_b, off_s = [], [], [], 0, 0
+    entries, levels = [], []
     for t in tabs:
         if t is None:
             boffs.append(0)
+            soffs.append(0)
             shifts.append(-1)
             continue
-        buckets.append(t.bucket.astype(np.int64) + off_s)
-        bounds.append(t.bound)
+        entries.append(t.entry)
         levels.append(t.level)
         boffs.append(off_b + t.offset)
+        soffs.append(off_s)
         shifts.append(t.shift)
-        off_b += t.bucket.size
-        off_s += t.bound.size
-    bucket = np.concatenate(buckets)
-    if off_s >= 2**31:
-        raise OverflowError("logcells: tables too large for int32 bucket entries")
+        off_b += t.entry.size
+        off_s += t.level.size
     return (
-        bucket.astype(np.int32),
-        np.concatenate(bounds),
+        np.concatenate(entries),
+        np.asarray(soffs, dtype=np.int64)[inv],
         np.concatenate(levels),
         np.asarray(boffs, dtype=np.int64)[inv],
         np.asarray(shifts, dtype=np.int64)[inv],
