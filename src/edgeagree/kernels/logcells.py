@@ -223,7 +223,7 @@ def pack_entries(bucket: NDArray[np.int32], bound: NDArray[np.int64], m: int) ->
     """``bucket`` and ``bound`` in one ``int64`` per bucket, ``(s << P) | r`` with
     ``P = shift + 1``, ``s = bucket[i]`` and ``r = bound[s] - first_i + GUARD`` clipped to
     ``[0, 2^P - 1]``: the vector lookups (`term8`, `cells8`) then read the transition's key with
-    ``s`` instead of gathering ``bound[s]`` (3.4 -> 2 dependent gathers per map evaluation, the
+    ``s`` instead of gathering ``bound[s]`` (3 -> 2 dependent gathers per map evaluation, the
     same bits). ``r >= 0`` because ``s`` is the first transition whose guard reaches the
     bucket; where ``bound[s]`` lies farther above, the clipped key ``first + 2^P - 1 - GUARD``
     still lies more than ``GUARD`` above every key of the bucket (``2^shift > 2 GUARD``), so
