@@ -109,7 +109,7 @@ def test_uniform_coupling_on_cell_bounds_takes_the_division_where_the_product_is
     @njit
     def unsure(a, d):
         n = 0
-        h, r1, r2 = qu_brackets(d)
+        h, r1, r2, _ = qu_brackets(d)
         for i in range(a.size):
             n += not q_uniform_r(a[i], d, h, r1, r2)[1]
         return n

@@ -19,7 +19,7 @@ def _both(a, d, widen=True):
     """``(q_uniform, q_uniform_r, sure)`` of every entry of ``a`` at the step ``d``
     (``widen=False``: both factors ``fl(1 / d)``, no brackets: the map's broken variant)."""
     ref, fast, sure = np.empty(a.size), np.empty(a.size), np.empty(a.size, dtype=np.bool_)
-    h, r1, r2 = qu_brackets(d)
+    h, r1, r2, _ = qu_brackets(d)
     if not widen:
         r1 = r2 = 1.0 / d
     for i in range(a.size):
@@ -69,11 +69,15 @@ def test_the_brackets_enclose_one_over_d():
     rng = np.random.default_rng(14)
     steps = np.concatenate([STEPS, 2.0 ** rng.uniform(-500, 500, 2000), rng.uniform(0, 10, 2000)])
     for d in steps[(steps >= QU_DMIN) & (steps <= QU_DMAX)]:
-        h, r1, r2 = qu_brackets(d)
+        h, r1, r2, ok = qu_brackets(d)
+        assert ok
         inv = 1 / Fraction(d)
         assert Fraction(r1) < inv < Fraction(r2), d
         assert Fraction(r2) - Fraction(r1) > 28 * Fraction(2) ** -53 * inv, d
         assert h == d / 2
+    # outside the range of the proof the caller is told to divide
+    for d in (QU_DMIN / 2, np.nextafter(QU_DMIN, 0), np.nextafter(QU_DMAX, np.inf), 1e300):
+        assert not qu_brackets(d)[3], d
 
 
 def test_sure_results_are_q_uniform_bits_for_tiny_zero_and_special_inputs():

@@ -12,8 +12,6 @@ from numba import njit, prange
 
 from .logcells import term8
 from .scalar import (
-    QU_DMAX,
-    QU_DMIN,
     q_log,
     q_midtread,
     q_uniform,
@@ -100,13 +98,12 @@ def _couple_uniform(X, V, KV, tails, heads, w, al, be, de, ur, T):
 def recip(de):
     """The uniform map's multiplication data for the steps ``de`` (`_couple_uniform`):
     ``(de / 2, r1, r2, fast)`` (`qu_brackets` of each step), ``fast`` when every step lies in
-    ``[QU_DMIN, QU_DMAX]``."""
+    the range its proof covers."""
     hd, r1, r2 = np.empty(de.size), np.empty(de.size), np.empty(de.size)
     fast = True
     for b in range(de.size):
-        d = de[b]
-        hd[b], r1[b], r2[b] = qu_brackets(d)
-        fast = fast and QU_DMIN <= d <= QU_DMAX
+        hd[b], r1[b], r2[b], ok = qu_brackets(de[b])
+        fast = fast and ok
     return hd, r1, r2, fast
 
 

@@ -27,8 +27,6 @@ from .llvm import (
 )
 from .logcells import cells8, cells_for, worth_building
 from .scalar import (
-    QU_DMAX,
-    QU_DMIN,
     agent_stop_code,
     q_log,
     q_midtread,
@@ -269,8 +267,7 @@ def _csr_serial(
     # in place: the quantized values start at qo.
     G = np.zeros(2 * NG)
     qo = NG if qcode == 1 else 0
-    hde, r1e, r2e = qu_brackets(de)
-    fast = QU_DMIN <= de <= QU_DMAX
+    hde, r1e, r2e, fast = qu_brackets(de)
     T = np.zeros(P)
     WE = np.zeros(P)  # the weights, one per entry of G's first half
     TO, HO = np.empty(L, dtype=np.int64), np.empty(L, dtype=np.int64)
@@ -316,7 +313,7 @@ def _csr_serial(
             # G = Q(G): one flat loop per quantizer, vectorised (four or eight entries
             # at a time); written out here, not in a function: an array passed to an inlined
             # function is reference-counted at every call, which cost more than the loop
-            if qcode == 1:  # with the multiplication by 1 / de where it is sure of the bits
+            if qcode == 1:  # by the brackets of 1 / de, and divided again where not sure
                 sure = fast
                 if fast:
                     for t in range(NG):

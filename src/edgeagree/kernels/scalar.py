@@ -90,17 +90,19 @@ QU_DMIN, QU_DMAX = 2.0**-500, 2.0**500
 
 @njit(cache=True, error_model="numpy", inline="always")
 def qu_brackets(d):
-    """`q_uniform_r`'s data for the step ``d`` in ``[QU_DMIN, QU_DMAX]``: ``(d / 2, r1, r2)``
-    with ``r1 = fl(r (1 - 2^-49))``, ``r2 = fl(r (1 + 2^-49))``, ``r = fl(1 / d)``, so that
-    ``r1 < 1 / d < r2`` exactly and ``r2 - r1 > 28 u / d``."""
+    """`q_uniform_r`'s data for the step ``d``: ``(d / 2, r1, r2, ok)`` with
+    ``r1 = fl(r (1 - 2^-49))``, ``r2 = fl(r (1 + 2^-49))``, ``r = fl(1 / d)``, so that
+    ``r1 < 1 / d < r2`` exactly and ``r2 - r1 > 28 u / d``, where ``ok``: ``d`` lies in
+    ``[QU_DMIN, QU_DMAX]``, the steps the proof of `q_uniform_r` covers (elsewhere the caller
+    divides)."""
     r = 1.0 / d
-    return 0.5 * d, r * (1.0 - QU_WIDEN), r * (1.0 + QU_WIDEN)
+    return 0.5 * d, r * (1.0 - QU_WIDEN), r * (1.0 + QU_WIDEN), QU_DMIN <= d <= QU_DMAX
 
 
 @njit(cache=True, error_model="numpy", inline="always")
 def q_uniform_r(a, d, h, r1, r2):
     """`q_uniform` ``(a, d)`` by two multiplications instead of a division, and whether the
-    result is certain to be `q_uniform`'s bits: ``(q, sure)``, for ``(h, r1, r2) =
+    result is certain to be `q_uniform`'s bits: ``(q, sure)``, for ``(h, r1, r2, True) =
     qu_brackets(d)``; where it is not sure, the caller computes `q_uniform` itself.
     Branch-free, so loops over it vectorise.
 
