@@ -315,8 +315,11 @@ CACHE_MAX_BYTES = 256 * 2**20
 def _prune(folder: Path, keep: Path) -> None:
     """Delete the least recently used tables (by modification time: `_load` touches a file
     it reads) until the folder holds at most `CACHE_MAX_BYTES`; never ``keep``."""
+    files = []
     try:
-        files = [(f.stat().st_mtime, f.stat().st_size, f) for f in folder.glob("*.npz")]
+        for f in folder.glob("*.npz"):
+            st = f.stat()
+            files.append((st.st_mtime, st.st_size, f))
     except OSError:
         return
     total = sum(size for _, size, _ in files)
@@ -359,6 +362,11 @@ def _load(delta: float, m: int) -> LogCells | None:
         return None
     with contextlib.suppress(OSError):
         os.utime(path)  # recently used: kept by `_prune`
+    return _cells(delta, m, bucket, bound, level)
+
+
+def _cells(delta: float, m: int, bucket, bound, level) -> LogCells:
+    """The `LogCells` of these tables (built or loaded), their packed entries derived."""
     entry = pack_entries(bucket, bound, m)
     return LogCells(float(delta), 52 - m, _SUB_EXP << m, bucket, bound, level, entry)
 
@@ -401,10 +409,7 @@ def cells_for(delta: float) -> LogCells | None:
     last = first + (1 << shift) - 1
     if np.any(bound[np.minimum(s1 + 1, bound.size - 1)] <= last + GUARD):
         raise AssertionError("logcells: two transitions reach one bucket")
-    level = np.concatenate([lev, [0.0]])
-    bucket = s1.astype(np.int32)
-    entry = pack_entries(bucket, bound, m)
-    c = LogCells(float(delta), shift, _SUB_EXP << m, bucket, bound, level, entry)
+    c = _cells(delta, m, s1.astype(np.int32), bound, np.concatenate([lev, [0.0]]))
     _save(c)
     return c
 
@@ -599,16 +604,23 @@ cells8: Any = intrinsic(_cells8(_GATHER))
 
 
 @njit(cache=True, error_model="numpy", inline="always")
+def _key(a):
+    """``(ok, key)``: whether ``|a|`` is positive and finite, and its key (for ``|a|``, or 1
+    where it is not ok)."""
+    mag = abs(a)
+    ok = mag > 0.0 and mag < math.inf
+    m = mag if ok else 1.0
+    sub = m < _TINY
+    return ok, f2i(m * 2.0**54 if sub else m) - (_SCALE_BITS if sub else 0)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
 def q_cells(a, bucket, bound, level, boff, shift):
     """``(q_l(a), near)`` from the tables: ``q_l(a)`` is the logarithmic map's value unless
     ``near`` (``a`` within ``GUARD`` keys of a transition), when the caller must evaluate the
     map itself. ``boff`` is the offset of this ``delta``'s buckets in ``bucket`` (``0`` for one
     table, see `batch_cells`). Branch-free: loops over it vectorise (gathers)."""
-    mag = abs(a)
-    ok = mag > 0.0 and mag < math.inf
-    m = mag if ok else 1.0
-    sub = m < _TINY
-    key = f2i(m * 2.0**54 if sub else m) - (_SCALE_BITS if sub else 0)
+    ok, key = _key(a)
     s = bucket[boff + (key >> shift)]
     b = bound[s]
     q = level[s - 1 + (1 if key >= b else 0)]
@@ -620,11 +632,7 @@ def q_cells(a, bucket, bound, level, boff, shift):
 def q_packed(a, entry, soff, level, boff, shift):
     """`q_cells` through the packed entries (`pack_entries`), as the vector lookups do it:
     ``soff`` is the offset of this ``delta``'s transitions in ``level`` (`batch_cells`)."""
-    mag = abs(a)
-    ok = mag > 0.0 and mag < math.inf
-    m = mag if ok else 1.0
-    sub = m < _TINY
-    key = f2i(m * 2.0**54 if sub else m) - (_SCALE_BITS if sub else 0)
+    ok, key = _key(a)
     hi = key >> shift
     e = entry[boff + hi]
     p = shift + 1
