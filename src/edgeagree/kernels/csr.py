@@ -25,7 +25,7 @@ from .llvm import (
     sfence,
     term4,
 )
-from .logcells import cells8, cells_for, worth_building
+from .logcells import cells8, cells_for, evaluations, worth_building
 from .scalar import (
     agent_stop_code,
     q_log,
@@ -534,7 +534,7 @@ def integrate_csr(
         out_x[0], out_v[0] = X, V
     res = (0, -1, -1, s_idx)
     if not parallel:
-        nq = 2 * tails.size * dim * bw.size * n_steps  # evaluations of the map
+        nq = evaluations(tails.size, dim, bw.size * n_steps)
         c = cells_for(de) if qcode == 3 and worth_building(de, nq) else None  # tables, if any
         i0 = np.zeros(0, dtype=np.int64)
         none = (i0, 0, np.zeros(0), 0, -1)

@@ -95,6 +95,7 @@ __all__ = [
     "LogCells",
     "batch_cells",
     "cells_for",
+    "evaluations",
     "pack_entries",
     "q_packed",
     "quantize_cells",
@@ -699,6 +700,13 @@ def _on_disk(delta: float) -> bool:
         return False
     path = _cache_file(delta)
     return path is not None and path.is_file()
+
+
+def evaluations(edges: int, dim: int, samples: float) -> float:
+    """Evaluations of the map one run makes: two (``x`` and ``v``) per edge component at each
+    of ``samples`` measurements (every stage of every step, or every sampling instant); what
+    `worth_building` weighs."""
+    return 2.0 * edges * dim * samples
 
 
 def worth_building(delta: float, quantizations: float) -> bool:

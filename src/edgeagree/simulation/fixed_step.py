@@ -127,7 +127,7 @@ def _integrate(
     V0 = np.moveaxis(V, 0, -1).copy(order="C")
     block = max(1, min(BATCH_BLOCK, -(-B // 2)))
     slices = _TimeSlices(p)
-    nq = 2 * g.tails.size * dim * tab.b.size * p.n_steps  # map evaluations per run
+    nq = logcells.evaluations(g.tails.size, dim, tab.b.size * p.n_steps)  # per run
     cells = logcells.batch_cells(de, nq) if qcode == 3 else logcells.NO_CELLS
     done, s0 = 0, 0
     while done < p.n_steps:

@@ -159,7 +159,7 @@ def _log_evaluations(sc: dict[str, Any]) -> float:
         return 0.0
     period = sim.get("sample_period")
     samples = sim["t_end"] / period if period else tab.b.size * sim["t_end"] / sim["dt"]
-    return 2.0 * len(sc["graph"]["edges"]) * agents["dim"] * samples
+    return logcells.evaluations(len(sc["graph"]["edges"]), agents["dim"], samples)
 
 
 def prepare_log_tables(todo: Sequence[ChunkTask]) -> list[float]:
