@@ -286,12 +286,15 @@ def bench_large(N, L, steps):
     tag = kernel.dim_tag(d)
 
     def step_with(qz, threads=nt):
+        # the logarithmic map's tables, as integrate_csr takes them for a run this large
+        cells = kernel.single_cells(qz.delta, 1e12, qz.code)
+
         def step():
             numba.set_num_threads(threads)
             try:
                 kernel.csr_step(
                     Y, tag, B1, B2, ACC, indptr, tails, heads, w, AL, BE, qz.delta, qz.code,
-                    m.code, m.param_vector, tab.a, tab.b, 0.01, 1e12, chunks, threads,
+                    m.code, m.param_vector, tab.a, tab.b, 0.01, 1e12, chunks, threads, cells,
                 )  # fmt: skip
             finally:
                 numba.set_num_threads(nt)

@@ -3,6 +3,7 @@ model and layout (batch-innermost, CSR-by-head, user-model numpy path, zero-orde
 
 from __future__ import annotations
 
+import itertools
 import re
 import textwrap
 
@@ -12,6 +13,7 @@ import pytest
 import edgeagree.simulation as S
 from edgeagree.graph import Digraph
 from edgeagree.integrators import METHODS, rk_step
+from edgeagree.kernels import logcells
 from edgeagree.models import resolve_model
 from edgeagree.quantizers import QUANTIZERS, make_quantizer
 
@@ -269,6 +271,16 @@ def test_threaded_csr_step_equals_the_serial_loop_for_every_width_alignment_and_
     indptr, t_s, h_s, w_s = kernel.csr_by_head(tails, heads, w, N)
     tab = METHODS["rk4"]
     X, V = rng.uniform(-1, 1, (N, dim)), rng.uniform(-1, 1, (N, dim))
+    tables = [None]
+    if kind == "logarithmic":  # also through the tables, x_0 - x_1 exactly on a transition
+        tables.append(kernel.single_cells(q.delta, 1e12, q.code))
+        c = logcells.cells_for(q.delta)
+        s = np.searchsorted(c.bound, np.float64(0.7).view(np.int64))  # a transition near 0.7
+        X[1, 0], X[0, 0] = 0.0, np.int64(c.bound[s]).view(float)
+        near = np.empty(1, dtype=np.bool_)
+        logcells._quantize_cells(X[:1, 0] - X[1:2, 0], np.empty(1), near, c.bucket, c.bound,
+                                 c.level, c.offset, c.shift)  # fmt: skip
+        assert near[0]  # its group of eight takes ln/exp at the first stage
     args = (1.7, 2.2, q.delta, q.code, model.code, model.param_vector, tab.a, tab.b, 0.01)
     n = 12
     ox, ov = np.empty((n + 1, N, dim)), np.empty((n + 1, N, dim))
@@ -276,17 +288,57 @@ def test_threaded_csr_step_equals_the_serial_loop_for_every_width_alignment_and_
     kernel.integrate_csr(xs, vs, indptr, t_s, h_s, w_s, *args, n, 1, 1e9, ox, ov)
     dp = kernel.padded_dim(dim)
     for zeros in (kernel.aligned_zeros, _misaligned_zeros):
-        for chunks in ([0, N], [0, 3, 7, 20, 33, 34, N], list(range(N + 1))):
+        for chunks, cells in itertools.product(
+            ([0, N], [0, 3, 7, 20, 33, 34, N], list(range(N + 1))), tables
+        ):
             Y = zeros(N * 2 * dp).reshape(N, 2 * dp)
             Y[:, :dim], Y[:, dp : dp + dim] = X, V
             B1, B2, ACC = (zeros(Y.size) for _ in range(3))
             for step in range(n):
                 bad = kernel.csr_step(Y, kernel.dim_tag(dim), B1, B2, ACC, indptr, t_s, h_s,
-                                      w_s, *args, 1e9, np.array(chunks), 2)  # fmt: skip
+                                      w_s, *args, 1e9, np.array(chunks), 2, cells)  # fmt: skip
                 assert bad == -1
-                assert np.array_equal(Y[:, :dim], ox[step + 1]), (zeros.__name__, chunks, step)
+                at = (zeros.__name__, chunks, cells is None, step)
+                assert np.array_equal(Y[:, :dim], ox[step + 1]), at
                 assert np.array_equal(Y[:, dp : dp + dim], ov[step + 1])
             assert not Y[:, dim:dp].any() and not Y[:, dp + dim :].any()  # the pads stay 0
+
+
+@pytest.mark.parametrize("dim", [2, 3, 4, 5])
+def test_threaded_csr_step_divides_again_where_the_multiplication_is_not_sure(dim):
+    # the threaded step quantizes by the brackets of 1 / delta (q_uniform_r); agents on the
+    # grid put differences on cell bounds, where it is not sure, and there the value the
+    # multiplication gives (d (floor(a r1) + 1/2)) is wrong for some entry: the chunk must be
+    # gathered and divided again, to the serial loop's bits (rows of 4, 8, 8, 16 entries)
+    from edgeagree import kernels as kernel
+    from edgeagree.kernels.scalar import qu_brackets
+
+    d, N = 0.1, 40
+    rng = np.random.default_rng(dim)
+    tails = np.concatenate([np.arange(N), rng.integers(0, N, 60)])
+    heads = np.concatenate([(np.arange(N) + 1) % N, rng.integers(0, N, 60)])
+    keep = tails != heads
+    tails, heads = tails[keep], heads[keep]
+    X, V = rng.integers(-30, 30, (N, dim)) * d, rng.integers(-30, 30, (N, dim)) * d
+    _, r1, _, ok = qu_brackets.py_func(d)
+    a = np.concatenate([(X[tails] - X[heads]).ravel(), (V[tails] - V[heads]).ravel()])
+    assert ok and np.any(np.floor(a * r1) != np.floor(a / d))  # the fast value would be wrong
+    params = {f"Av_{r}_{r}": -0.3 for r in range(1, dim + 1)}
+    model, q = resolve_model("linear", params, dim), make_quantizer("uniform", d)
+    indptr, t_s, h_s, w_s = kernel.csr_by_head(tails, heads, rng.uniform(0.1, 1, tails.size), N)
+    tab = METHODS["rk4"]
+    args = (1.7, 2.2, q.delta, q.code, model.code, model.param_vector, tab.a, tab.b, 0.01)
+    n = 3
+    ox, ov = np.empty((n + 1, N, dim)), np.empty((n + 1, N, dim))
+    kernel.integrate_csr(X.copy(), V.copy(), indptr, t_s, h_s, w_s, *args, n, 1, 1e9, ox, ov)
+    Y = kernel.pack_state(X, V)
+    dp = Y.shape[1] // 2
+    B1, B2, ACC = (kernel.aligned_zeros(Y.size) for _ in range(3))
+    for step in range(n):
+        kernel.csr_step(Y, kernel.dim_tag(dim), B1, B2, ACC, indptr, t_s, h_s, w_s, *args, 1e9,
+                        np.array([0, 13, N]), 2)  # fmt: skip
+        assert np.array_equal(Y[:, :dim], ox[step + 1]), step
+        assert np.array_equal(Y[:, dp : dp + dim], ov[step + 1]), step
 
 
 @pytest.mark.parametrize(
@@ -423,7 +475,7 @@ def test_logarithmic_batch_through_the_cell_tables_equals_ln_exp_bitwise(monkeyp
 def test_logarithmic_single_run_through_the_cell_tables_equals_ln_exp_bitwise(monkeypatch):
     # the serial CSR loop looks the logarithmic map up in edgeagree.kernels.logcells' tables (ln/exp
     # for an entry near a cell bound: agent 1's x_1 - x_2 starts exactly on a transition)
-    from edgeagree.kernels import csr, logcells
+    from edgeagree.kernels import csr
 
     model, q = resolve_model("chua", {}, 3), make_quantizer("logarithmic", 0.01)
     x0, v0 = _initial(3, seed=5)

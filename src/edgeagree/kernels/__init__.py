@@ -28,8 +28,10 @@ fixed-step engine of [edgeagree.simulation][]:
   run the whole horizon in one compiled serial loop; large ones (``parallel=True``) split
   every stage over the threads by node ranges (chunks of about 8192 in-edges, no atomics: each
   chunk owns its nodes' sums), and a stage of a chunk is a few passes that stay in cache:
-  gather the differences, quantize and weight them in one vectorised loop, scatter the terms
-  onto the heads, and update the rows with whole-line non-temporal stores (`csr._csr_chunk`).
+  gather the differences (for rows of one line, ``dim`` 3 or 4, each edge's row difference
+  as vectors), quantize them in one vectorised loop (the uniform map by multiplication, the
+  logarithmic one through its tables), add the weighted terms onto the heads, and update the
+  rows with whole-line non-temporal stores (`csr._csr_chunk`).
 
 The quantizers evaluate exactly the operations of [edgeagree.quantizers][] (the
 logarithmic one through fdlibm's ``ln``/``exp`` written out there, not libm), so they agree
@@ -61,6 +63,7 @@ from .csr import (
     integrate_csr,
     pack_state,
     padded_dim,
+    single_cells,
 )
 from .scalar import STOP_REASONS, agent_stop_code, quantize
 
@@ -79,4 +82,5 @@ __all__ = [
     "pack_state",
     "padded_dim",
     "quantize",
+    "single_cells",
 ]

@@ -46,6 +46,7 @@ __all__ = [
     "integrate_csr",
     "pack_state",
     "padded_dim",
+    "single_cells",
 ]
 
 
@@ -122,16 +123,31 @@ def _slope_row(mcode, mp, Ys, o, K, ko, dim, dp):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _csr_terms(qcode, Ys, tails, heads, w, q0, q1, al, be, de, G, dim, dp, D):
-    """Rows ``0..dim-1`` of ``G`` become the protocol terms of the in-edges ``q0 <= p < q1``
-    (CSR order), ``G[c (q1 - q0) + p - q0] = w (alpha Q(x_j - x_i) + beta Q(v_j - v_i))`` of
-    component ``c``, in two passes:
+def _edge_terms_r(G, ne, dim, w, q0, al, be, de):
+    """`_edge_terms()` of the uniform map by the brackets of ``1 / de`` (`q_uniform_r`: two
+    multiplications instead of a division); returns whether every entry was sure (else ``G``
+    holds unspecified values, and the caller gathers and divides again)."""
+    hd, r1, r2, fast = qu_brackets(de)
+    if not fast:
+        return False
+    sure = True
+    ww = w[q0 : q0 + ne]
+    for c in range(dim):
+        gx = G[c * ne : (c + 1) * ne]
+        gv = G[(dim + c) * ne : (dim + c + 1) * ne]
+        for t in range(ne):
+            qx, sx = q_uniform_r(gx[t], de, hd, r1, r2)
+            qv, sv = q_uniform_r(gv[t], de, hd, r1, r2)
+            gx[t] = ww[t] * (al * qx + be * qv)
+            sure = sure & sx & sv
+    return sure
 
-    1. a loop over the edges gathers each tail's row (prefetched ``PREFETCH`` edges ahead, so
-       many cache misses are in flight) and stores the differences component-major;
-    2. one flat, vectorised loop per quantizer turns them into the terms (inside the gather
-       loop the quantizers ran scalar).
-    """
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _csr_gather(Ys, tails, heads, q0, q1, G, dim, dp, D):
+    """`_csr_terms()`' first pass: the differences of the in-edges ``q0 <= p < q1``,
+    component-major in ``G``, each tail's row prefetched ``PREFETCH`` edges ahead (so many
+    cache misses are in flight)."""
     ne = q1 - q0
     for p in range(q0, q1):  # (a node-major loop here measured 15-20 % slower)
         prefetch(Ys, tails[min(p + PREFETCH, q1 - 1)] * D)
@@ -139,14 +155,80 @@ def _csr_terms(qcode, Ys, tails, heads, w, q0, q1, al, be, de, G, dim, dp, D):
         for c in range(dim):
             G[c * ne + t] = Ys[oj + c] - Ys[oi + c]
             G[(dim + c) * ne + t] = Ys[oj + dp + c] - Ys[oi + dp + c]
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _csr_terms(qcode, Ys, tails, heads, w, q0, q1, al, be, de, G, dim, dp, D):
+    """Rows ``0..dim-1`` of ``G`` become the protocol terms of the in-edges ``q0 <= p < q1``
+    (CSR order), ``G[c (q1 - q0) + p - q0] = w (alpha Q(x_j - x_i) + beta Q(v_j - v_i))`` of
+    component ``c``, in two passes:
+
+    1. a loop over the edges gathers each tail's row and stores the differences
+       component-major (`_csr_gather()`);
+    2. one flat, vectorised loop per quantizer turns them into the terms (inside the gather
+       loop the quantizers ran scalar). The uniform map multiplies (`_edge_terms_r()`); where
+       it was not sure of some entry of the chunk (a few in 10^15), the chunk is gathered
+       again and divided, so the bits are `q_uniform`'s either way.
+    """
+    ne = q1 - q0
+    _csr_gather(Ys, tails, heads, q0, q1, G, dim, dp, D)
     if qcode == 1:
-        _edge_terms(q_uniform, G, ne, dim, w, q0, al, be, de)
+        if not _edge_terms_r(G, ne, dim, w, q0, al, be, de):
+            _csr_gather(Ys, tails, heads, q0, q1, G, dim, dp, D)
+            _edge_terms(q_uniform, G, ne, dim, w, q0, al, be, de)
     elif qcode == 2:
         _edge_terms(q_midtread, G, ne, dim, w, q0, al, be, de)
     elif qcode == 3:
         _edge_terms(q_log, G, ne, dim, w, q0, al, be, de)
     else:
         _edge_terms(q_none, G, ne, dim, w, q0, al, be, de)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _csr_diffs8(Ys, tails, heads, q0, q1, G):
+    """Rows of eight (``D = 8``: ``dim`` 3 or 4): ``G[8 t : 8 t + 8]`` becomes the row
+    difference ``[dx, dv]`` of in-edge ``p = q0 + t`` (`edgeagree.kernels.llvm.diff8`: two
+    vector loads per row instead of a scalar load per component), each tail's row prefetched
+    ``PREFETCH`` edges ahead."""
+    for p in range(q0, q1):
+        prefetch(Ys, tails[min(p + PREFETCH, q1 - 1)] * 8)
+        diff8(G, (p - q0) * 8, Ys, tails[p] * 8, heads[p] * 8)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _csr_rows8(qcode, Ys, tails, heads, q0, q1, de, G, cells):
+    """`_csr_diffs8()` and ``G = Q(G)`` over its ``8 (q1 - q0)`` entries in one flat
+    vectorised loop (the pad lanes too: their terms are masked in `term4`). The uniform map
+    multiplies by the brackets of ``1 / de``; where it was not sure of some entry (a few in
+    10^15), the rows are gathered again and divided, so the bits are `q_uniform`'s either
+    way. The logarithmic map reads its tables ``cells`` (`single_cells()`) eight entries at a
+    time, ``ln``/``exp`` for a group with an entry near a cell bound, or without tables."""
+    n8 = 8 * (q1 - q0)
+    _csr_diffs8(Ys, tails, heads, q0, q1, G)
+    if qcode == 1:
+        hd, r1, r2, sure = qu_brackets(de)
+        if sure:
+            for t in range(n8):
+                q, st = q_uniform_r(G[t], de, hd, r1, r2)
+                G[t] = q
+                sure = sure & st
+        if not sure:
+            _csr_diffs8(Ys, tails, heads, q0, q1, G)
+            for t in range(n8):
+                G[t] = q_uniform(G[t], de)
+    elif qcode == 2:
+        for t in range(n8):
+            G[t] = q_midtread(G[t], de)
+    elif qcode == 3:
+        entry, _, level, off, sh = cells
+        if sh >= 0:
+            for t in range(0, n8, 8):
+                if cells8(G, t, entry, level, off, sh):  # some entry near a bound
+                    for r in range(t, t + 8):
+                        G[r] = q_log(G[r], de)
+        else:
+            for t in range(n8):
+                G[t] = q_log(G[t], de)
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -165,14 +247,16 @@ def _csr_scatter(K, heads, q0, q1, kb, G, dim, dp, D):
 @njit(cache=True, error_model="numpy", inline="always")
 def _csr_chunk(
     lo, hi, dim_tag, Ys, Y, Yn, ACC, indptr, tails, heads, w, al, be, de, qcode, mcode, mp, ha,
-    bi, first, last, h, thr, G, K,
+    bi, first, last, h, thr, G, K, cells,
 ):  # fmt: skip
     """One stage for the nodes ``lo <= n < hi``: slopes ``k`` at the stage state ``Ys``.
 
     All state arrays are flat ``(N D,)`` views of ``(N, D)`` rows ``[x, 0.., v, 0..]``. Passes
-    over the chunk (its edge and node data stay in cache between them): the protocol terms of
-    its in-edges (`_csr_terms()`); the slopes ``K = [v, f]`` of its nodes and the terms
-    added onto them (`_csr_scatter()`); the stage update over its rows, flat:
+    over the chunk (its edge and node data stay in cache between them): the quantized
+    differences of its in-edges, for rows of one line (``D = 8``) as row differences
+    (`_csr_rows8()`), else the protocol terms component-major (`_csr_terms()`); the slopes
+    ``K = [v, f]`` of its nodes and the terms added onto them (``term4`` per edge, or
+    `_csr_scatter()`); the stage update over its rows, flat:
     ``Yn = Y + ha k`` and ``ACC (+)= bi k``, at the last stage ``Y = Y + h (ACC + bi k)`` in
     place; eight entries at a time with non-temporal stores where the arrays are line-aligned
     (the rows are written once and read back only at the next stage, from memory anyway).
@@ -183,10 +267,17 @@ def _csr_chunk(
     dim, dp, D = _dims(dim_tag)
     b0, b1 = lo * D, hi * D
     q0, q1 = indptr[lo], indptr[hi]
-    _csr_terms(qcode, Ys, tails, heads, w, q0, q1, al, be, de, G, dim, dp, D)
+    if D == 8:  # rows of one line: the quantized row differences, edge-major
+        _csr_rows8(qcode, Ys, tails, heads, q0, q1, de, G, cells)
+    else:
+        _csr_terms(qcode, Ys, tails, heads, w, q0, q1, al, be, de, G, dim, dp, D)
     for n in range(lo, hi):  # K = [v, f] (K's pads are never written: they stay 0)
         _slope_row(mcode, mp, Ys, n * D, K, n * D - b0, dim, dp)
-    _csr_scatter(K, heads, q0, q1, b0, G, dim, dp, D)
+    if D == 8:  # each edge's terms onto its head, in edge order (+0.0 on the pad lanes)
+        for p in range(q0, q1):
+            term4(K, heads[p] * 8 - b0 + dp, G, (p - q0) * 8, w[p], al, be, dim)
+    else:
+        _csr_scatter(K, heads, q0, q1, b0, G, dim, dp, D)
     # the update: scalar up to the first line boundary, lines of 8, scalar after the last one
     lines = ((addr(Y) | addr(Yn) | addr(ACC)) & 63) == 0
     m0 = min(b1, (b0 + 7) // 8 * 8) if lines else b1
@@ -392,9 +483,33 @@ def _csr_serial(
     return 0, -1, -1, s_idx
 
 
-@njit(cache=True, error_model="numpy", parallel=True)
 def csr_step(Y2, dim_tag, B1, B2, ACC, indptr, tails, heads, w, al, be, de, qcode, mcode, mp, A,
-             bw, dt, thr, chunks, nt):  # fmt: skip
+             bw, dt, thr, chunks, nt, cells=None):  # fmt: skip
+    """One step of a large-graph run, every stage split over threads by node ranges.
+
+    ``cells``: the logarithmic map's tables (`single_cells()`; ``None``: ``ln``/``exp``).
+    The rest is `_csr_step`'s."""
+    if cells is None:
+        cells = single_cells(de, 0.0, 0)
+    return _csr_step(Y2, dim_tag, B1, B2, ACC, indptr, tails, heads, w, al, be, de, qcode, mcode,
+                     mp, A, bw, dt, thr, chunks, nt, cells)  # fmt: skip
+
+
+def single_cells(de, quantizations, qcode):
+    """The logarithmic tables of one run's step ``de`` as the CSR kernels take them,
+    ``(entry, 0, level, offset, shift)``, where ``qcode`` is the logarithmic map's (3) and
+    they pay for themselves over ``quantizations`` evaluations (`worth_building`); else the
+    empty tuple of the same types, ``shift = -1`` (``ln``/``exp``)."""
+    c = cells_for(de) if qcode == 3 and worth_building(de, quantizations) else None
+    if c is not None:
+        return (c.entry, 0, c.level, c.offset, c.shift)
+    i0 = np.zeros(0, dtype=np.int64)
+    return (i0, 0, np.zeros(0), 0, -1)
+
+
+@njit(cache=True, error_model="numpy", parallel=True)
+def _csr_step(Y2, dim_tag, B1, B2, ACC, indptr, tails, heads, w, al, be, de, qcode, mcode, mp, A,
+              bw, dt, thr, chunks, nt, cells):  # fmt: skip
     """One step of a large-graph run, every stage split over threads by node ranges.
 
     ``Y2`` ``(N, 2 dp)`` (see `pack_state()`) is updated in place; ``B1``, ``B2``, ``ACC``
@@ -404,7 +519,7 @@ def csr_step(Y2, dim_tag, B1, B2, ACC, indptr, tails, heads, w, al, be, de, qcod
     ``(C + 1,)`` node-range bounds (about equal edge counts, small enough that a chunk's edge
     data stay in cache). Returns the lowest diverged node or ``-1``.
     """
-    dim, _, D = _dims(dim_tag)
+    _, dp, D = _dims(dim_tag)
     Y = Y2.reshape(Y2.size)
     s = bw.size
     nch = chunks.size - 1
@@ -413,7 +528,7 @@ def csr_step(Y2, dim_tag, B1, B2, ACC, indptr, tails, heads, w, al, be, de, qcod
     for ch in range(nch):
         most = max(most, indptr[chunks[ch + 1]] - indptr[chunks[ch]])
         most_nodes = max(most_nodes, chunks[ch + 1] - chunks[ch])
-    GG = np.empty((nt, 2 * dim * most))  # per-thread scratch: edge differences and terms
+    GG = np.empty((nt, 2 * dp * most))  # per-thread scratch: edge differences and terms
     KK = np.zeros((nt, D * most_nodes + 8))  # per-thread slopes of a chunk's rows
     cur = Y
     if s == 1:  # Euler updates Y in its only stage: neighbours must read a copy
@@ -428,6 +543,7 @@ def csr_step(Y2, dim_tag, B1, B2, ACC, indptr, tails, heads, w, al, be, de, qcod
                 bad[ch] = _csr_chunk(
                     chunks[ch], chunks[ch + 1], dim_tag, cur, Y, nxt, ACC, indptr, tails, heads,
                     w, al, be, de, qcode, mcode, mp, ha, bw[i], i == 0, i == s - 1, dt, thr, G, K,
+                    cells,
                 )  # fmt: skip
         cur = nxt
     for ch in range(nch):
@@ -533,12 +649,8 @@ def integrate_csr(
     if save_initial:
         out_x[0], out_v[0] = X, V
     res = (0, -1, -1, s_idx)
+    cells = single_cells(de, evaluations(tails.size, dim, bw.size * n_steps), qcode)
     if not parallel:
-        nq = evaluations(tails.size, dim, bw.size * n_steps)
-        c = cells_for(de) if qcode == 3 and worth_building(de, nq) else None  # tables, if any
-        i0 = np.zeros(0, dtype=np.int64)
-        none = (i0, 0, np.zeros(0), 0, -1)
-        cells = (c.entry, 0, c.level, c.offset, c.shift) if c else none
         res = _csr_serial(
             Y, tag, B1, B2, ACC, indptr, tails, heads, w, al, be, de, qcode, mcode, mp, A, bw, dt,
             n_steps, save_every, thr, out_x, out_v, s_idx, cells,
@@ -547,8 +659,8 @@ def integrate_csr(
         nt = numba.get_num_threads()
         chunks = csr_chunks(indptr, min_chunks=nt)
         for step in range(n_steps):
-            bad = csr_step(Y, tag, B1, B2, ACC, indptr, tails, heads, w, al, be, de, qcode, mcode,
-                           mp, A, bw, dt, thr, chunks, nt)  # fmt: skip
+            bad = _csr_step(Y, tag, B1, B2, ACC, indptr, tails, heads, w, al, be, de, qcode, mcode,
+                            mp, A, bw, dt, thr, chunks, nt, cells)  # fmt: skip
             if bad >= 0:
                 code = agent_stop_code(Y[bad, :dim], Y[bad, dp : dp + dim], thr)
                 res = (int(code), step + 1, int(bad), s_idx)
