@@ -8,8 +8,10 @@ large case) is timed on the shuffled numbering and on its RCM renumbering
 over one of ``x``, ``v`` plus, per stage, 16 B per edge and 8 B per node, over the read+write
 bandwidth of a 512 MB ``np.copyto`` measured in the same run). The floor with gathers adds a
 64-byte line per stage for every edge whose tail is more than ``NEAR`` agents from its head
-(rows within ``NEAR`` of the streamed ones, 256 KB, stay in the L2 cache). Best of several
-steps; RCM's own time is printed too.
+(rows within ``NEAR`` of the streamed ones, 256 KB, stay in the L2 cache). Beside them, the
+streaming floor of the kernel's own layout: the same passes over rows padded to 4 slots per
+half (a 3-D agent's ``[x, 0, v, 0]`` is one 64-byte line, 4/3 of the unpadded traffic). Best
+of several steps; RCM's own time is printed too.
 """
 
 from __future__ import annotations
@@ -96,13 +98,17 @@ def main() -> None:
         r = permute_graph(g, perm)
         N, L = g.num_nodes, g.num_edges
         stream = 36 * 8 * 3 * N + 4 * (16 * L + 8 * N)
+        # the same passes over rows padded to 4 slots per half (a node one 64-byte line)
+        padded = 36 * 8 * kernel.padded_dim(3) * N + 4 * (16 * L + 8 * N)
         rows = []
         for label, gg in (("shuffled", g), ("RCM", r)):
             t, far = step_time(gg, args.steps)
             floor_g = (stream + 4 * 64 * far) / bw
             rows.append(f"{label} {t * 1e3:.1f} ms = {t * bw / stream:.2f}x streaming floor "
                         f"({stream / bw * 1e3:.1f} ms), {t / floor_g:.2f}x floor with gathers "
-                        f"({far:,} far edges, bandwidth {bandwidth(gg):,})")  # fmt: skip
+                        f"({far:,} far edges, bandwidth {bandwidth(gg):,}); "
+                        f"{t * bw / padded:.2f}x the padded rows' floor "
+                        f"({padded / bw * 1e3:.1f} ms)")  # fmt: skip
             if label == "shuffled":
                 t_shuf = t
         print(f"{name}: N={N:,} L={L:,}; RCM {t_rcm:.2f} s")
