@@ -489,3 +489,40 @@ def test_logarithmic_single_run_through_the_cell_tables_equals_ln_exp_bitwise(mo
     slow = run()
     for name in ("x", "v"):
         assert fast[name].values.tobytes() == slow[name].values.tobytes()
+
+
+def test_a_single_run_in_time_slices_weighs_the_logarithmic_tables_over_the_whole_run(
+    monkeypatch,
+):
+    # the fixed-step engine integrates a single run in slices of about 0.25 s; whether the
+    # tables pay for their build is decided on the whole run's evaluations (as for a batch),
+    # not on each slice's, which for a long run of the paper's size never paid
+    from edgeagree import kernels as kernel
+    from edgeagree.kernels import csr
+
+    d = 0.2717  # a step no other test builds tables for
+    logcells._BUILT.discard(d)
+    model, q = resolve_model("chua", {}, 3), make_quantizer("logarithmic", d)
+    x0, v0 = _initial(3, seed=6)
+    seen = []
+    real = kernel.integrate_csr
+
+    def spy(*args, **kw):
+        seen.append((args[15], kw.get("quantizations")))  # (this slice's steps, the weight)
+        return real(*args, **kw)
+
+    monkeypatch.setattr(kernel, "integrate_csr", spy)
+    S.simulate_system(G, model, q, x0, v0, t_end=3.0, dt=0.01, sigma=1.64)
+    whole = logcells.evaluations(G.num_edges, 3, 4 * 300)
+    assert seen and all(nq == whole for _, nq in seen)
+    assert sum(n for n, _ in seen) == 300
+    # and integrate_csr builds the tables for a short call whose run pays, not otherwise
+    indptr, t_s, h_s, w_s = kernel.csr_by_head(G.tails, G.heads, G.weights, 5)
+    tab = METHODS["rk4"]
+    for nq, built in ((None, False), (1e12, True)):
+        ox, ov = np.empty((2, 5, 3)), np.empty((2, 5, 3))
+        real(x0.copy(), v0.copy(), indptr, t_s, h_s, w_s, 2.69, 4.41, d, q.code, model.code,
+             model.param_vector, tab.a, tab.b, 0.01, 2, 2, 1e8, ox, ov,
+             quantizations=nq)  # fmt: skip
+        assert (d in logcells._BUILT) == built, nq
+    assert csr.single_cells(d, 1.0, q.code)[4] >= 0  # built: every run takes them now

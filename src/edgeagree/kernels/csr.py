@@ -630,6 +630,7 @@ def integrate_csr(
     parallel=False,
     s_idx=1,
     save_initial=True,
+    quantizations=None,
 ):
     """Integrate one run, in place; in-edges sorted by head (CSR, see `csr_by_head()`).
 
@@ -638,7 +639,10 @@ def integrate_csr(
     ``(S, N, dim)``; the initial state goes to index 0 (``save_initial``; a continuation chunk
     passes False), saves to ``s_idx, s_idx + 1, ...``. ``parallel``: split every stage over the
     threads (large graphs; a Python loop over steps drives the compiled step, which costs
-    nothing there); otherwise the whole horizon is one serial compiled loop. Returns
+    nothing there); otherwise the whole horizon is one serial compiled loop.
+    ``quantizations``: the evaluations of the logarithmic map that decide whether its tables
+    pay for themselves (`single_cells()`); default this call's, and a caller that integrates
+    a run in time slices passes the whole run's. Returns
     ``(status, stop_step, stop_agent, next_s_idx)``; ``X``, ``V`` hold the final state.
     """
     dim = X.shape[1]
@@ -649,7 +653,8 @@ def integrate_csr(
     if save_initial:
         out_x[0], out_v[0] = X, V
     res = (0, -1, -1, s_idx)
-    cells = single_cells(de, evaluations(tails.size, dim, bw.size * n_steps), qcode)
+    nq = evaluations(tails.size, dim, bw.size * n_steps) if quantizations is None else quantizations
+    cells = single_cells(de, nq, qcode)
     if not parallel:
         res = _csr_serial(
             Y, tag, B1, B2, ACC, indptr, tails, heads, w, al, be, de, qcode, mcode, mp, A, bw, dt,

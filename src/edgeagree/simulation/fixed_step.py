@@ -227,6 +227,8 @@ def _integrate_csr(
     out_x, out_v = np.full((S, N, dim), np.nan), np.full((S, N, dim), np.nan)
     slices = _TimeSlices(p)
     done, s_idx = 0, 1
+    # the logarithmic tables pay or not over the whole run, not over one slice (as a batch)
+    nq = logcells.evaluations(g.tails.size, dim, tab.b.size * p.n_steps)
     while done < p.n_steps:
         n = min(slices.next(), p.n_steps - done)
         st, step, agent, s_idx = kernels.integrate_csr(
@@ -253,6 +255,7 @@ def _integrate_csr(
             parallel=N >= CSR_MIN_NODES,
             s_idx=s_idx,
             save_initial=done == 0,
+            quantizations=nq,
         )
         if st:
             status[0], stop_step[0], stop_agent[0] = st, step + done, agent
