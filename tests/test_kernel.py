@@ -339,6 +339,19 @@ def test_threaded_csr_step_divides_again_where_the_multiplication_is_not_sure(di
                         np.array([0, 13, N]), 2)  # fmt: skip
         assert np.array_equal(Y[:, :dim], ox[step + 1]), step
         assert np.array_equal(Y[:, dp : dp + dim], ov[step + 1]), step
+    # a step outside the range the brackets' proof covers divides from the start: the same
+    # agents scaled by 2^-500 (exactly), quantized with the step scaled alike
+    tiny, X, V = d * 2.0**-500, X * 2.0**-500, V * 2.0**-500
+    assert not qu_brackets.py_func(tiny)[3]
+    args = (1.7, 2.2, tiny, *args[3:])
+    kernel.integrate_csr(X.copy(), V.copy(), indptr, t_s, h_s, w_s, *args, n, 1, 1e9, ox, ov)
+    a = (X[tails] - X[heads]).ravel()
+    assert np.all(tiny * (np.floor(a / tiny) + 0.5) != a)  # the map is not the identity here
+    Y = kernel.pack_state(X, V)
+    for step in range(n):
+        kernel.csr_step(Y, kernel.dim_tag(dim), B1, B2, ACC, indptr, t_s, h_s, w_s, *args, 1e9,
+                        np.array([0, 13, N]), 2)  # fmt: skip
+        assert np.array_equal(Y[:, :dim], ox[step + 1]), step
 
 
 @pytest.mark.parametrize(

@@ -126,7 +126,8 @@ def _slope_row(mcode, mp, Ys, o, K, ko, dim, dp):
 def _edge_terms_r(G, ne, dim, w, q0, al, be, de):
     """`_edge_terms()` of the uniform map by the brackets of ``1 / de`` (`q_uniform_r`: two
     multiplications instead of a division); returns whether every entry was sure (else ``G``
-    holds unspecified values, and the caller gathers and divides again)."""
+    holds unspecified values, and the caller gathers and divides again; for a step outside
+    the brackets' range, `qu_brackets`, it returns False with ``G`` untouched)."""
     hd, r1, r2, fast = qu_brackets(de)
     if not fast:
         return False
@@ -174,7 +175,8 @@ def _csr_terms(qcode, Ys, tails, heads, w, q0, q1, al, be, de, G, dim, dp, D):
     _csr_gather(Ys, tails, heads, q0, q1, G, dim, dp, D)
     if qcode == 1:
         if not _edge_terms_r(G, ne, dim, w, q0, al, be, de):
-            _csr_gather(Ys, tails, heads, q0, q1, G, dim, dp, D)
+            if qu_brackets(de)[3]:  # G holds the terms: the differences again
+                _csr_gather(Ys, tails, heads, q0, q1, G, dim, dp, D)
             _edge_terms(q_uniform, G, ne, dim, w, q0, al, be, de)
     elif qcode == 2:
         _edge_terms(q_midtread, G, ne, dim, w, q0, al, be, de)
@@ -206,14 +208,16 @@ def _csr_rows8(qcode, Ys, tails, heads, q0, q1, de, G, cells):
     n8 = 8 * (q1 - q0)
     _csr_diffs8(Ys, tails, heads, q0, q1, G)
     if qcode == 1:
-        hd, r1, r2, sure = qu_brackets(de)
-        if sure:
+        hd, r1, r2, fast = qu_brackets(de)
+        sure = fast
+        if fast:
             for t in range(n8):
                 q, st = q_uniform_r(G[t], de, hd, r1, r2)
                 G[t] = q
                 sure = sure & st
         if not sure:
-            _csr_diffs8(Ys, tails, heads, q0, q1, G)
+            if fast:  # G holds the quantized values: the differences again
+                _csr_diffs8(Ys, tails, heads, q0, q1, G)
             for t in range(n8):
                 G[t] = q_uniform(G[t], de)
     elif qcode == 2:
