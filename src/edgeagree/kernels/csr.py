@@ -123,14 +123,11 @@ def _slope_row(mcode, mp, Ys, o, K, ko, dim, dp):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _edge_terms_r(G, ne, dim, w, q0, al, be, de):
-    """`_edge_terms()` of the uniform map by the brackets of ``1 / de`` (`q_uniform_r`: two
-    multiplications instead of a division); returns whether every entry was sure (else ``G``
-    holds unspecified values, and the caller gathers and divides again; for a step outside
-    the brackets' range, `qu_brackets`, it returns False with ``G`` untouched)."""
-    hd, r1, r2, fast = qu_brackets(de)
-    if not fast:
-        return False
+def _edge_terms_r(G, ne, dim, w, q0, al, be, de, hd, r1, r2):
+    """`_edge_terms()` of the uniform map by the brackets ``(hd, r1, r2)`` of ``1 / de``
+    (`qu_brackets`; `q_uniform_r`: two multiplications instead of a division); returns
+    whether every entry was sure (else ``G`` holds unspecified values, and the caller gathers
+    and divides again)."""
     sure = True
     ww = w[q0 : q0 + ne]
     for c in range(dim):
@@ -174,8 +171,9 @@ def _csr_terms(qcode, Ys, tails, heads, w, q0, q1, al, be, de, G, dim, dp, D):
     ne = q1 - q0
     _csr_gather(Ys, tails, heads, q0, q1, G, dim, dp, D)
     if qcode == 1:
-        if not _edge_terms_r(G, ne, dim, w, q0, al, be, de):
-            if qu_brackets(de)[3]:  # G holds the terms: the differences again
+        hd, r1, r2, fast = qu_brackets(de)
+        if not (fast and _edge_terms_r(G, ne, dim, w, q0, al, be, de, hd, r1, r2)):
+            if fast:  # G holds the terms: the differences again
                 _csr_gather(Ys, tails, heads, q0, q1, G, dim, dp, D)
             _edge_terms(q_uniform, G, ne, dim, w, q0, al, be, de)
     elif qcode == 2:
