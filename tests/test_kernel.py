@@ -242,6 +242,15 @@ def test_every_layout_stops_at_the_same_step_agent_and_reason(monkeypatch, param
         assert str(r["stop_agent"].values) == str(serial["stop_agent"].values)
 
 
+def _cycle_and_random(N, extra, rng):
+    """A directed cycle of ``N`` agents and up to ``extra`` random edges (no self-loops):
+    ``(tails, heads)``, quasi-strongly connected."""
+    tails = np.concatenate([np.arange(N), rng.integers(0, N, extra)])
+    heads = np.concatenate([(np.arange(N) + 1) % N, rng.integers(0, N, extra)])
+    keep = tails != heads
+    return tails[keep], heads[keep]
+
+
 def _misaligned_zeros(n):
     """Zeros whose data start 8 bytes past a 64-byte boundary (the scalar path of csr_step)."""
     raw = np.zeros(n + 16)
@@ -259,10 +268,7 @@ def test_threaded_csr_step_equals_the_serial_loop_for_every_width_alignment_and_
 
     rng = np.random.default_rng(dim)
     N = 61
-    tails = np.concatenate([np.arange(N), rng.integers(0, N, 90)])
-    heads = np.concatenate([(np.arange(N) + 1) % N, rng.integers(0, N, 90)])
-    keep = tails != heads
-    tails, heads = tails[keep], heads[keep]
+    tails, heads = _cycle_and_random(N, 90, rng)
     w = rng.uniform(0.1, 1.0, tails.size)
     params = {f"Ax_{r}_{c}": rng.uniform(-0.5, 0.5) for r in range(1, dim + 1)
               for c in range(1, dim + 1)} | {f"Av_{dim}_1": -0.2}  # fmt: skip
@@ -315,10 +321,7 @@ def test_threaded_csr_step_divides_again_where_the_multiplication_is_not_sure(di
 
     d, N = 0.1, 40
     rng = np.random.default_rng(dim)
-    tails = np.concatenate([np.arange(N), rng.integers(0, N, 60)])
-    heads = np.concatenate([(np.arange(N) + 1) % N, rng.integers(0, N, 60)])
-    keep = tails != heads
-    tails, heads = tails[keep], heads[keep]
+    tails, heads = _cycle_and_random(N, 60, rng)
     X, V = rng.integers(-30, 30, (N, dim)) * d, rng.integers(-30, 30, (N, dim)) * d
     _, r1, _, ok = qu_brackets.py_func(d)
     a = np.concatenate([(X[tails] - X[heads]).ravel(), (V[tails] - V[heads]).ravel()])
