@@ -18,6 +18,9 @@ SRC = Path(__file__).resolve().parents[1] / "src" / "edgeagree"
 ROLE = re.compile(r":(?:py:)?(?:func|class|mod|meth|attr|data|obj|exc|ref|const|term|doc):`")
 DIRECTIVE = re.compile(r"^\s*\.\. [\w:-]+::", re.MULTILINE)
 REST_TABLE = re.compile(r"^\s*=+(?: +=+)+\s*$", re.MULTILINE)
+# an inline link to an object path, ``[x](edgeagree.y)``: mkdocs takes it for a page and
+# warns (a failure under --strict); cross-references are ``[x][edgeagree.y]``
+OBJECT_LINK = re.compile(r"\]\(edgeagree\.[\w.]+\)")
 
 
 def _docstrings(path: Path) -> list[tuple[str, str]]:
@@ -45,7 +48,12 @@ def test_no_sphinx_roles_or_rest_directives(path: Path) -> None:
     bad = [
         f"{path.relative_to(SRC)}:{where}: {kind} {m.group(0).strip()!r}"
         for where, doc in _docstrings(path)
-        for kind, pattern in (("role", ROLE), ("directive", DIRECTIVE), ("table", REST_TABLE))
+        for kind, pattern in (
+            ("role", ROLE),
+            ("directive", DIRECTIVE),
+            ("table", REST_TABLE),
+            ("inline link to an object", OBJECT_LINK),
+        )
         for m in pattern.finditer(doc)
     ]
     assert not bad, "write Markdown (see STYLE.md point 7):\n" + "\n".join(bad)
@@ -58,6 +66,7 @@ def test_no_sphinx_roles_or_rest_directives(path: Path) -> None:
         ("a :class:`~edgeagree.graph.Digraph`", ROLE),
         ("Notes\n-----\n.. math::\n    x", DIRECTIVE),
         ("=====  =====\na      b\n=====  =====", REST_TABLE),
+        ("with [`scenario_xi`](edgeagree.theory.scenario_xi)", OBJECT_LINK),
     ],
 )
 def test_the_patterns_catch_the_old_dialect(text: str, pattern: re.Pattern[str]) -> None:
@@ -66,4 +75,4 @@ def test_the_patterns_catch_the_old_dialect(text: str, pattern: re.Pattern[str])
 
 def test_markdown_is_not_caught() -> None:
     text = "See [`simulate()`][edgeagree.simulation.runs.simulate].\n\n$$\nx = 1\n$$\n|a|b|\n|-|-|"
-    assert not any(p.search(text) for p in (ROLE, DIRECTIVE, REST_TABLE))
+    assert not any(p.search(text) for p in (ROLE, DIRECTIVE, REST_TABLE, OBJECT_LINK))

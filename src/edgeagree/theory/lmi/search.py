@@ -407,7 +407,7 @@ def scenario_summary(
     sc : Scenario or str
         A scenario or a built-in name (``"paper-logarithmic"``); its gain ``sigma``, agent
         dimension and initial state are used, with the Lipschitz constants of
-        [`scenario_xi`](edgeagree.theory.scenario_xi) (the LMI uses the corrected ones).
+        [`scenario_xi`][edgeagree.theory.scenario_xi] (the LMI uses the corrected ones).
     delta_l : float
         Relative bound for the rates.
     delta_u : float
