@@ -108,3 +108,60 @@ def test_hysteretic_runs_batch_equal_single_runs_and_agree():
     # the edge states agree to within the quantizer's reach
     z = batch.ds["z_norm"].values
     assert np.all(z[:, -1] < z[:, 0])
+
+
+def _kernel_channel(seq, delta, eta):
+    """One channel ``x_0 - x_1 = a`` through `couple_hysteretic`: its levels and final state."""
+    SX = np.zeros((1, 1, 1), np.int64)
+    SV = np.zeros_like(SX)
+    out = []
+    for t, a in enumerate(seq):
+        KV = np.zeros((2, 1, 1))
+        kernels.couple_hysteretic(
+            np.array([a, 0.0]).reshape(2, 1, 1), np.zeros((2, 1, 1)), KV, np.array([0]),
+            np.array([1]), np.ones(1), np.ones(1), np.zeros(1), np.array([delta]),
+            np.array([eta]), SX, SV, t == 0,
+        )  # fmt: skip
+        out.append(KV[1, 0, 0])  # 1 * (1 * q(a) + 0 * q(0)): the level itself
+    return np.array(out), int(SX[0, 0, 0])
+
+
+def _reference_channel(seq, q):
+    k = q.initial_state(seq[:1])
+    out = []
+    for a in seq:
+        lev, k = q.update([a], k)
+        out.append(lev[0])
+    return np.array(out), int(k[0])
+
+
+@pytest.mark.parametrize("delta", [1.0, 0.1, 3.0])
+def test_first_state_at_and_beyond_the_grid_is_the_reference_rule(delta):
+    # the first index is floor(a / delta) clamped to [-2^52, 2^52] (quantizers docstring):
+    # the kernel once set 0 from 4.5e15 delta on, and the reference overflowed int64 beyond
+    # 2^63 delta; both ways a value that comes back into the grid got another level
+    q = make_quantizer("hysteretic", delta, 0.25)
+    edge = 2.0**52 * delta
+    firsts = [4.5e15 * delta, np.nextafter(4.5e15 * delta, 0), np.nextafter(4.5e15 * delta, 1e300),
+              np.nextafter(edge, 0), edge, np.nextafter(edge, np.inf), 1e17, 1e19 * delta, 1e300,
+              np.inf, np.nan]  # fmt: skip
+    for first in firsts + [-a for a in firsts]:
+        seq = [first, 5.0 * delta, 1e300, -3.0 * delta, 2.6 * delta]  # back into the grid
+        got, k = _kernel_channel(seq, delta, 0.25)
+        want, k_ref = _reference_channel(seq, q)
+        assert np.array_equal(got, want, equal_nan=True) and k == k_ref, first
+    k0 = q.initial_state([1e300, -1e300, np.inf, np.nan, np.nextafter(edge, 0)])
+    assert k0.tolist() == [2**52, -(2**52), 2**52, 0, 2**52 - 1]
+    # from beyond the grid a value comes back from the grid's edge: downwards, to its band
+    assert _reference_channel([1e17 * delta, 5.0 * delta], q)[1] == 5
+
+
+def test_hysteretic_run_takes_the_first_cell_near_the_grid_edge():
+    # 4.5e15 <= a / delta < 2^52: the engine's first state is floor(a / delta), not 0
+    q = make_quantizer("hysteretic", 1.0, 0.25)
+    g = ea.Digraph.from_edges([(0, 1)])
+    r = ea.simulate_system(g, ea.resolve_model("double-integrator", {}, 1), q, [[4.5e15], [0.0]],
+                           [[0.0], [0.0]], t_end=1.0, dt=1.0, method="euler", alpha=1.0,
+                           beta=1.0, sigma=None, max_state=1e300)  # fmt: skip
+    lev, _ = q.update([4.5e15], q.initial_state([4.5e15]))
+    assert r["v"].values[-1, 1, 0] == lev[0] + q([0.0])[0] == 4.5e15

@@ -49,6 +49,12 @@ Floating point (tested in ``tests/properties/test_quantizer_bounds.py``):
   ``delta / 2``, the grid cannot be represented, and ``q(a) = a`` (zero error); this also keeps
   ``a / delta`` from overflowing. A result that would overflow is clipped to ``+-float max``,
   which moves it towards ``a``, so the bound still holds.
+* Hysteretic: the same grid. A measurement with ``|a| >= 2**52 delta`` (or NaN, inf) is passed
+  on as ``a`` and leaves the level index ``k`` as it was; the first measurement's index is
+  ``floor(a / delta)`` clamped to ``[-2**52, 2**52]`` (NaN: 0), so a value that starts beyond
+  the grid and comes back into it is met from the grid's edge on its side. Every index stays
+  within ``2**52 + 1`` of 0: an exact float and an int64, in numpy and the compiled kernel
+  alike (they agree bit for bit).
 * Logarithmic: zero maps to zero; subnormal inputs are quantized like any other (``ln`` of a
   subnormal is finite) but the result is rounded to the sparse subnormal grid, so the relative
   bound holds there only up to an absolute error of half the smallest subnormal (``2**-1075``).
@@ -239,8 +245,25 @@ class Quantizer:
         return self.kind == "hysteretic"
 
     def initial_state(self, a: ArrayLike) -> NDArray[np.int64]:
-        """Hysteretic only: the level indices ``floor(a / delta)`` of first measurements."""
-        return np.floor(np.asarray(a, dtype=np.float64) / self.delta).astype(np.int64)
+        """Hysteretic only: the level indices of first measurements ``a``.
+
+        ``floor(a / delta)`` clamped to ``[-2^52, 2^52]`` (``GRID_LIMIT``), and ``0`` for
+        NaN. Inside the grid (``|a| < 2^52 delta``) that is the mid-rise cell; beyond it, and
+        for ``+-inf``, the index just past the grid on ``a``'s side, so that a value coming
+        back into the grid steps down (or up) to it as from the grid's edge. Every index
+        stays an exact float and an int64 (the compiled kernel applies the same rule).
+
+        Examples
+        --------
+        >>> q = make_quantizer("hysteretic", 1.0)
+        >>> q.initial_state([2.7, -0.3, 1e300, -np.inf, np.nan]).tolist()
+        [2, -1, 4503599627370496, -4503599627370496, 0]
+        """
+        with np.errstate(over="ignore", invalid="ignore"):
+            k = np.clip(
+                np.floor(np.asarray(a, dtype=np.float64) / self.delta), -GRID_LIMIT, GRID_LIMIT
+            )
+        return np.where(np.isnan(k), 0.0, k).astype(np.int64)
 
     def update(self, a: ArrayLike, k: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
         """Hysteretic only: one measurement ``a`` with states ``k``: ``(levels, new states)``.
@@ -257,7 +280,7 @@ class Quantizer:
         d, eta = self.delta, self.eta
         w = d * (0.5 + eta)
         on_grid = np.abs(av) < GRID_LIMIT * d  # False for NaN and inf too
-        with np.errstate(invalid="ignore"):
+        with np.errstate(over="ignore", invalid="ignore"):  # a / d beyond the grid: unused
             lev = (kk + 0.5) * d
             up, down = on_grid & (av >= lev + w), on_grid & (av <= lev - w)
             # the closed form, then the rule's own comparisons decide the ties of rounding:

@@ -12,6 +12,7 @@ from numba import njit, prange
 
 from .logcells import term8
 from .scalar import (
+    GRID,
     q_log,
     q_midtread,
     q_uniform,
@@ -501,7 +502,7 @@ def integrate_batch(
 @njit(cache=True, error_model="numpy", inline="always")
 def _hyst(a, k, d, eta):
     """One hysteretic measurement: ``(level, new state)`` (``quantizers.Quantizer.update``)."""
-    if not abs(a) < 4503599627370496.0 * d:  # beyond the grid, NaN, inf: the value itself
+    if not abs(a) < GRID * d:  # beyond the grid, NaN, inf: the value itself, k kept
         return a, k
     lev = (k + 0.5) * d
     w = d * (0.5 + eta)
@@ -524,14 +525,25 @@ def _hyst(a, k, d, eta):
     return (k + 0.5) * d, k
 
 
+@njit(cache=True, error_model="numpy", inline="always")
+def _hyst_start(a, d):
+    """The level index of a first measurement (``quantizers.Quantizer.initial_state``):
+    ``floor(a / d)`` clamped to ``[-2^52, 2^52]``, 0 for NaN."""
+    k = np.floor(a / d)
+    k = k if k >= -GRID else -GRID
+    k = k if k <= GRID else GRID
+    return np.int64(k) if a == a else np.int64(0)
+
+
 @njit(cache=True, error_model="numpy")
 def couple_hysteretic(X, V, KV, tails, heads, w, al, be, de, et, SX, SV, init):
     """Add the hysteretic coupling of every run to ``KV`` (layout ``(N, dim, B)``).
 
     ``SX``, ``SV`` ``(L, dim, B)`` int64 hold each channel's level index and are updated in
     place (the quantizer's memory); ``init`` first sets them to the mid-rise cells
-    ``floor(a / delta)`` of the current measurements; ``et`` ``(B,)`` the runs' hysteresis
-    parameters. The same operations as
+    ``floor(a / delta)`` of the current measurements (clamped to ``[-2^52, 2^52]``, NaN: 0,
+    as [Quantizer.initial_state][edgeagree.quantizers.Quantizer.initial_state]); ``et``
+    ``(B,)`` the runs' hysteresis parameters. The same operations as
     [Quantizer.update][edgeagree.quantizers.Quantizer.update].
     """
     L = tails.size
@@ -544,8 +556,8 @@ def couple_hysteretic(X, V, KV, tails, heads, w, al, be, de, et, SX, SV, init):
                 ax = X[j, c, b] - X[i, c, b]
                 av = V[j, c, b] - V[i, c, b]
                 if init:
-                    SX[e, c, b] = np.int64(np.floor(ax / d)) if abs(ax) < 4.5e15 * d else 0
-                    SV[e, c, b] = np.int64(np.floor(av / d)) if abs(av) < 4.5e15 * d else 0
+                    SX[e, c, b] = _hyst_start(ax, d)
+                    SV[e, c, b] = _hyst_start(av, d)
                 qx, SX[e, c, b] = _hyst(ax, SX[e, c, b], d, et[b])
                 qv, SV[e, c, b] = _hyst(av, SV[e, c, b], d, et[b])
                 KV[i, c, b] += w[e] * (al[b] * qx + be[b] * qv)
