@@ -12,7 +12,7 @@ import pytest
 
 import edgeagree.simulation as S
 from edgeagree.graph import Digraph
-from edgeagree.integrators import METHODS, rk_step
+from edgeagree.integrators import METHODS, ButcherTableau, rk_step
 from edgeagree.kernels import logcells
 from edgeagree.models import resolve_model
 from edgeagree.quantizers import QUANTIZERS, make_quantizer
@@ -97,6 +97,60 @@ def test_single_run_kernels_equal_a_batch_member_bitwise(monkeypatch, method, ki
         assert np.array_equal(threaded[name].values, serial[name].values)
     xr, _ = reference_run(G, model, q, 1.69, 1.3**3, x0, v0, 0.01, 20, method)
     assert np.allclose(serial["x"][-1], xr, rtol=0, atol=1e-12)
+
+
+def _bits(a):
+    """The float64 bit patterns of ``a`` (``-0.0`` differs from ``0.0``, NaN equals NaN)."""
+    return np.ascontiguousarray(a, dtype=np.float64).view(np.int64)
+
+
+#: A valid explicit tableau with a zero on its sub-diagonal (stage 3 restarts from ``y_n``).
+_ZSUB_A = np.array([[0.0, 0.0, 0.0], [0.5, 0.0, 0.0], [0.0, 0.0, 0.0]])
+ZSUB = ButcherTableau("zsub", _ZSUB_A, np.array([0.5, 0.0, 0.5]), _ZSUB_A.sum(1), 1)
+
+
+@pytest.mark.parametrize(
+    ("edges", "weights", "x0", "v0", "kw"),
+    [
+        # 0 * inf: the CSR loop's Z + (h a_32) K_2 gave NaN, a stop at agent 0 instead of 1
+        ([(2, 1), (1, 0)], [1e10, 1.0], [[0.0], [0.0], [1e298]], [[0.0], [0.0], [0.0]],
+         {"t_end": 1.0, "dt": 1.0, "max_state": 1e308}),
+        # 0 * (-0.0): the CSR loop's stage 3 state +0.0 where y_n holds -0.0
+        ([(0, 1)], [1.0], [[-1.0], [-0.0]], [[0.0], [-0.0]],
+         {"t_end": 0.01, "dt": 0.01, "alpha": 600.0, "beta": 250.0}),
+    ],
+)  # fmt: skip
+def test_zero_on_the_sub_diagonal_single_run_equals_its_batch_member(
+    monkeypatch, edges, weights, x0, v0, kw
+):
+    # such a tableau is no chain (kernels.chain_tableau): one run takes the batch kernel's
+    # general path, which skips zero a_ij, whether the graph is small or large
+    g = Digraph.from_edges(edges, weights=weights, nodes=list(range(len(x0))))
+    model, q = resolve_model("double-integrator", {}, 1), make_quantizer("none", 1.0)
+    x0, v0 = np.array(x0), np.array(v0)
+    kw = {"method": ZSUB, "sigma": None, "alpha": 1.0, "beta": 1.0} | kw
+    batch = S.simulate_system(g, model, q, np.stack([x0, x0]), np.stack([v0, v0]), **kw)
+    single = S.simulate_system(g, model, q, x0, v0, **kw)
+    monkeypatch.setattr(S, "CSR_MIN_NODES", 1)
+    threaded = S.simulate_system(g, model, q, x0, v0, **kw)
+    for r in (single, threaded):
+        for name in ("x", "v", "status", "stop_agent", "stop_reason"):
+            want = batch[name].isel(run=0).values
+            if name in ("x", "v"):
+                assert np.array_equal(_bits(r[name].values), _bits(want)), name
+            else:
+                assert r[name].values == want, name
+
+
+def test_csr_kernels_refuse_a_zero_on_the_sub_diagonal():
+    from edgeagree import kernels as kernel
+
+    indptr, t_s, h_s, w_s = kernel.csr_by_head(np.array([0]), np.array([1]), np.ones(1), 2)
+    X, V, out = np.zeros((2, 1)), np.zeros((2, 1)), np.empty((2, 2, 1))
+    args = (1.0, 1.0, 1.0, 0, 0, np.zeros(0), ZSUB.a, ZSUB.b, 0.1, 1, 1, 1e8, out, out.copy())
+    assert not kernel.chain_tableau(ZSUB.a) and kernel.chain_tableau(METHODS["rk4"].a)
+    with pytest.raises(ValueError, match=r"sub-diagonal, every entry nonzero.*integrate_batch"):
+        kernel.integrate_csr(X, V, indptr, t_s, h_s, w_s, *args)
 
 
 def test_uniform_coupling_on_cell_bounds_takes_the_division_where_the_product_is_unsure():

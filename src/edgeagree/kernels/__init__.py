@@ -24,7 +24,8 @@ fixed-step engine of [edgeagree.simulation][]:
   ``Y = [x_i, v_i]`` of shape ``(N, 2 dp)`` (padded so that a row of a 3-D agent is one cache
   line, and one gather brings both of a tail's states), in-edges sorted by head (CSR);
   ``dim`` is fixed at compile time ([dim_tag][edgeagree.kernels.dim_tag]), so the component
-  loops unroll. Tableaux whose ``a`` has only a sub-diagonal (Euler, Heun, RK4). Small graphs
+  loops unroll. Tableaux whose ``a`` has only a sub-diagonal, every entry of it nonzero
+  ([chain_tableau][edgeagree.kernels.chain_tableau]: Euler, Heun, RK4). Small graphs
   run the whole horizon in one compiled serial loop; large ones (``parallel=True``) split
   every stage over the threads by node ranges (chunks of about 8192 in-edges, no atomics: each
   chunk owns its nodes' sums), and a stage of a chunk is a few passes that stay in cache:
@@ -53,7 +54,7 @@ arithmetic.
 
 from __future__ import annotations
 
-from .batch import couple_block, couple_hysteretic, integrate_batch
+from .batch import chain_tableau, couple_block, couple_hysteretic, integrate_batch
 from .csr import (
     aligned_zeros,
     csr_by_head,
@@ -71,6 +72,7 @@ __all__ = [
     "STOP_REASONS",
     "agent_stop_code",
     "aligned_zeros",
+    "chain_tableau",
     "couple_block",
     "couple_hysteretic",
     "csr_by_head",

@@ -22,6 +22,7 @@ from .scalar import (
 )
 
 __all__ = [
+    "chain_tableau",
     "couple_block",
     "couple_hysteretic",
     "integrate_batch",
@@ -187,8 +188,11 @@ def couple_block(X, V, KV, tails, heads, w, al, be, de, qcode):
 
 @njit(cache=True, error_model="numpy")
 def chain_tableau(A):
-    """Whether the explicit tableau ``A`` (s, s) has only a nonzero sub-diagonal (Euler,
-    Heun, RK4): each stage state then needs only the stage before it."""
+    """Whether the explicit tableau ``A`` (s, s) has only a sub-diagonal, every entry of it
+    nonzero (Euler, Heun, RK4): each stage state then needs only the stage before it, ``Z +
+    (h a_{i+1,i}) K_i``. A zero there (a stage that restarts from ``y_n``) is not a chain:
+    the general path skips zero ``a_ij``, and ``0 * K`` would give NaN for an infinite ``K``
+    and ``+0.0`` for ``-0.0``. The CSR kernels take only these tableaux."""
     s = A.shape[0]
     for i in range(s):
         for j in range(s):

@@ -12,6 +12,7 @@ import numba
 import numpy as np
 from numba import njit, prange
 
+from .batch import chain_tableau
 from .llvm import (
     PREFETCH,
     addr,
@@ -490,11 +491,22 @@ def csr_step(Y2, dim_tag, B1, B2, ACC, indptr, tails, heads, w, al, be, de, qcod
     """One step of a large-graph run, every stage split over threads by node ranges.
 
     ``cells``: the logarithmic map's tables (`single_cells()`; ``None``: ``ln``/``exp``).
-    The rest is `_csr_step`'s."""
+    The rest is `_csr_step`'s; ``A`` as for `integrate_csr()`."""
+    _check_chain(A)
     if cells is None:
         cells = single_cells(de, 0.0, 0)
     return _csr_step(Y2, dim_tag, B1, B2, ACC, indptr, tails, heads, w, al, be, de, qcode, mcode,
                      mp, A, bw, dt, thr, chunks, nt, cells)  # fmt: skip
+
+
+def _check_chain(A):
+    """Refuse a tableau the CSR kernels do not integrate (see `chain_tableau()`)."""
+    if not chain_tableau(np.ascontiguousarray(A, dtype=np.float64)):
+        raise ValueError(
+            f"the CSR kernels take a tableau whose a has only a sub-diagonal, every entry "
+            f"nonzero (Euler, Heun, RK4), got a = {np.asarray(A).tolist()}; integrate it "
+            "with integrate_batch (the fixed-step engine does so for such tableaux)"
+        )
 
 
 def single_cells(de, quantizations, qcode):
@@ -637,7 +649,9 @@ def integrate_csr(
     """Integrate one run, in place; in-edges sorted by head (CSR, see `csr_by_head()`).
 
     ``X``, ``V`` are ``(N, dim)``; ``indptr`` ``(N+1,)``, ``tails``, ``heads`` and ``w`` the
-    in-edges in head order; ``A`` must have only a sub-diagonal. ``out_x``/``out_v`` are
+    in-edges in head order; ``A`` must have only a sub-diagonal, every entry nonzero
+    (`chain_tableau()`; else ``ValueError``: integrate such a tableau with
+    `integrate_batch()`). ``out_x``/``out_v`` are
     ``(S, N, dim)``; the initial state goes to index 0 (``save_initial``; a continuation chunk
     passes False), saves to ``s_idx, s_idx + 1, ...``. ``parallel``: split every stage over the
     threads (large graphs; a Python loop over steps drives the compiled step, which costs
@@ -647,6 +661,7 @@ def integrate_csr(
     a run in time slices passes the whole run's. Returns
     ``(status, stop_step, stop_agent, next_s_idx)``; ``X``, ``V`` hold the final state.
     """
+    _check_chain(A)
     dim = X.shape[1]
     Y = pack_state(X, V)
     dp = Y.shape[1] // 2

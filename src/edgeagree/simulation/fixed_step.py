@@ -9,9 +9,10 @@ Filippov solution (the ``"events"`` engine computes that one);
 [step_refinement_check][edgeagree.simulation.step_refinement_check] reruns at ``dt/2`` and
 reports how much the quantities of interest moved.
 
-Three drivers, chosen per call: user models (numpy ``f``, compiled coupling), one run (the CSR
-kernels, threaded over nodes from ``CSR_MIN_NODES`` agents on), and batches (the batch
-kernel, threads over blocks of runs). Sampled-data mode (``sample_period = h``): each agent
+Three drivers, chosen per call: user models (numpy ``f``, compiled coupling), one run with a
+chain tableau (only a nonzero sub-diagonal: the CSR kernels, threaded over nodes from
+``CSR_MIN_NODES`` agents on), and batches and other single runs (the batch kernel, threads
+over blocks of runs). Sampled-data mode (``sample_period = h``): each agent
 measures and quantizes at ``t = m h`` and holds ``u_i`` until the next sample.
 """
 
@@ -95,8 +96,12 @@ def _tableau(p: Problem) -> ButcherTableau:
     return p.tableau
 
 
-def _is_subdiagonal(tab: ButcherTableau) -> bool:
-    return bool(np.all(np.tril(tab.a, -2) == 0))
+def _is_chain(tab: ButcherTableau) -> bool:
+    """Whether the CSR kernels take ``tab``: only a sub-diagonal, every entry of it nonzero
+    (`edgeagree.kernels.chain_tableau`, the batch kernel's own test). A zero there goes to
+    the batch kernel's general path, which skips zero ``a_ij``, even for one run, so that a
+    single run and its member of a batch agree bit for bit."""
+    return bool(kernels.chain_tableau(tab.a))
 
 
 def _integrate(
@@ -119,7 +124,7 @@ def _integrate(
     if not p.model.compiled or p.kind == "hysteretic":
         et = np.zeros(B) if et is None else et
         return _integrate_numpy(p, X, V, al, be, de, S, status, stop_step, stop_agent, et)
-    if B == 1 and p.sample_steps == 0 and _is_subdiagonal(tab):
+    if B == 1 and p.sample_steps == 0 and _is_chain(tab):
         return _integrate_csr(p, X, V, al, be, de, S, status, stop_step, stop_agent, progress)
     out_x = np.full((S, N, dim, B), np.nan)
     out_v = np.full((S, N, dim, B), np.nan)
