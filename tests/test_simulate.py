@@ -243,6 +243,37 @@ def test_simulate_batch_refuses_boolean_gains(no_integration):
 TRIANGLE = Digraph.from_edges([(0, 1), (1, 2), (2, 0)])
 
 
+@pytest.mark.parametrize("save_every", [1, 2])
+@pytest.mark.parametrize("kind", ["uniform", "hysteretic"])  # compiled, numpy path
+def test_a_run_stopping_on_a_save_step_ends_at_the_saved_step_before(monkeypatch, kind, save_every):
+    # the review's case: run 0 leaves |v| <= 1e3 at step 2, a save step; the kernels save no
+    # state of the step a run stops at, so last_index (and a single run's time axis) must
+    # end at the saved step before it, t = 1 (save_every 2: t = 0), not on a row of NaN
+    g = Digraph.from_edges([(0, 1), (1, 0)])
+    m, q = resolve_model("double-integrator", {}, 1), make_quantizer(kind, 0.1)
+    x0 = np.array([[[1.0], [0.0]], [[0.0], [0.0]]])  # run 1 stays at rest
+    kw = {"t_end": 10.0, "dt": 1.0, "method": "euler", "alpha": 100.0, "beta": 100.0,
+          "sigma": None, "max_state": 1e3, "save_every": save_every}  # fmt: skip
+    t_last = 2.0 - save_every
+    rb = S.simulate_system(g, m, q, x0, np.zeros_like(x0), **kw)
+    assert rb["status"].values.tolist() == ["diverged", "ok"]
+    assert float(rb["stop_time"][0]) == 2.0
+    li = rb["last_index"].values
+    assert li.tolist() == [int(t_last / save_every), rb.ds.sizes["time"] - 1]
+    assert float(rb["time"][li[0]]) == t_last
+    want_x, want_v = rb["x"].values[0, li[0]], rb["v"].values[0, li[0]]
+    assert np.isfinite(want_v).all() and rb.final("x")[0].tolist() == want_x.tolist()
+    if save_every == 1:
+        assert want_x[:, 0].tolist() == [1.0, 0.0]  # x(1) = x(0) + dt v(0)
+    serial = S.simulate_system(g, m, q, x0[0], np.zeros_like(x0[0]), **kw)
+    monkeypatch.setattr(S, "CSR_MIN_NODES", 1)
+    threaded = S.simulate_system(g, m, q, x0[0], np.zeros_like(x0[0]), **kw)
+    for r in (serial, threaded):
+        assert int(r["last_index"]) == li[0] and float(r["time"][-1]) == t_last
+        assert np.array_equal(r.final("x"), want_x) and np.array_equal(r.final("v"), want_v)
+        assert not np.isnan(r["x"].values).any()
+
+
 def _unstable_agreeing(**kw):
     # f = +x (Ax_1_1 = 1): the node states grow like e^t while the edge states converge
     m = resolve_model("linear", {"Ax_1_1": 1.0}, 1)

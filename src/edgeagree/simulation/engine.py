@@ -50,7 +50,10 @@ class RawRun:
     stop_agent : (B,) ndarray of int
         The agent (position) that stopped it, ``-1`` if none.
     last_index : (B,) ndarray of int
-        The last saved index that holds a state of the run.
+        The last saved index that holds a state of the run: the last index for a finished
+        run; for a stopped one the last saved time before the stop (the fixed-step kernels
+        save no state of the step they stop at, the state that left the bounds), at or
+        before it for the event engine (whose stop time is that of its last accepted state).
     extra : mapping of str to (dims, values, attrs)
         Per-run variables the engine adds to the dataset: ``values`` ``(B, ...)``, ``dims``
         the names of the axes after the run axis (``()`` for one number per run).

@@ -72,10 +72,12 @@ class FixedStepEngine(Engine):
         xs, vs, status, stop_step, stop_agent, _ = _integrate(
             problem, X, V, al, be, de, progress, et
         )
+        # the kernels save no state of the step a run stops at (it is out of bounds): its
+        # last state is that of the last saved step before it
         steps = problem.save_steps()
         last = np.array(
             [
-                len(steps) - 1 if s == 0 else int(np.searchsorted(steps, st, "right")) - 1
+                len(steps) - 1 if s == 0 else int(np.searchsorted(steps, st, "left")) - 1
                 for s, st in zip(status, stop_step, strict=True)
             ],
             dtype=np.int64,
