@@ -142,6 +142,38 @@ def test_zero_on_the_sub_diagonal_single_run_equals_its_batch_member(
                 assert r[name].values == want, name
 
 
+def zero_field(x, v, t):
+    """A user model ``f = 0`` (``"tests.test_kernel:zero_field"``): the double integrator on
+    the numpy path."""
+    return np.zeros(np.broadcast_shapes(np.shape(x), np.shape(v)))
+
+
+@pytest.mark.parametrize("method", [*sorted(METHODS), ZSUB])
+@pytest.mark.parametrize("kind", ["none", "uniform"])
+def test_user_model_on_the_numpy_path_has_the_compiled_models_bits(method, kind):
+    # the numpy path forms the step sum as the kernels do, from b_0 k_0 (a sum from +0.0
+    # turned Euler's x = -0.0 + dt (1 * -0.0) into +0.0), so f = 0 as a user model is the
+    # compiled double integrator bit for bit, signed zeros included, single runs and batches
+    rng = np.random.default_rng(3)
+    x0, v0 = rng.uniform(-1, 1, (5, 2)), rng.uniform(-1, 1, (5, 2))
+    x0[::2, 0], v0[1::2, 1], v0[0] = -0.0, -0.0, -0.0
+    zero = np.full((5, 2), -0.0)
+    user = resolve_model("tests.test_kernel:zero_field", {}, 2)
+    compiled = resolve_model("double-integrator", {}, 2)
+    q = make_quantizer(kind, 0.3)
+    kw = {"t_end": 0.3, "dt": 0.1, "sigma": 1.0, "method": method}
+    signed = 0
+    for xs, vs in [(zero, zero), (np.stack([x0, zero]), np.stack([v0, zero]))]:
+        a = S.simulate_system(G, compiled, q, xs, vs, **kw)
+        b = S.simulate_system(G, user, q, xs, vs, **kw)
+        for name in ("x", "v"):
+            assert np.array_equal(_bits(a[name].values), _bits(b[name].values)), name
+            late = a[name].values[1:]  # after the start
+            signed += int(np.count_nonzero(np.signbit(late) & (late == 0)))
+    if (method, kind) == ("euler", "none"):
+        assert signed > 0  # x(dt) = -0.0 where x, v start at -0.0 and no coupling acts
+
+
 def test_csr_kernels_refuse_a_zero_on_the_sub_diagonal():
     from edgeagree import kernels as kernel
 

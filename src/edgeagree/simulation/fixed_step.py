@@ -313,6 +313,17 @@ def _coupling(
     return couple
 
 
+def _step_sum(b: Array, k: list[Array]) -> Array:
+    """``b_0 k_0 + b_1 k_1 + ...``, from ``b_0 k_0`` and left to right: the compiled kernels'
+    order (`kernels.batch._block`, `kernels.csr._csr_serial`), so that the step ``x + h sum``
+    has their bits, signed zeros included (a sum started from ``+0.0`` turns ``-0.0`` into
+    ``+0.0``)."""
+    acc = b[0] * k[0]
+    for bi, ki in zip(b[1:], k[1:], strict=True):
+        acc = acc + bi * ki
+    return acc
+
+
 def _integrate_numpy(
     p: Problem,
     X: Array,
@@ -329,7 +340,9 @@ def _integrate_numpy(
     """User models and the hysteretic quantizer: numpy ``f`` once per stage, compiled coupling
     (layout (N, dim, B)). The hysteretic quantizer's memory is updated at every evaluation of
     the coupling (every stage, or every sample in sampled-data mode), the measurements of a
-    digital implementation that measures at the stage times."""
+    digital implementation that measures at the stage times. The stage states and the step
+    sum are formed in the kernels' order (`_step_sum`): a user model equal to a compiled one
+    gives its bits."""
     tab, dt, qcode = _tableau(p), p.dt, QUANTIZER_CODES[p.kind]
     x = np.moveaxis(X, 0, -1).copy(order="C")
     v = np.moveaxis(V, 0, -1).copy(order="C")
@@ -368,8 +381,8 @@ def _integrate_numpy(
                     vs += (dt * tab.a[i, j]) * kv[j]
             kx.append(vs)
             kv.append(rhs(t + tab.c[i] * dt, xs, vs))
-        x = x + dt * sum((tab.b[i] * kx[i] for i in range(tab.stages)), np.zeros_like(x))
-        v = v + dt * sum((tab.b[i] * kv[i] for i in range(tab.stages)), np.zeros_like(v))
+        x = x + dt * _step_sum(tab.b, kx)
+        v = v + dt * _step_sum(tab.b, kv)
         bad = ~(
             np.all(np.abs(x) <= p.max_state, axis=(0, 1))
             & np.all(np.abs(v) <= p.max_state, axis=(0, 1))
