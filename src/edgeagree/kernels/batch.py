@@ -12,6 +12,7 @@ from numba import njit, prange
 
 from .logcells import term8
 from .scalar import (
+    GRID,
     q_log,
     q_midtread,
     q_uniform,
@@ -21,6 +22,7 @@ from .scalar import (
 )
 
 __all__ = [
+    "chain_tableau",
     "couple_block",
     "couple_hysteretic",
     "integrate_batch",
@@ -186,8 +188,11 @@ def couple_block(X, V, KV, tails, heads, w, al, be, de, qcode):
 
 @njit(cache=True, error_model="numpy")
 def chain_tableau(A):
-    """Whether the explicit tableau ``A`` (s, s) has only a nonzero sub-diagonal (Euler,
-    Heun, RK4): each stage state then needs only the stage before it."""
+    """Whether the explicit tableau ``A`` (s, s) has only a sub-diagonal, every entry of it
+    nonzero (Euler, Heun, RK4): each stage state then needs only the stage before it, ``Z +
+    (h a_{i+1,i}) K_i``. A zero there (a stage that restarts from ``y_n``) is not a chain:
+    the general path skips zero ``a_ij``, and ``0 * K`` would give NaN for an infinite ``K``
+    and ``+0.0`` for ``-0.0``. The CSR kernels take only these tableaux."""
     s = A.shape[0]
     for i in range(s):
         for j in range(s):
@@ -501,7 +506,7 @@ def integrate_batch(
 @njit(cache=True, error_model="numpy", inline="always")
 def _hyst(a, k, d, eta):
     """One hysteretic measurement: ``(level, new state)`` (``quantizers.Quantizer.update``)."""
-    if not abs(a) < 4503599627370496.0 * d:  # beyond the grid, NaN, inf: the value itself
+    if not abs(a) < GRID * d:  # beyond the grid, NaN, inf: the value itself, k kept
         return a, k
     lev = (k + 0.5) * d
     w = d * (0.5 + eta)
@@ -524,14 +529,25 @@ def _hyst(a, k, d, eta):
     return (k + 0.5) * d, k
 
 
+@njit(cache=True, error_model="numpy", inline="always")
+def _hyst_start(a, d):
+    """The level index of a first measurement (``quantizers.Quantizer.initial_state``):
+    ``floor(a / d)`` clamped to ``[-2^52, 2^52]``, 0 for NaN."""
+    k = np.floor(a / d)
+    k = k if k >= -GRID else -GRID
+    k = k if k <= GRID else GRID
+    return np.int64(k) if a == a else np.int64(0)
+
+
 @njit(cache=True, error_model="numpy")
 def couple_hysteretic(X, V, KV, tails, heads, w, al, be, de, et, SX, SV, init):
     """Add the hysteretic coupling of every run to ``KV`` (layout ``(N, dim, B)``).
 
     ``SX``, ``SV`` ``(L, dim, B)`` int64 hold each channel's level index and are updated in
     place (the quantizer's memory); ``init`` first sets them to the mid-rise cells
-    ``floor(a / delta)`` of the current measurements; ``et`` ``(B,)`` the runs' hysteresis
-    parameters. The same operations as
+    ``floor(a / delta)`` of the current measurements (clamped to ``[-2^52, 2^52]``, NaN: 0,
+    as [Quantizer.initial_state][edgeagree.quantizers.Quantizer.initial_state]); ``et``
+    ``(B,)`` the runs' hysteresis parameters. The same operations as
     [Quantizer.update][edgeagree.quantizers.Quantizer.update].
     """
     L = tails.size
@@ -544,8 +560,8 @@ def couple_hysteretic(X, V, KV, tails, heads, w, al, be, de, et, SX, SV, init):
                 ax = X[j, c, b] - X[i, c, b]
                 av = V[j, c, b] - V[i, c, b]
                 if init:
-                    SX[e, c, b] = np.int64(np.floor(ax / d)) if abs(ax) < 4.5e15 * d else 0
-                    SV[e, c, b] = np.int64(np.floor(av / d)) if abs(av) < 4.5e15 * d else 0
+                    SX[e, c, b] = _hyst_start(ax, d)
+                    SV[e, c, b] = _hyst_start(av, d)
                 qx, SX[e, c, b] = _hyst(ax, SX[e, c, b], d, et[b])
                 qv, SV[e, c, b] = _hyst(av, SV[e, c, b], d, et[b])
                 KV[i, c, b] += w[e] * (al[b] * qx + be[b] * qv)

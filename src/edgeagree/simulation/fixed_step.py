@@ -9,9 +9,10 @@ Filippov solution (the ``"events"`` engine computes that one);
 [step_refinement_check][edgeagree.simulation.step_refinement_check] reruns at ``dt/2`` and
 reports how much the quantities of interest moved.
 
-Three drivers, chosen per call: user models (numpy ``f``, compiled coupling), one run (the CSR
-kernels, threaded over nodes from ``CSR_MIN_NODES`` agents on), and batches (the batch
-kernel, threads over blocks of runs). Sampled-data mode (``sample_period = h``): each agent
+Three drivers, chosen per call: user models (numpy ``f``, compiled coupling), one run with a
+chain tableau (only a nonzero sub-diagonal: the CSR kernels, threaded over nodes from
+``CSR_MIN_NODES`` agents on), and batches and other single runs (the batch kernel, threads
+over blocks of runs). Sampled-data mode (``sample_period = h``): each agent
 measures and quantizes at ``t = m h`` and holds ``u_i`` until the next sample.
 """
 
@@ -71,10 +72,12 @@ class FixedStepEngine(Engine):
         xs, vs, status, stop_step, stop_agent, _ = _integrate(
             problem, X, V, al, be, de, progress, et
         )
+        # the kernels save no state of the step a run stops at (it is out of bounds): its
+        # last state is that of the last saved step before it
         steps = problem.save_steps()
         last = np.array(
             [
-                len(steps) - 1 if s == 0 else int(np.searchsorted(steps, st, "right")) - 1
+                len(steps) - 1 if s == 0 else int(np.searchsorted(steps, st, "left")) - 1
                 for s, st in zip(status, stop_step, strict=True)
             ],
             dtype=np.int64,
@@ -95,8 +98,12 @@ def _tableau(p: Problem) -> ButcherTableau:
     return p.tableau
 
 
-def _is_subdiagonal(tab: ButcherTableau) -> bool:
-    return bool(np.all(np.tril(tab.a, -2) == 0))
+def _is_chain(tab: ButcherTableau) -> bool:
+    """Whether the CSR kernels take ``tab``: only a sub-diagonal, every entry of it nonzero
+    (`edgeagree.kernels.chain_tableau`, the batch kernel's own test). A zero there goes to
+    the batch kernel's general path, which skips zero ``a_ij``, even for one run, so that a
+    single run and its member of a batch agree bit for bit."""
+    return bool(kernels.chain_tableau(tab.a))
 
 
 def _integrate(
@@ -119,7 +126,7 @@ def _integrate(
     if not p.model.compiled or p.kind == "hysteretic":
         et = np.zeros(B) if et is None else et
         return _integrate_numpy(p, X, V, al, be, de, S, status, stop_step, stop_agent, et)
-    if B == 1 and p.sample_steps == 0 and _is_subdiagonal(tab):
+    if B == 1 and p.sample_steps == 0 and _is_chain(tab):
         return _integrate_csr(p, X, V, al, be, de, S, status, stop_step, stop_agent, progress)
     out_x = np.full((S, N, dim, B), np.nan)
     out_v = np.full((S, N, dim, B), np.nan)
@@ -306,6 +313,17 @@ def _coupling(
     return couple
 
 
+def _step_sum(b: Array, k: list[Array]) -> Array:
+    """``b_0 k_0 + b_1 k_1 + ...``, from ``b_0 k_0`` and left to right: the compiled kernels'
+    order (`kernels.batch._block`, `kernels.csr._csr_serial`), so that the step ``x + h sum``
+    has their bits, signed zeros included (a sum started from ``+0.0`` turns ``-0.0`` into
+    ``+0.0``)."""
+    acc = b[0] * k[0]
+    for bi, ki in zip(b[1:], k[1:], strict=True):
+        acc = acc + bi * ki
+    return acc
+
+
 def _integrate_numpy(
     p: Problem,
     X: Array,
@@ -322,7 +340,9 @@ def _integrate_numpy(
     """User models and the hysteretic quantizer: numpy ``f`` once per stage, compiled coupling
     (layout (N, dim, B)). The hysteretic quantizer's memory is updated at every evaluation of
     the coupling (every stage, or every sample in sampled-data mode), the measurements of a
-    digital implementation that measures at the stage times."""
+    digital implementation that measures at the stage times. The stage states and the step
+    sum are formed in the kernels' order (`_step_sum`): a user model equal to a compiled one
+    gives its bits."""
     tab, dt, qcode = _tableau(p), p.dt, QUANTIZER_CODES[p.kind]
     x = np.moveaxis(X, 0, -1).copy(order="C")
     v = np.moveaxis(V, 0, -1).copy(order="C")
@@ -361,8 +381,8 @@ def _integrate_numpy(
                     vs += (dt * tab.a[i, j]) * kv[j]
             kx.append(vs)
             kv.append(rhs(t + tab.c[i] * dt, xs, vs))
-        x = x + dt * sum((tab.b[i] * kx[i] for i in range(tab.stages)), np.zeros_like(x))
-        v = v + dt * sum((tab.b[i] * kv[i] for i in range(tab.stages)), np.zeros_like(v))
+        x = x + dt * _step_sum(tab.b, kx)
+        v = v + dt * _step_sum(tab.b, kv)
         bad = ~(
             np.all(np.abs(x) <= p.max_state, axis=(0, 1))
             & np.all(np.abs(v) <= p.max_state, axis=(0, 1))
