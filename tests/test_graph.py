@@ -9,7 +9,12 @@ import scipy.sparse as sp
 from scipy.sparse.csgraph import laplacian as cs_laplacian
 
 import edgeagree.graph as graph_mod
-from edgeagree.errors import GraphError, NotQuasiStronglyConnectedError, TooLargeError
+from edgeagree.errors import (
+    ArgumentTypeError,
+    GraphError,
+    NotQuasiStronglyConnectedError,
+    TooLargeError,
+)
 from edgeagree.graph import (
     Digraph,
     adjacency,
@@ -143,6 +148,25 @@ def test_reversed_negates_incidence() -> None:
 def test_bad_graphs(edges, weights, match) -> None:
     with pytest.raises(GraphError, match=match):
         Digraph.from_edges(edges, weights)
+
+
+@pytest.mark.parametrize(
+    ("edges", "match"),
+    [
+        (np.array([1, 2, 3]), r"^edges: expected \(tail, head\) pairs, an \(L, 2\) "
+         r"array_like, got an array of shape \(3,\); write each edge as \[tail, head\]"),
+        (np.zeros((2, 2, 1), int), r"^edges: .*got an array of shape \(2, 2, 1\)"),
+        (5, r"^edges: expected \(tail, head\) pairs.*got int 5"),
+        ([1, 2, 3], r"^edges\[0\]: expected a \(tail, head\) pair, got int 1"),
+        (["ab", "bc"], r"^edges\[0\]: expected a \(tail, head\) pair, got str 'ab'"),
+    ],
+)  # fmt: skip
+def test_edges_that_are_not_pairs_are_refused(edges, match) -> None:
+    # a flat array used to raise "'numpy.int64' object is not iterable", and a string
+    # edge "ab" used to split into the edge ('a', 'b')
+    with pytest.raises(ArgumentTypeError, match=match) as info:
+        Digraph.from_edges(edges)
+    assert isinstance(info.value, TypeError)
 
 
 def test_unknown_node() -> None:

@@ -140,10 +140,12 @@ class Digraph:
 
         Raises
         ------
+        ArgumentTypeError
+            If ``edges`` is not a sequence of pairs (a flat array, a string, a number).
         GraphError
             On self-loops, duplicate edges, unknown node labels, or bad weights.
         """
-        pairs = [tuple(e) for e in edges]
+        pairs = _edge_pairs(edges)
         for k, e in enumerate(pairs):
             if len(e) != 2:
                 raise GraphError(
@@ -407,6 +409,33 @@ def _check_duplicates(nodes: tuple[Hashable, ...], tails: Any, heads: Any) -> No
             f"edges[{second}]: duplicate of edges[{first}] ({nodes[int(tails[first])]!r} -> "
             f"{nodes[int(heads[first])]!r}); merge them into one edge with the summed weight"
         )
+
+
+def _edge_pairs(edges: Any) -> list[tuple[Hashable, ...]]:
+    """``edges`` as a list of tuples; anything that is not a sequence of pairs is refused
+    (``np.array([1, 2, 3])`` is three labels, and ``"ab"`` would split into ``('a', 'b')``)."""
+    fix = "write each edge as [tail, head], e.g. [(1, 2), (2, 3)]"
+    if isinstance(edges, np.ndarray) and edges.size and (edges.ndim != 2 or edges.shape[1] != 2):
+        raise ArgumentTypeError(
+            f"expected (tail, head) pairs, an (L, 2) array_like, got an array of shape "
+            f"{edges.shape}; {fix}",
+            field="edges",
+        )
+    if isinstance(edges, str | bytes) or not isinstance(edges, Iterable):
+        raise ArgumentTypeError(
+            f"expected (tail, head) pairs, an (L, 2) array_like, got {type(edges).__name__} "
+            f"{edges!r:.60}; {fix}",
+            field="edges",
+        )
+    pairs = []
+    for k, e in enumerate(edges):
+        if isinstance(e, str | bytes) or not isinstance(e, Iterable):
+            raise ArgumentTypeError(
+                f"expected a (tail, head) pair, got {type(e).__name__} {e!r:.60}; {fix}",
+                field=f"edges[{k}]",
+            )
+        pairs.append(tuple(e))
+    return pairs
 
 
 def _as_weights(weights: ArrayLike, L: int) -> NDArray[np.float64]:
