@@ -190,6 +190,7 @@ def test_bad_input_is_refused_before_integration(no_integration, kw, match):
         ({"seeds": 3}, r"seeds: expected a sequence of integers"),
         ({"seeds": [0, 1.5]}, r"seeds: expected integers, got \[0, 1\.5\]"),
         ({"seeds": [True, 1]}, r"seeds: expected integers"),
+        ({"seeds": [-1, 2]}, r"seeds: expected integers >= 0 .*got \[-1, 2\]; give non-negative"),
     ],
 )  # fmt: skip
 def test_simulate_batch_refuses_bad_or_conflicting_sizes(no_integration, kw, match):

@@ -541,6 +541,12 @@ def _seed_list(seeds: Any) -> list[int]:
         raise ConfigError(f"expected at least one seed, got {vals}", field="seeds")
     if any(isinstance(s, bool) or not isinstance(s, int) for s in vals):
         raise ConfigError(f"expected integers, got {vals}", field="seeds")
+    if any(s < 0 for s in vals):
+        raise ConfigError(
+            f"expected integers >= 0 (numpy.random.default_rng's seeds), got {vals}; give "
+            "non-negative seeds, e.g. range(B)",
+            field="seeds",
+        )
     return vals
 
 
