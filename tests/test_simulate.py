@@ -240,6 +240,48 @@ def test_simulate_batch_refuses_boolean_gains(no_integration):
         S.simulate_batch("paper-uniform", delta=[True, 2.0])
 
 
+# ------------------------------------------------- non-real state arrays and strings (review)
+@pytest.mark.parametrize(
+    ("kw", "match"),
+    [
+        ({"x0": _x0()[0] + 1j}, r"initial\.x: expected real numbers, got a complex number "
+         r"\(.*\) at index \[0, 0\]; give real values .*\.real"),
+        ({"x0": _x0()[0].astype(str)}, r"initial\.x: expected real numbers, got a string '.*' "
+         r"at index \[0, 0\]; give numbers, not text"),
+        ({"v0": np.zeros((5, 2), bool)}, r"initial\.v: expected real numbers, got a boolean False "
+         r"at index \[0, 0\]"),
+        ({"x0": [[0.0, 1.0]] * 4 + [[True, 0.0]]}, r"initial\.x: .*boolean True at index \[4, 0\]"),
+        ({"x0": [[0.0, 1.0]] * 4 + [[0.0]]}, r"initial\.x: expected a rectangular array"),
+        ({"sigma": "2.0"}, r"protocol\.sigma: expected a number, got the string '2\.0'; write it "
+         r"without quotes"),
+        ({"alpha": ["2.0"], "beta": 1.0}, r"protocol\.alpha: expected positive numbers, got a "
+         r"string '2\.0' at index \[0\]"),
+    ],
+)  # fmt: skip
+def test_simulate_system_refuses_non_real_numbers(no_integration, kw, match):
+    # complex states were cast with a ComplexWarning (imaginary part dropped), strings and
+    # booleans converted to floats without a word, a ragged list raised numpy's ValueError
+    x0, v0 = _x0()
+    args = {"x0": x0, "v0": v0, "t_end": 1.0, "dt": 0.01, **kw}
+    with pytest.raises(ConfigError, match=match):
+        S.simulate_system(G, resolve_model("double-integrator", {}, 2),
+                          make_quantizer("uniform", 1.0), **args)  # fmt: skip
+
+
+@pytest.mark.parametrize(
+    ("kw", "match"),
+    [
+        ({"x0": np.zeros((1, 5, 3)).astype(str), "v0": np.zeros((1, 5, 3))},
+         r"x0: expected real numbers, got a string '0\.0' at index \[0, 0, 0\]"),
+        ({"delta": ["0.1", "0.2"]}, r"quantizer\.delta: .*a string '0\.1' at index \[0\]"),
+        ({"sigma": "2.0", "n_runs": 1}, r"protocol\.sigma: expected a number, got the string"),
+    ],
+)  # fmt: skip
+def test_simulate_batch_refuses_strings_for_numbers(no_integration, kw, match):
+    with pytest.raises(ConfigError, match=match):
+        S.simulate_batch("paper-uniform", **kw)
+
+
 # ------------------------------------------------------------ divergence reasons (review)
 TRIANGLE = Digraph.from_edges([(0, 1), (1, 2), (2, 0)])
 

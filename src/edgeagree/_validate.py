@@ -14,6 +14,7 @@ from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 
 from .errors import ConfigError
 
@@ -25,6 +26,8 @@ __all__ = [
     "one_of",
     "positive_int",
     "positive_number",
+    "real_array",
+    "real_scalar",
 ]
 
 
@@ -37,6 +40,84 @@ def not_bool(name: str, value: Any, kind: str = "a number") -> None:
         raise ConfigError(
             f"expected {kind}, got {value!r} (a boolean); give the value itself", field=name
         )
+
+
+def _not_real(a: Any) -> str | None:
+    """Why ``a`` is not a real number that numpy would convert faithfully, or None."""
+    if isinstance(a, bool | np.bool_):
+        return "a boolean"
+    if isinstance(a, str | bytes):
+        return "a string"
+    if isinstance(a, complex | np.complexfloating):
+        return "a complex number"
+    return None
+
+
+#: What to do instead, for one value and for the entries of an array.
+_FIXES = {
+    "a boolean": "give the number itself",
+    "a string": "write it without quotes",
+    "a complex number": "give a real number",
+}
+_ARRAY_FIXES = {
+    "a boolean": "give numbers (if 1.0 and 0.0 are meant, convert the array with .astype(float))",
+    "a string": "give numbers, not text (if the text is meant, convert it with .astype(float))",
+    "a complex number": "give real values (if the imaginary parts are 0, pass the array's .real)",
+}
+
+
+def real_scalar(name: str, value: Any, kind: str = "a number") -> Any:
+    """``value`` unchanged unless it is a boolean, a string or a complex number, which are
+    refused where ``kind`` is meant (``float()`` would take ``True`` and ``"0.01"``)."""
+    why = _not_real(value)
+    if why is not None:
+        item = value.item() if isinstance(value, np.generic) else value
+        the = why.replace("a ", "the ", 1)
+        raise ConfigError(f"expected {kind}, got {the} {item!r}; {_FIXES[why]}", field=name)
+    return value
+
+
+def real_array(name: str, value: Any, what: str = "real numbers") -> NDArray[np.float64]:
+    """``value`` as a float64 array; booleans, strings and complex entries are refused, not
+    converted (numpy would parse ``"0.3"``, count ``True`` as 1 and drop an imaginary part).
+
+    Raises
+    ------
+    ConfigError
+        Naming ``name``, the first offending entry and its index, or a ragged nesting.
+    """
+    real_scalar(name, value, f"an array of {what}")
+    try:
+        arr = np.asarray(value)
+    except ValueError:  # numpy refuses ragged nested sequences
+        raise ConfigError(
+            f"expected a rectangular array of {what}, got rows of different lengths; give "
+            "every row the same number of entries",
+            field=name,
+        ) from None
+    _refuse_not_real(name, value, arr, what)
+    try:
+        return arr.astype(np.float64)
+    except (TypeError, ValueError):
+        raise ConfigError(f"expected an array of {what}, got {value!r:.60}", field=name) from None
+
+
+def _refuse_not_real(name: str, value: Any, arr: NDArray[Any], what: str) -> None:
+    """Refuse the first boolean, string or complex entry of ``value`` (converted: ``arr``)."""
+    if not isinstance(value, np.ndarray):  # [True, 2.5] converts to floats: look at the items
+        cells: NDArray[Any] | None = np.asarray(value, dtype=object)
+    else:
+        cells = arr if arr.dtype.kind in "bcUSO" else None
+    if cells is None:
+        return
+    for idx, a in zip(np.ndindex(cells.shape), cells.flat, strict=True):
+        why = _not_real(a)
+        if why is not None:
+            item = a.item() if isinstance(a, np.generic) else a
+            raise ConfigError(
+                f"expected {what}, got {why} {item!r} at index {list(idx)}; {_ARRAY_FIXES[why]}",
+                field=name,
+            )
 
 
 def finite_number(name: str, value: Any) -> float:

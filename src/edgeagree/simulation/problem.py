@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .._validate import not_bool, positive_number
+from .._validate import not_bool, positive_number, real_array, real_scalar
 from ..errors import ConfigError
 from ..graph import Digraph
 from ..integrators import ButcherTableau
@@ -122,8 +122,9 @@ class Gains:
 
 
 def states(name: str, a: ArrayLike, N: int, dim: int) -> Array:
-    """Initial states as a ``(B, N, dim)`` float array (a 2-D array is one run), finite."""
-    arr = np.asarray(a, dtype=np.float64)
+    """Initial states as a ``(B, N, dim)`` float array (a 2-D array is one run), finite and
+    real (booleans, strings and complex entries are refused, not converted)."""
+    arr = real_array(name, a)
     if arr.ndim == 2:
         arr = arr[None]
     if arr.ndim != 3 or arr.shape[1:] != (N, dim) or arr.shape[0] < 1:
@@ -142,7 +143,7 @@ def states(name: str, a: ArrayLike, N: int, dim: int) -> Array:
 def per_run(name: str, value: ArrayLike, B: int) -> Array:
     """A positive finite scalar or ``(B,)`` array as a ``(B,)`` float array."""
     not_bool(name, value)
-    arr = np.asarray(value, dtype=np.float64)
+    arr = real_array(name, real_scalar(name, value), "positive numbers")
     if arr.ndim == 0:
         arr = np.full(B, float(arr))
     if arr.shape != (B,):

@@ -22,7 +22,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .._sizes import RunSize, check_run_size
-from .._validate import not_bool, one_of, positive_int, positive_number
+from .._validate import not_bool, one_of, positive_int, positive_number, real_array
 from ..edgespace import EdgeSpace, decompose
 from ..errors import ArgumentTypeError, ConfigError
 from ..graph import Digraph, as_digraph
@@ -178,15 +178,14 @@ def simulate_system(
     n_steps = steps(t_end, dt)
     every = positive_int("simulation.save_every", save_every)
     N, dim = graph.num_nodes, model.dim
-    runs = int(np.shape(x0)[0]) if np.ndim(x0) == 3 else 1
-    size = RunSize.of(n_steps, every, N, graph.num_edges, dim, runs)
-    check_run_size(size, max_bytes, raise_with="max_bytes, simulation.max_bytes in a scenario")
-    X = states("initial.x", x0, N, dim)
+    X = states("initial.x", x0, N, dim)  # checked first: np.shape of a ragged list raises
     V = states("initial.v", v0, N, dim)
+    B = X.shape[0]
+    size = RunSize.of(n_steps, every, N, graph.num_edges, dim, B)
+    check_run_size(size, max_bytes, raise_with="max_bytes, simulation.max_bytes in a scenario")
     if X.shape != V.shape:
         raise ConfigError(f"x0 has shape {X.shape} but v0 {V.shape}", field="initial.v")
     batch = np.ndim(x0) == 3
-    B = X.shape[0]
     al, be, sg = _gains(sigma, alpha, beta, B)
     qs = quantizers_per_run(quantizer, B)
     tableau = method if isinstance(method, ButcherTableau) else None
@@ -518,7 +517,7 @@ def _batch_states(sc: Scenario, *args: Any) -> tuple[Array, Array]:
 
 
 def _batch_array(name: str, a: ArrayLike, N: int, dim: int) -> Array:
-    arr = np.asarray(a, dtype=np.float64)
+    arr = real_array(name, a)
     if arr.ndim != 3 or arr.shape[1:] != (N, dim) or arr.shape[0] < 1:
         raise ConfigError(
             f"expected a (B, N, dim) = (B, {N}, {dim}) array with B >= 1 for a batch, got "
