@@ -169,6 +169,41 @@ def test_edges_that_are_not_pairs_are_refused(edges, match) -> None:
     assert isinstance(info.value, TypeError)
 
 
+@pytest.mark.parametrize(
+    ("weights", "match"),
+    [
+        ([True, True], r"^weights: expected positive numbers .*got a boolean True at index \[0\]"),
+        (np.array([1.0, 2.0]).astype(str), r"^weights: .*got a string '1\.0' at index \[0\]"),
+        ([1.0, "0.3"], r"^weights: .*got a string '0\.3' at index \[1\]"),
+        ([1.0, 2 + 0j], r"^weights: .*got a complex number \(2\+0j\) at index \[1\]"),
+    ],
+)  # fmt: skip
+def test_weights_are_numbers(weights, match) -> None:
+    # True counted as a weight of 1 and "0.3" was parsed, while a scenario file refuses both
+    with pytest.raises(GraphError, match=match):
+        Digraph.from_edges([(1, 2), (2, 1)], weights)
+    with pytest.raises(GraphError, match=match):
+        Digraph.from_edges([(1, 2), (2, 1)]).with_weights(weights)
+
+
+def test_networkx_weight_that_is_not_a_number() -> None:
+    G = nx.DiGraph([(1, 2), (2, 1)])
+    G.edges[2, 1]["weight"] = "0.3"
+    with pytest.raises(GraphError, match=r"^G: edge \(2, 1\) has weight='0\.3' \(str\); .*"
+                       r"set G\.edges\[2, 1\]\['weight'\] to a float"):  # fmt: skip
+        Digraph.from_networkx(G)
+    G.edges[2, 1]["weight"] = True
+    with pytest.raises(GraphError, match=r"has weight=True \(bool\)"):
+        Digraph.from_networkx(G)
+
+
+def test_adjacency_of_strings_is_refused() -> None:
+    with pytest.raises(GraphError, match=r"^A: expected real numbers, got a string '0'"):
+        Digraph.from_adjacency([["0", "1"], ["1", "0"]])
+    pattern = Digraph.from_adjacency(np.array([[0, 1], [1, 0]], bool))  # a 0/1 pattern
+    assert pattern.weights.tolist() == [1.0, 1.0]
+
+
 def test_unknown_node() -> None:
     with pytest.raises(GraphError, match=r"edges\[0\]: unknown head node 9"):
         Digraph.from_edges([(1, 9)], nodes=[1, 2])

@@ -111,3 +111,7 @@ def test_bad_params_name_the_field():
         resolve_model("chua", {"tau": math.nan}, 3)
     with pytest.raises(ConfigError, match=r"agents\.dim.*expected agents\.dim = 3, got 2"):
         resolve_model("chua", {}, 2)
+    with pytest.raises(ConfigError, match=r"agents\.params\.tau: .*the string '0\.1'; write it"):
+        resolve_model("chua", {"tau": "0.1"}, 3)  # float() parsed it
+    with pytest.raises(ConfigError, match=r"agents\.params\.tau: .*the boolean True"):
+        resolve_model("chua", {"tau": True}, 3)

@@ -126,6 +126,13 @@ def test_bad_delta_names_the_field(delta):
     assert info.value.field == "quantizer.delta"
 
 
+@pytest.mark.parametrize("delta", ["0.1", True])
+def test_delta_refuses_strings_and_booleans(delta):
+    # float() parsed "0.1" and took True as a step of 1.0
+    with pytest.raises(ConfigError, match=r"^quantizer\.delta: expected a number, got the "):
+        make_quantizer("uniform", delta)
+
+
 def test_none_ignores_delta():
     q = make_quantizer("none", 0.0)
     assert q(0.3) == 0.3 and q.abs_bound == 0.0

@@ -261,6 +261,26 @@ def test_bad_delta_l(es, delta_l):
         analyze(es, 1.64, XI_PUBLISHED, delta_l=delta_l)
 
 
+@pytest.mark.parametrize(
+    ("call", "match"),
+    [
+        (lambda es: analyze(es, "1.64", XI_PUBLISHED),
+         r"^sigma: expected a number, got the string '1\.64'; write it without quotes"),
+        (lambda es: analyze(es, True, XI_PUBLISHED), r"^sigma: expected a number, got the boolean"),
+        (lambda es: analyze(es, 1.64, ("0", 4.3871e-3)), r"^xi: .*got the string '0'"),
+        (lambda es: analyze(es, 1.64, "12"), r"^xi: expected a pair .*got the string '12'"),
+        (lambda es: analyze(es, 1.64, XI_PUBLISHED, radius="0.1"), r"^radius: .*the string"),
+        (lambda es: analyze_scenario("paper-logarithmic", delta_l="0.01"),
+         r"^delta_l: expected a number, got the string '0\.01'; write it without quotes"),
+        (lambda es: analyze_scenario("paper-logarithmic", delta_l=True), r"^delta_l: .*boolean"),
+    ],
+)  # fmt: skip
+def test_strings_and_booleans_are_not_numbers(es, call, match):
+    # float() took "0.01" and True, while with_overrides refuses both: the API now agrees
+    with pytest.raises(ConfigError, match=match):
+        call(es)
+
+
 def test_bad_xi(es):
     with pytest.raises(ConfigError, match=r"xi: expected finite non-negative"):
         analyze(es, 1.64, (-1.0, 0.0))

@@ -42,6 +42,9 @@ def not_bool(name: str, value: Any, kind: str = "a number") -> None:
         )
 
 
+_NOT_REAL = (bool, np.bool_, str, bytes, complex, np.complexfloating)
+
+
 def _not_real(a: Any) -> str | None:
     """Why ``a`` is not a real number that numpy would convert faithfully, or None."""
     if isinstance(a, bool | np.bool_):
@@ -108,14 +111,15 @@ def _refuse_not_real(name: str, value: Any, arr: NDArray[Any], what: str) -> Non
         cells: NDArray[Any] | None = np.asarray(value, dtype=object)
     else:
         cells = arr if arr.dtype.kind in "bcUSO" else None
-    if cells is None:
-        return
-    for idx, a in zip(np.ndindex(cells.shape), cells.flat, strict=True):
+    if cells is None or not any(issubclass(t, _NOT_REAL) for t in set(map(type, cells.flat))):
+        return  # the set of types is built at C speed: a million floats take milliseconds
+    for n, a in enumerate(cells.flat):
         why = _not_real(a)
         if why is not None:
             item = a.item() if isinstance(a, np.generic) else a
+            idx = [int(i) for i in np.unravel_index(n, cells.shape)]
             raise ConfigError(
-                f"expected {what}, got {why} {item!r} at index {list(idx)}; {_ARRAY_FIXES[why]}",
+                f"expected {what}, got {why} {item!r} at index {idx}; {_ARRAY_FIXES[why]}",
                 field=name,
             )
 

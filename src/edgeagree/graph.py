@@ -31,6 +31,7 @@ from typing import TYPE_CHECKING, Any, TypeAlias
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ._validate import real_array
 from .errors import (
     ArgumentTypeError,
     ConfigError,
@@ -199,7 +200,10 @@ class Digraph:
             heads, tails, vals = coo.row, coo.col, coo.data
         else:
             try:
-                dense = np.asarray(A, dtype=np.float64)
+                kind = np.asarray(A).dtype.kind  # a boolean matrix is the 0/1 pattern
+                dense = np.asarray(A, np.float64) if kind == "b" else real_array("A", A)
+            except ConfigError as exc:
+                raise GraphError(str(exc)) from None
             except (TypeError, ValueError):
                 raise ArgumentTypeError(
                     f"expected an (N, N) array_like of numbers, got {type(A).__name__} {A!r:.60}",
@@ -235,6 +239,7 @@ class Digraph:
                 "networkx.DiGraph(G)"
             )
         edges = list(G.edges(data=weight, default=1.0))
+        _check_networkx_weights(edges, weight)
         return cls.from_edges(
             [(u, v) for u, v, _ in edges], [w for _, _, w in edges], nodes=list(G.nodes)
         )
@@ -411,6 +416,17 @@ def _check_duplicates(nodes: tuple[Hashable, ...], tails: Any, heads: Any) -> No
         )
 
 
+def _check_networkx_weights(edges: list[tuple[Any, Any, Any]], weight: str) -> None:
+    """Refuse the first edge whose ``weight`` attribute is a boolean, a string or complex."""
+    for u, v, w in edges:
+        if isinstance(w, bool | np.bool_ | str | bytes | complex | np.complexfloating):
+            raise GraphError(
+                f"G: edge ({u!r}, {v!r}) has {weight}={w!r} ({type(w).__name__}); an edge "
+                f"weight must be a positive number: set G.edges[{u!r}, {v!r}][{weight!r}] to a "
+                "float, or remove the attribute (weight 1)"
+            )
+
+
 def _edge_pairs(edges: Any) -> list[tuple[Hashable, ...]]:
     """``edges`` as a list of tuples; anything that is not a sequence of pairs is refused
     (``np.array([1, 2, 3])`` is three labels, and ``"ab"`` would split into ``('a', 'b')``)."""
@@ -439,10 +455,12 @@ def _edge_pairs(edges: Any) -> list[tuple[Hashable, ...]]:
 
 
 def _as_weights(weights: ArrayLike, L: int) -> NDArray[np.float64]:
+    """``weights`` as ``(L,)`` floats; booleans and strings are refused (``True`` is not a
+    weight of 1, ``"0.3"`` is not a number), as a scenario file refuses them."""
     try:
-        w = np.asarray(weights, dtype=np.float64)
-    except (TypeError, ValueError):
-        raise GraphError(f"weights: expected {L} numbers, got {weights!r}") from None
+        w = real_array("weights", weights, "positive numbers (one weight per edge)")
+    except ConfigError as exc:
+        raise GraphError(str(exc)) from None
     if w.shape != (L,):
         raise GraphError(f"weights: expected shape ({L},) (one per edge), got {w.shape}")
     _check_weights(w)

@@ -45,6 +45,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from ._validate import real_scalar
 from .errors import ConfigError, UnknownChoiceError
 
 __all__ = [
@@ -251,6 +252,7 @@ def _params(
 
 
 def _finite(key: str, value: Any) -> float:
+    real_scalar(f"agents.params.{key}", value)
     try:
         x = float(value)
     except (TypeError, ValueError):

@@ -97,6 +97,7 @@ from ._fdlibm import (
     SQRT2,
     TINY,
 )
+from ._validate import real_scalar
 from .errors import ConfigError, UnknownChoiceError
 
 __all__ = [
@@ -317,6 +318,7 @@ QUANTIZERS: dict[str, str] = {
 
 
 def _check_delta(delta: Any) -> float:
+    real_scalar("quantizer.delta", delta)
     try:
         d = float(delta)
     except (TypeError, ValueError):

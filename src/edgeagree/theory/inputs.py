@@ -14,6 +14,7 @@ from typing import Any, Literal
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from .._validate import real_scalar
 from ..edgespace import EdgeSpace, decompose
 from ..errors import ConfigError, TooLargeError
 from ..graph import Digraph
@@ -53,6 +54,7 @@ def readonly(a: ArrayLike) -> Array:
 
 def validate_sigma(sigma: Any, name: str = "sigma") -> float:
     """Return ``sigma`` as a float after checking that it is finite and positive."""
+    real_scalar(name, sigma)
     try:
         s = float(sigma)
     except (TypeError, ValueError):
@@ -68,8 +70,14 @@ def validate_sigma(sigma: Any, name: str = "sigma") -> float:
 
 def validate_xi(xi: Any, name: str = "xi") -> tuple[float, float]:
     """Return ``(xi_1, xi_2)`` after checking that both are finite and non-negative."""
+    real_scalar(name, xi, "a pair (xi_1, xi_2) of Lipschitz constants")
     try:
-        a, b = (float(v) for v in xi)
+        items = list(xi)
+        for v in items:
+            real_scalar(name, v, "a Lipschitz constant")
+        a, b = (float(v) for v in items)
+    except ConfigError:
+        raise
     except (TypeError, ValueError):
         raise ConfigError(
             f"expected a pair (xi_1, xi_2) of Lipschitz constants, got {xi!r}", field=name
@@ -84,6 +92,7 @@ def validate_xi(xi: Any, name: str = "xi") -> tuple[float, float]:
 
 def validate_delta_l(delta_l: Any, name: str = "delta_l") -> float:
     """Return ``delta_l`` after checking ``0 < delta_l < 1``."""
+    real_scalar(name, delta_l)
     try:
         d = float(delta_l)
     except (TypeError, ValueError):
@@ -111,6 +120,7 @@ def _why_not_delta_l(d: float) -> str:
 
 def validate_positive(value: Any, name: str) -> float:
     """Return ``value`` as a float after checking that it is finite and positive."""
+    real_scalar(name, value)
     try:
         v = float(value)
     except (TypeError, ValueError):
