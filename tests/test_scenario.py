@@ -130,6 +130,25 @@ def test_bad_fields_name_file_and_path(tmp_path: Path, old: str, new: str, match
     assert str(path) in str(info.value)
 
 
+@pytest.mark.parametrize(
+    ("old", "new", "match"),
+    [
+        ("[5, 1]]", '[5, "1"]]', r"graph: node labels mix integers and strings: edges\[0\]\[0\] = "
+         r"1 and edges\[4\]\[1\] = '1' \('1' is not the node 1\); write every label the same way"),
+        ("0.09]", '0.09]\nnodes = [1, 2, 3, 4, "5"]', r"edges\[0\]\[0\] = 1 and nodes\[4\] = '5'"),
+        ("0.09]", '0.09]\nroot = "a"', r"edges\[0\]\[0\] = 1 and root = 'a'; write every"),
+    ],
+)  # fmt: skip
+def test_labels_that_mix_integers_and_strings(tmp_path: Path, old: str, new: str, match) -> None:
+    # [5, "1"] made a sixth node "1" beside the node 1, without a word
+    path = write(tmp_path, GOOD.replace(old, new, 1))
+    with pytest.raises(ConfigError, match=match):
+        load_scenario(path)
+    text = GOOD.replace("[[1, 2], [2, 3], [3, 4], [3, 5], [5, 1]]",
+                        '[["1", "2"], ["2", "3"], ["3", "4"], ["3", "5"], ["5", "1"]]')  # fmt: skip
+    assert load_scenario(write(tmp_path, text)).digraph().nodes == ("1", "2", "3", "4", "5")
+
+
 def test_not_quasi_strongly_connected_scenario(tmp_path: Path) -> None:
     # two cycles {1, 2} and {3, 4, 5} with no edge between them
     text = GOOD.replace(

@@ -156,6 +156,7 @@ class GraphConfig(_Section):
             raise ValueError("give exactly one of 'edges' (with optional 'weights') or 'edge_list'")
         if self.edge_list is not None and self.weights is not None:
             raise ValueError("'weights' goes with 'edges'; an edge list carries its own weights")
+        _same_label_kind(self)
         n_edges = len(self.edges) if self.edges is not None else None
         if self.weights is not None and n_edges is not None and len(self.weights) != n_edges:
             raise ValueError(
@@ -169,6 +170,29 @@ class GraphConfig(_Section):
             return Digraph.from_csv(self.edge_list)
         assert self.edges is not None
         return Digraph.from_edges(self.edges, self.weights, nodes=self.nodes)
+
+
+def _same_label_kind(graph: GraphConfig) -> None:
+    """Refuse labels that mix integers and strings: ``1`` and ``"1"`` would be two nodes.
+
+    An edge-list CSV cannot mix them (its labels are all integers or all strings)."""
+    first: dict[type, tuple[str, Any]] = {}
+    labelled = [
+        (f"edges[{k}][{e}]", x)
+        for k, pair in enumerate(graph.edges or ())
+        for e, x in enumerate(pair)
+    ]
+    labelled += [(f"nodes[{n}]", x) for n, x in enumerate(graph.nodes or ())]
+    labelled += [("root", graph.root)] if graph.root is not None else []
+    for where, label in labelled:
+        first.setdefault(type(label), (where, label))
+    if len(first) > 1:
+        (wi, i), (ws, s) = first[int], first[str]
+        twin = f" ({s!r} is not the node {int(s)})" if re.fullmatch(r"[+-]?\d+", s) else ""
+        raise ValueError(
+            f"node labels mix integers and strings: {wi} = {i!r} and {ws} = {s!r}{twin}; "
+            "write every label the same way (all integers, or all quoted strings)"
+        )
 
 
 class AgentsConfig(_Section):
