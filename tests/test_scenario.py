@@ -115,7 +115,19 @@ def test_explicit_initial_state(tmp_path: Path) -> None:
         ('method = "rk4"', 'method = "rk45"', r"simulation\.method: expected one of"),
         ('kind = "uniform"', 'kind = "cubic"', r"quantizer"),
         ('model = "chua"', 'model = "duffing"', r"agents"),
-        ("[graph]", "[graphs]", r"graphs: unknown key"),
+        ("[graph]", "[graphs]", r"graphs: unknown key; did you mean 'graph'\?"),
+        ("sigma = 1.64", "sigmaa = 1.64", r"protocol\.sigmaa: unknown key; did you mean 'sigma'\?"),
+        (
+            "dt = 0.01",
+            "dt = 0.01\ntend = 1",
+            r"simulation\.tend: unknown key; did you mean 't_end'",
+        ),
+        (
+            "dt = 0.01",
+            "dt = 0.01\nxyzzy = 1",
+            r"simulation\.xyzzy: unknown key; the fields of "
+            r"\[simulation\] are dt, event_tol, log_floor, .*, t_end, workers$",
+        ),
         ("dt = 0.01", "dt = true", r"simulation\.dt: expected a number, got true"),
         ("low = -3.0", "low = false", r"initial\.low: expected a number, got false"),
         ("0.09]", "0.09]\nnodes = [1, 2, 3, 4]", r"graph\.edges\[3\]: unknown head node 5"),

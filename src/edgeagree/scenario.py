@@ -45,6 +45,7 @@ The paper's scenarios ship with the package: ``load_scenario("paper-uniform")`` 
 
 from __future__ import annotations
 
+import difflib
 import json
 import math
 import re
@@ -634,7 +635,7 @@ def _explain(loc: str, err: Any) -> str:
     kind, value = err["type"], err.get("input")
     generic = _EXPECT.get(_shape(loc)) or _EXPECT.get(_shape(loc.rsplit("[", 1)[0]))
     if kind == "extra_forbidden":
-        return "unknown key; check its spelling against the documented fields"
+        return _unknown_key(loc)
     if kind == "missing":
         if loc.endswith("]") and generic:  # a tuple with too few items
             return f"expected {generic}, got too few values"
@@ -666,6 +667,30 @@ def _explain(loc: str, err: Any) -> str:
     if kind not in ("value_error", "assertion_error") and "input" in err:
         text += f" (got {_short_repr(value)})"
     return text
+
+
+def _unknown_key(loc: str) -> str:
+    """``unknown key; did you mean 'sigma'?``, or the valid fields where none is close."""
+    parent, _, key = loc.rpartition(".")
+    fields = _fields_of(parent)
+    close = difflib.get_close_matches(key, fields, n=1)
+    if close:
+        return f"unknown key; did you mean {close[0]!r}?"
+    if fields:
+        where = f"of [{parent}]" if parent else "at the top level"
+        return f"unknown key; the fields {where} are {', '.join(fields)}"
+    return "unknown key; check its spelling against the documented fields"
+
+
+def _fields_of(section: str) -> list[str]:
+    """The field names of ``section`` (``""``: the top level), or [] if it is not a section."""
+    if not section:
+        return sorted(Scenario.model_fields)
+    info = Scenario.model_fields.get(section)
+    model = info.annotation if info is not None else None
+    if isinstance(model, type) and issubclass(model, BaseModel):
+        return sorted(model.model_fields)
+    return []
 
 
 def _shape(loc: str) -> str:
