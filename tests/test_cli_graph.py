@@ -98,6 +98,15 @@ def test_large_graph_report_is_brief(capsys, tmp_path: Path) -> None:
     assert len(out) < 2000
 
 
+def test_a_folder_is_not_a_scenario(capsys, tmp_path: Path) -> None:
+    code, _, err = run(capsys, "graph", str(tmp_path))
+    assert code == 2
+    assert err == (
+        f"edgeagree: error: {tmp_path}: is a folder; expected a scenario .toml file in it, or a "
+        "built-in name ['paper-uniform', 'paper-logarithmic']\n"
+    )
+
+
 @pytest.mark.parametrize(
     ("out", "match"),
     [

@@ -736,6 +736,12 @@ def load_scenario(path_or_name: str | PathLike[str]) -> Scenario:
     if not path.is_file() and key in BUILTIN_SCENARIOS:
         text = resources.files("edgeagree.scenarios").joinpath(f"{key}.toml").read_text()
         return _parse(text, source=key, base_dir=None)
+    if path.is_dir():
+        raise ConfigError(
+            "is a folder; expected a scenario .toml file in it, or a built-in name "
+            f"{list(BUILTIN_SCENARIOS)}",
+            source=key,
+        )
     if not path.is_file():
         raise ConfigError(
             f"no such scenario file, and not a built-in scenario name; built-in names are "
