@@ -98,6 +98,18 @@ def test_large_graph_report_is_brief(capsys, tmp_path: Path) -> None:
     assert len(out) < 2000
 
 
+def test_unwritable_output_is_refused_before_running(capsys, monkeypatch) -> None:
+    # root passes os.access in /proc, where h5py then failed after the run with a message
+    # naming the temporary file .tmp-o.nc-...; the write is now tried first
+    import edgeagree.cli.app as app
+
+    monkeypatch.setattr(app.os, "access", lambda *a, **k: True)
+    code, _, err = run(capsys, "simulate", "paper-uniform", "--out", "/proc/o.nc")
+    assert code == 2 and err.count("\n") == 1
+    assert err.startswith("edgeagree: error: --out: '/proc/o.nc' cannot be written (")
+    assert "choose a folder you can write to" in err and ".tmp-" not in err
+
+
 def test_a_folder_is_not_a_scenario(capsys, tmp_path: Path) -> None:
     code, _, err = run(capsys, "graph", str(tmp_path))
     assert code == 2

@@ -404,6 +404,20 @@ def test_wrong_kinds_of_object(call, param, got) -> None:
     assert not Path("never-written").exists()
 
 
+def test_a_failed_write_names_the_output_not_its_temporary_file(tmp_path) -> None:
+    from edgeagree._files import write_with
+
+    def h5py_like(tmp):  # h5py's message names the temporary file
+        raise FileNotFoundError(2, f"Unable to synchronously create file (name = '{tmp}')")
+
+    with pytest.raises(FileNotFoundError) as info:
+        write_with(tmp_path / "o.nc", h5py_like)
+    text = str(info.value)
+    assert text.endswith(f"cannot write the output file (No such file or directory): "
+                         f"'{tmp_path / 'o.nc'}'")  # fmt: skip
+    assert ".tmp-" not in text and info.value.filename == str(tmp_path / "o.nc")
+
+
 def test_simulate_system_model_type() -> None:
     from edgeagree.quantizers import make_quantizer
     from edgeagree.simulation import simulate_system

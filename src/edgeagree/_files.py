@@ -91,9 +91,19 @@ def atomic_write_text(path: str | os.PathLike[str], text: str) -> None:
 
 
 def write_with(path: str | os.PathLike[str], writer: Callable[[Path], Any]) -> None:
-    """Call ``writer(tmp)`` on a temporary path and rename the result over ``path``."""
-    with atomic_write(path) as tmp:
-        writer(tmp)
+    """Call ``writer(tmp)`` on a temporary path and rename the result over ``path``.
+
+    Raises
+    ------
+    OSError
+        Of the writer's kind, naming ``path`` (not the temporary file) and the OS reason.
+    """
+    try:
+        with atomic_write(path) as tmp:
+            writer(tmp)
+    except OSError as exc:  # h5py names the temporary file in a long message of its own
+        reason = os.strerror(exc.errno) if exc.errno else str(exc)
+        raise type(exc)(exc.errno, f"cannot write the output file ({reason})", str(path)) from exc
 
 
 def swap_into_place(stage: Path, out: Path) -> None:

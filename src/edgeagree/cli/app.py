@@ -7,6 +7,7 @@ import contextlib
 import os
 import sys
 from collections.abc import Iterator, Sequence
+from pathlib import Path
 from typing import Any
 
 import click
@@ -98,8 +99,6 @@ def fmt_num(x: float) -> str:
 
 def check_output_file(out: str, suffix: str, force: bool = False) -> None:
     """Refuse an output path that cannot be written, naming the option and the fix."""
-    from pathlib import Path
-
     from ..errors import ConfigError
 
     path = Path(out)
@@ -114,6 +113,25 @@ def check_output_file(out: str, suffix: str, force: bool = False) -> None:
         raise ConfigError(f"folder {str(parent)!r} does not exist; create it first", field="--out")
     if not os.access(parent, os.W_OK):
         raise ConfigError(f"folder {str(parent)!r} is not writable", field="--out")
+    _probe_write(path)
+
+
+def _probe_write(path: Path) -> None:
+    """Create and remove the write's temporary file: ``os.access`` says yes to root in
+    ``/proc``, where the write fails only after the run."""
+    from .._files import temporary_sibling
+    from ..errors import ConfigError
+
+    tmp = temporary_sibling(path)
+    try:
+        tmp.open("xb").close()
+        tmp.unlink()
+    except OSError as exc:
+        reason = exc.strerror or str(exc)
+        raise ConfigError(
+            f"{str(path)!r} cannot be written ({reason}); choose a folder you can write to",
+            field="--out",
+        ) from None
 
 
 def parse_settings(settings: Sequence[str]) -> dict[str, Any]:
