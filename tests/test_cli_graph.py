@@ -120,6 +120,27 @@ def test_a_folder_is_not_a_scenario(capsys, tmp_path: Path) -> None:
 
 
 @pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (("simulate", "paper-uniform", "--dt", "abc", "--out", "x.nc"),
+         "Invalid value for '--dt': 'abc' is not a valid float. (see edgeagree simulate --help)"),
+        (("simulate", "paper-uniform"),
+         "Missing option '--out'. (see edgeagree simulate --help)"),
+        (("nosuch",), "No such command 'nosuch'. (see edgeagree --help)"),
+    ],
+)  # fmt: skip
+def test_usage_errors_are_one_line(capsys, args, message) -> None:
+    # click printed three lines (Usage: ..., Try ..., Error: ...)
+    code, out, err = run(capsys, *args)
+    assert (code, out, err) == (2, "", f"edgeagree: error: {message}\n")
+
+
+def test_help_is_unchanged(capsys) -> None:
+    code, out, _ = run(capsys, "simulate", "--help")
+    assert code == 0 and out.startswith("Usage: edgeagree simulate [OPTIONS] SCENARIO\n")
+
+
+@pytest.mark.parametrize(
     ("out", "match"),
     [
         ("/nonexistent-dir/x.nc", "--out: folder '/nonexistent-dir' does not exist"),

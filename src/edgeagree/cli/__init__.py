@@ -25,6 +25,10 @@ __all__ = ["cli", "main"]
 COMMANDS = (graph, reproduce, simulate, sweep, theory)
 
 
+#: click >= 8.2 raises it (a UsageError whose message is the help) for a bare group.
+_NO_ARGS_IS_HELP: Any = getattr(click.exceptions, "NoArgsIsHelpError", ())
+
+
 def _terminated(signum: int, frame: Any) -> None:
     """SIGTERM becomes an exception, so that the cleanup of every write (``except
     BaseException``: remove the temporary file) and of the Dask cluster runs."""
@@ -67,6 +71,15 @@ def _run(argv: Sequence[str] | None) -> int:
         raise
     except click.exceptions.Exit as exc:
         return int(exc.exit_code)
+    except click.UsageError as exc:  # click's own three lines (Usage, Try, Error) become one
+        if isinstance(exc, _NO_ARGS_IS_HELP):  # a bare `edgeagree` prints the help, as before
+            exc.show()
+            return exc.exit_code
+        cmd = exc.ctx.command_path if exc.ctx is not None else "edgeagree"
+        click.echo(
+            f"edgeagree: error: {_one_line(exc.format_message())} (see {cmd} --help)", err=True
+        )
+        return 2
     except click.ClickException as exc:
         exc.show()
         return exc.exit_code
@@ -76,5 +89,5 @@ def _run(argv: Sequence[str] | None) -> int:
     return status if isinstance(status, int) else 0
 
 
-def _one_line(exc: BaseException) -> str:
+def _one_line(exc: BaseException | str) -> str:
     return " ".join(str(exc).split())
