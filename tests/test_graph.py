@@ -197,6 +197,25 @@ def test_networkx_weight_that_is_not_a_number() -> None:
         Digraph.from_networkx(G)
 
 
+def test_multidigraph_is_refused_for_its_parallel_edges() -> None:
+    # the advice was "orient it first", and the message held a cut-off object repr
+    from edgeagree.errors import ArgumentTypeError
+
+    M = nx.MultiDiGraph([(1, 2), (1, 2), (2, 1)])
+    want = (
+        r"got a MultiDiGraph with 1 parallel edge \(edges that repeat a \(tail, head\) pair\); "
+        r"collapse them into one edge per pair first, e.g\. networkx\.DiGraph\(G\)"
+    )
+    with pytest.raises(GraphError, match=r"^G: expected a networkx\.DiGraph, " + want):
+        Digraph.from_networkx(M)
+    with pytest.raises(ArgumentTypeError, match=r"^g: expected a Digraph .*, " + want) as info:
+        laplacian(M)
+    assert "orient" not in str(info.value) and "<networkx" not in str(info.value)
+    with pytest.raises(ArgumentTypeError, match=r"got an undirected Graph \(2 nodes, 1 edges\); "
+                       r"orient it first"):  # fmt: skip
+        laplacian(nx.Graph([(1, 2)]))
+
+
 def test_adjacency_of_strings_is_refused() -> None:
     with pytest.raises(GraphError, match=r"^A: expected real numbers, got a string '0'"):
         Digraph.from_adjacency([["0", "1"], ["1", "0"]])

@@ -233,7 +233,9 @@ class Digraph:
         NetworkX's edge ``(u, v)`` becomes ``e_k = (u, v)``: tail ``u``, head ``v``. Edge order
         and node order are those of ``G``; a missing ``weight`` attribute counts as 1.
         """
-        if not is_networkx(G, "DiGraph") or G.is_multigraph():
+        if is_networkx(G, "DiGraph") and G.is_multigraph():
+            raise GraphError(f"G: expected a networkx.DiGraph, got {_multidigraph(G)}")
+        if not is_networkx(G, "DiGraph"):
             raise GraphError(
                 f"G: expected a networkx.DiGraph, got {type(G).__name__}; convert with "
                 "networkx.DiGraph(G)"
@@ -592,14 +594,27 @@ def as_digraph(g: Any, field: str = "g") -> Digraph:
         return g
     if is_networkx(g, "DiGraph") and not g.is_multigraph():
         return Digraph.from_networkx(g)
-    hint = ""
-    if is_networkx(g):
-        hint = (
-            "; orient it first (networkx.DiGraph(G) or G.to_directed()), then Digraph.from_networkx"
+    if is_networkx(g, "DiGraph"):
+        got = _multidigraph(g)
+    elif is_networkx(g):  # undirected: its repr is an address, its size says more
+        got = (
+            f"an undirected {type(g).__name__} ({g.number_of_nodes()} nodes, "
+            f"{g.number_of_edges()} edges); orient it first (networkx.DiGraph(G) or "
+            "G.to_directed()), then Digraph.from_networkx"
         )
-    raise ArgumentTypeError(
-        f"expected a Digraph (or a networkx.DiGraph), got {type(g).__name__} {g!r:.60}{hint}",
-        field=field,
+    else:
+        got = f"{type(g).__name__} {g!r:.60}"
+    raise ArgumentTypeError(f"expected a Digraph (or a networkx.DiGraph), got {got}", field=field)
+
+
+def _multidigraph(G: Any) -> str:
+    """What is wrong with a ``networkx.MultiDiGraph`` and how to collapse it."""
+    extra = G.number_of_edges() - len(set(G.edges()))
+    return (
+        f"a MultiDiGraph with {extra} parallel edge{'s' if extra != 1 else ''} (edges that "
+        "repeat a (tail, head) pair); collapse them into one edge per pair first, e.g. "
+        "networkx.DiGraph(G) (keeps the last edge's attributes) or a DiGraph whose weight is "
+        "the sum of each pair's weights"
     )
 
 
