@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 import textwrap
 from pathlib import Path
 
@@ -101,15 +102,35 @@ def test_explicit_initial_state(tmp_path: Path) -> None:
     ("old", "new", "match"),
     [
         ("dt = 0.01", "dt = 0.01\nfoo = 1", r"simulation\.foo: unknown key"),
-        ("dt = 0.01", "dt = -0.01", r"simulation\.dt: expected a number > 0, got -0\.01"),
+        (
+            "dt = 0.01",
+            "dt = -0.01",
+            r"simulation\.dt: expected a number > 0, got -0\.01; give a "
+            r"number > 0, or leave dt out for its default 0\.01$",
+        ),
         ("dt = 0.01", "dt = nan", r"simulation\.dt: expected a finite number, got nan"),
         ("sigma = 1.64", "sigma = inf", r"protocol\.sigma: expected a finite number, got inf"),
         ("t_end = 10.0", "t_end = 0.001", r"simulation: expected t_end >= dt"),
-        ("0.43, 0.09]", "0.43, 0.0]", r"graph\.weights\[4\]: expected a number > 0, got 0\.0"),
+        (
+            "0.43, 0.09]",
+            "0.43, 0.0]",
+            r"graph\.weights\[4\]: expected a number > 0, got 0\.0; "
+            r"give a number > 0; an edge of weight 0 is no edge: remove it instead$",
+        ),
+        (
+            "[[1, 2], [2, 3], [3, 4], [3, 5], [5, 1]]\nweights = [0.12, 0.24, 0.44, 0.43, 0.09]",
+            "[]",
+            r"graph\.edges: expected at least one \[tail, head\] pair, got \[\]; list the edges",
+        ),
         ("0.43, 0.09]", "0.43]", r"graph: weights: expected 5 values \(one per edge\), got 4"),
         ("[5, 1]]", "[5, 5]]", r"graph\.edges\[4\]: self-loop at node 5"),
         ("[5, 1]]", "[3, 4]]", r"graph\.edges\[4\]: duplicate of edges\[2\]"),
-        ("dim = 3", "dim = 0", r"agents\.dim: expected a number >= 1, got 0"),
+        (
+            "dim = 3",
+            "dim = 0",
+            r"agents\.dim: expected a number >= 1, got 0; give a number >= 1, "
+            r"or leave dim out for its default 3$",
+        ),
         ("dim = 3", "dim = 2.5", r"agents\.dim: expected a valid integer, got 2\.5"),
         ("low = -3.0", "low = 4.0", r"initial: expected low < high"),
         ('method = "rk4"', 'method = "rk45"', r"simulation\.method: expected one of"),
@@ -196,7 +217,10 @@ def test_malformed_toml_and_missing_file(tmp_path: Path) -> None:
         load_scenario(write(tmp_path, "[graph\nedges = 1"))
     with pytest.raises(ConfigError, match="built-in names are"):
         load_scenario(tmp_path / "nope.toml")
-    with pytest.raises(ConfigError, match=r"edge list file .* does not exist"):
+    folder = re.escape(str(tmp_path))
+    with pytest.raises(ConfigError, match=rf"edge list file 'missing\.csv' does not exist: looked "
+                       rf"for '{folder}/missing\.csv', relative to the scenario file's folder "
+                       rf"'{folder}'; check the name, or give an absolute path"):  # fmt: skip
         load_scenario(
             write(
                 tmp_path,

@@ -73,7 +73,7 @@ from pydantic import (
 
 from ._sizes import MAX_STEPS, RunSize, check_run_size
 from .edgespace import EdgeSpace, decompose
-from .errors import ArgumentTypeError, ConfigError, EdgeAgreeError
+from .errors import ArgumentTypeError, ConfigError, EdgeAgreeError, GraphError
 from .graph import Digraph
 from .integrators import METHODS
 from .models import AgentModel, resolve_model
@@ -148,7 +148,16 @@ class GraphConfig(_Section):
         if path.is_dir():
             raise ValueError(f"edge list {str(path)!r} is a folder; name a CSV file")
         if not path.is_file():
-            raise ValueError(f"edge list file {str(path)!r} does not exist")
+            rule = (
+                f"relative to the scenario file's folder {str(base)!r}"
+                if base is not None
+                else "relative to the current folder (the scenario has no file)"
+            )
+            where = "" if Path(v).is_absolute() else f", {rule}"
+            raise ValueError(
+                f"edge list file {v!r} does not exist: looked for {str(path.absolute())!r}"
+                f"{where}; check the name, or give an absolute path"
+            )
         return str(path)
 
     @model_validator(mode="after")
@@ -170,6 +179,11 @@ class GraphConfig(_Section):
         if self.edge_list is not None:
             return Digraph.from_csv(self.edge_list)
         assert self.edges is not None
+        if not self.edges and not self.nodes:  # else "nodes: ... at least one node"
+            raise GraphError(
+                "edges: expected at least one [tail, head] pair, got []; list the edges, e.g. "
+                "edges = [[1, 2], [2, 1]]"
+            )
         return Digraph.from_edges(self.edges, self.weights, nodes=self.nodes)
 
 
@@ -659,7 +673,10 @@ def _explain(loc: str, err: Any) -> str:
         ):
             limit = bound[key]
             limit = f"{limit:g}" if isinstance(limit, (int, float)) else limit
-            return f"expected a number {words} {limit}, got {_short_repr(value)}"
+            return (
+                f"expected a number {words} {limit}, got {_short_repr(value)}; "
+                f"{_bound_fix(loc, f'{words} {limit}')}"
+            )
     if kind.endswith(("_type", "_parsing", "_from_float")):
         want = generic or err["msg"].removeprefix("Input should be ")
         return f"expected {want}, got {_short_repr(value)}"
@@ -669,10 +686,28 @@ def _explain(loc: str, err: Any) -> str:
     return text
 
 
+#: Fixes for a number out of bounds where "give a number > 0" would not say enough.
+_BOUND_FIXES = {"graph.weights[]": "an edge of weight 0 is no edge: remove it instead"}
+
+
+def _bound_fix(loc: str, rule: str) -> str:
+    """What to write instead of a number out of bounds: one within them, or the default."""
+    if _shape(loc) in _BOUND_FIXES:
+        return f"give a number {rule}; {_BOUND_FIXES[_shape(loc)]}"
+    section, _, key = loc.rpartition(".")
+    model = _section_model(section)
+    field = model.model_fields.get(key) if model is not None else None
+    default = field.default if field is not None else None
+    if isinstance(default, int | float) and not isinstance(default, bool):
+        return f"give a number {rule}, or leave {key} out for its default {default:g}"
+    return f"give a number {rule}"
+
+
 def _unknown_key(loc: str) -> str:
     """``unknown key; did you mean 'sigma'?``, or the valid fields where none is close."""
     parent, _, key = loc.rpartition(".")
-    fields = _fields_of(parent)
+    model = _section_model(parent)
+    fields = sorted(model.model_fields) if model is not None else []
     close = difflib.get_close_matches(key, fields, n=1)
     if close:
         return f"unknown key; did you mean {close[0]!r}?"
@@ -682,15 +717,13 @@ def _unknown_key(loc: str) -> str:
     return "unknown key; check its spelling against the documented fields"
 
 
-def _fields_of(section: str) -> list[str]:
-    """The field names of ``section`` (``""``: the top level), or [] if it is not a section."""
+def _section_model(section: str) -> type[BaseModel] | None:
+    """The model of ``section`` (``""``: the whole scenario), or None if it is not a section."""
     if not section:
-        return sorted(Scenario.model_fields)
+        return Scenario
     info = Scenario.model_fields.get(section)
     model = info.annotation if info is not None else None
-    if isinstance(model, type) and issubclass(model, BaseModel):
-        return sorted(model.model_fields)
-    return []
+    return model if isinstance(model, type) and issubclass(model, BaseModel) else None
 
 
 def _shape(loc: str) -> str:
