@@ -98,6 +98,48 @@ def test_large_graph_report_is_brief(capsys, tmp_path: Path) -> None:
     assert len(out) < 2000
 
 
+def test_unwritable_output_is_refused_before_running(capsys, monkeypatch) -> None:
+    # root passes os.access in /proc, where h5py then failed after the run with a message
+    # naming the temporary file .tmp-o.nc-...; the write is now tried first
+    import edgeagree.cli.app as app
+
+    monkeypatch.setattr(app.os, "access", lambda *a, **k: True)
+    code, _, err = run(capsys, "simulate", "paper-uniform", "--out", "/proc/o.nc")
+    assert code == 2 and err.count("\n") == 1
+    assert err.startswith("edgeagree: error: --out: '/proc/o.nc' cannot be written (")
+    assert "choose a folder you can write to" in err and ".tmp-" not in err
+
+
+def test_a_folder_is_not_a_scenario(capsys, tmp_path: Path) -> None:
+    code, _, err = run(capsys, "graph", str(tmp_path))
+    assert code == 2
+    assert err == (
+        f"edgeagree: error: {tmp_path}: is a folder; expected a scenario .toml file in it, or a "
+        "built-in name ['paper-uniform', 'paper-logarithmic']\n"
+    )
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (("simulate", "paper-uniform", "--dt", "abc", "--out", "x.nc"),
+         "Invalid value for '--dt': 'abc' is not a valid float. (see edgeagree simulate --help)"),
+        (("simulate", "paper-uniform"),
+         "Missing option '--out'. (see edgeagree simulate --help)"),
+        (("nosuch",), "No such command 'nosuch'. (see edgeagree --help)"),
+    ],
+)  # fmt: skip
+def test_usage_errors_are_one_line(capsys, args, message) -> None:
+    # click printed three lines (Usage: ..., Try ..., Error: ...)
+    code, out, err = run(capsys, *args)
+    assert (code, out, err) == (2, "", f"edgeagree: error: {message}\n")
+
+
+def test_help_is_unchanged(capsys) -> None:
+    code, out, _ = run(capsys, "simulate", "--help")
+    assert code == 0 and out.startswith("Usage: edgeagree simulate [OPTIONS] SCENARIO\n")
+
+
 @pytest.mark.parametrize(
     ("out", "match"),
     [

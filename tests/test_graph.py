@@ -9,7 +9,12 @@ import scipy.sparse as sp
 from scipy.sparse.csgraph import laplacian as cs_laplacian
 
 import edgeagree.graph as graph_mod
-from edgeagree.errors import GraphError, NotQuasiStronglyConnectedError, TooLargeError
+from edgeagree.errors import (
+    ArgumentTypeError,
+    GraphError,
+    NotQuasiStronglyConnectedError,
+    TooLargeError,
+)
 from edgeagree.graph import (
     Digraph,
     adjacency,
@@ -143,6 +148,79 @@ def test_reversed_negates_incidence() -> None:
 def test_bad_graphs(edges, weights, match) -> None:
     with pytest.raises(GraphError, match=match):
         Digraph.from_edges(edges, weights)
+
+
+@pytest.mark.parametrize(
+    ("edges", "match"),
+    [
+        (np.array([1, 2, 3]), r"^edges: expected \(tail, head\) pairs, an \(L, 2\) "
+         r"array_like, got an array of shape \(3,\); write each edge as \[tail, head\]"),
+        (np.zeros((2, 2, 1), int), r"^edges: .*got an array of shape \(2, 2, 1\)"),
+        (5, r"^edges: expected \(tail, head\) pairs.*got int 5"),
+        ([1, 2, 3], r"^edges\[0\]: expected a \(tail, head\) pair, got int 1"),
+        (["ab", "bc"], r"^edges\[0\]: expected a \(tail, head\) pair, got str 'ab'"),
+    ],
+)  # fmt: skip
+def test_edges_that_are_not_pairs_are_refused(edges, match) -> None:
+    # a flat array used to raise "'numpy.int64' object is not iterable", and a string
+    # edge "ab" used to split into the edge ('a', 'b')
+    with pytest.raises(ArgumentTypeError, match=match) as info:
+        Digraph.from_edges(edges)
+    assert isinstance(info.value, TypeError)
+
+
+@pytest.mark.parametrize(
+    ("weights", "match"),
+    [
+        ([True, True], r"^weights: expected positive numbers .*got a boolean True at index \[0\]"),
+        (np.array([1.0, 2.0]).astype(str), r"^weights: .*got a string '1\.0' at index \[0\]"),
+        ([1.0, "0.3"], r"^weights: .*got a string '0\.3' at index \[1\]"),
+        ([1.0, 2 + 0j], r"^weights: .*got a complex number \(2\+0j\) at index \[1\]"),
+    ],
+)  # fmt: skip
+def test_weights_are_numbers(weights, match) -> None:
+    # True counted as a weight of 1 and "0.3" was parsed, while a scenario file refuses both
+    with pytest.raises(GraphError, match=match):
+        Digraph.from_edges([(1, 2), (2, 1)], weights)
+    with pytest.raises(GraphError, match=match):
+        Digraph.from_edges([(1, 2), (2, 1)]).with_weights(weights)
+
+
+def test_networkx_weight_that_is_not_a_number() -> None:
+    G = nx.DiGraph([(1, 2), (2, 1)])
+    G.edges[2, 1]["weight"] = "0.3"
+    with pytest.raises(GraphError, match=r"^G: edge \(2, 1\) has weight='0\.3' \(str\); .*"
+                       r"set G\.edges\[2, 1\]\['weight'\] to a float"):  # fmt: skip
+        Digraph.from_networkx(G)
+    G.edges[2, 1]["weight"] = True
+    with pytest.raises(GraphError, match=r"has weight=True \(bool\)"):
+        Digraph.from_networkx(G)
+
+
+def test_multidigraph_is_refused_for_its_parallel_edges() -> None:
+    # the advice was "orient it first", and the message held a cut-off object repr
+    from edgeagree.errors import ArgumentTypeError
+
+    M = nx.MultiDiGraph([(1, 2), (1, 2), (2, 1)])
+    want = (
+        r"got a MultiDiGraph with 1 parallel edge \(edges that repeat a \(tail, head\) pair\); "
+        r"collapse them into one edge per pair first, e.g\. networkx\.DiGraph\(G\)"
+    )
+    with pytest.raises(GraphError, match=r"^G: expected a networkx\.DiGraph, " + want):
+        Digraph.from_networkx(M)
+    with pytest.raises(ArgumentTypeError, match=r"^g: expected a Digraph .*, " + want) as info:
+        laplacian(M)
+    assert "orient" not in str(info.value) and "<networkx" not in str(info.value)
+    with pytest.raises(ArgumentTypeError, match=r"got an undirected Graph \(2 nodes, 1 edges\); "
+                       r"orient it first"):  # fmt: skip
+        laplacian(nx.Graph([(1, 2)]))
+
+
+def test_adjacency_of_strings_is_refused() -> None:
+    with pytest.raises(GraphError, match=r"^A: expected real numbers, got a string '0'"):
+        Digraph.from_adjacency([["0", "1"], ["1", "0"]])
+    pattern = Digraph.from_adjacency(np.array([[0, 1], [1, 0]], bool))  # a 0/1 pattern
+    assert pattern.weights.tolist() == [1.0, 1.0]
 
 
 def test_unknown_node() -> None:

@@ -31,6 +31,7 @@ from typing import TYPE_CHECKING, Any, TypeAlias
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ._validate import real_array
 from .errors import (
     ArgumentTypeError,
     ConfigError,
@@ -140,10 +141,12 @@ class Digraph:
 
         Raises
         ------
+        ArgumentTypeError
+            If ``edges`` is not a sequence of pairs (a flat array, a string, a number).
         GraphError
             On self-loops, duplicate edges, unknown node labels, or bad weights.
         """
-        pairs = [tuple(e) for e in edges]
+        pairs = _edge_pairs(edges)
         for k, e in enumerate(pairs):
             if len(e) != 2:
                 raise GraphError(
@@ -197,7 +200,10 @@ class Digraph:
             heads, tails, vals = coo.row, coo.col, coo.data
         else:
             try:
-                dense = np.asarray(A, dtype=np.float64)
+                kind = np.asarray(A).dtype.kind  # a boolean matrix is the 0/1 pattern
+                dense = np.asarray(A, np.float64) if kind == "b" else real_array("A", A)
+            except ConfigError as exc:
+                raise GraphError(str(exc)) from None
             except (TypeError, ValueError):
                 raise ArgumentTypeError(
                     f"expected an (N, N) array_like of numbers, got {type(A).__name__} {A!r:.60}",
@@ -227,12 +233,15 @@ class Digraph:
         NetworkX's edge ``(u, v)`` becomes ``e_k = (u, v)``: tail ``u``, head ``v``. Edge order
         and node order are those of ``G``; a missing ``weight`` attribute counts as 1.
         """
-        if not is_networkx(G, "DiGraph") or G.is_multigraph():
+        if is_networkx(G, "DiGraph") and G.is_multigraph():
+            raise GraphError(f"G: expected a networkx.DiGraph, got {_multidigraph(G)}")
+        if not is_networkx(G, "DiGraph"):
             raise GraphError(
                 f"G: expected a networkx.DiGraph, got {type(G).__name__}; convert with "
                 "networkx.DiGraph(G)"
             )
         edges = list(G.edges(data=weight, default=1.0))
+        _check_networkx_weights(edges, weight)
         return cls.from_edges(
             [(u, v) for u, v, _ in edges], [w for _, _, w in edges], nodes=list(G.nodes)
         )
@@ -409,11 +418,51 @@ def _check_duplicates(nodes: tuple[Hashable, ...], tails: Any, heads: Any) -> No
         )
 
 
+def _check_networkx_weights(edges: list[tuple[Any, Any, Any]], weight: str) -> None:
+    """Refuse the first edge whose ``weight`` attribute is a boolean, a string or complex."""
+    for u, v, w in edges:
+        if isinstance(w, bool | np.bool_ | str | bytes | complex | np.complexfloating):
+            raise GraphError(
+                f"G: edge ({u!r}, {v!r}) has {weight}={w!r} ({type(w).__name__}); an edge "
+                f"weight must be a positive number: set G.edges[{u!r}, {v!r}][{weight!r}] to a "
+                "float, or remove the attribute (weight 1)"
+            )
+
+
+def _edge_pairs(edges: Any) -> list[tuple[Hashable, ...]]:
+    """``edges`` as a list of tuples; anything that is not a sequence of pairs is refused
+    (``np.array([1, 2, 3])`` is three labels, and ``"ab"`` would split into ``('a', 'b')``)."""
+    fix = "write each edge as [tail, head], e.g. [(1, 2), (2, 3)]"
+    if isinstance(edges, np.ndarray) and edges.size and (edges.ndim != 2 or edges.shape[1] != 2):
+        raise ArgumentTypeError(
+            f"expected (tail, head) pairs, an (L, 2) array_like, got an array of shape "
+            f"{edges.shape}; {fix}",
+            field="edges",
+        )
+    if isinstance(edges, str | bytes) or not isinstance(edges, Iterable):
+        raise ArgumentTypeError(
+            f"expected (tail, head) pairs, an (L, 2) array_like, got {type(edges).__name__} "
+            f"{edges!r:.60}; {fix}",
+            field="edges",
+        )
+    pairs = []
+    for k, e in enumerate(edges):
+        if isinstance(e, str | bytes) or not isinstance(e, Iterable):
+            raise ArgumentTypeError(
+                f"expected a (tail, head) pair, got {type(e).__name__} {e!r:.60}; {fix}",
+                field=f"edges[{k}]",
+            )
+        pairs.append(tuple(e))
+    return pairs
+
+
 def _as_weights(weights: ArrayLike, L: int) -> NDArray[np.float64]:
+    """``weights`` as ``(L,)`` floats; booleans and strings are refused (``True`` is not a
+    weight of 1, ``"0.3"`` is not a number), as a scenario file refuses them."""
     try:
-        w = np.asarray(weights, dtype=np.float64)
-    except (TypeError, ValueError):
-        raise GraphError(f"weights: expected {L} numbers, got {weights!r}") from None
+        w = real_array("weights", weights, "positive numbers (one weight per edge)")
+    except ConfigError as exc:
+        raise GraphError(str(exc)) from None
     if w.shape != (L,):
         raise GraphError(f"weights: expected shape ({L},) (one per edge), got {w.shape}")
     _check_weights(w)
@@ -545,14 +594,27 @@ def as_digraph(g: Any, field: str = "g") -> Digraph:
         return g
     if is_networkx(g, "DiGraph") and not g.is_multigraph():
         return Digraph.from_networkx(g)
-    hint = ""
-    if is_networkx(g):
-        hint = (
-            "; orient it first (networkx.DiGraph(G) or G.to_directed()), then Digraph.from_networkx"
+    if is_networkx(g, "DiGraph"):
+        got = _multidigraph(g)
+    elif is_networkx(g):  # undirected: its repr is an address, its size says more
+        got = (
+            f"an undirected {type(g).__name__} ({g.number_of_nodes()} nodes, "
+            f"{g.number_of_edges()} edges); orient it first (networkx.DiGraph(G) or "
+            "G.to_directed()), then Digraph.from_networkx"
         )
-    raise ArgumentTypeError(
-        f"expected a Digraph (or a networkx.DiGraph), got {type(g).__name__} {g!r:.60}{hint}",
-        field=field,
+    else:
+        got = f"{type(g).__name__} {g!r:.60}"
+    raise ArgumentTypeError(f"expected a Digraph (or a networkx.DiGraph), got {got}", field=field)
+
+
+def _multidigraph(G: Any) -> str:
+    """What is wrong with a ``networkx.MultiDiGraph`` and how to collapse it."""
+    extra = G.number_of_edges() - len(set(G.edges()))
+    return (
+        f"a MultiDiGraph with {extra} parallel edge{'s' if extra != 1 else ''} (edges that "
+        "repeat a (tail, head) pair); collapse them into one edge per pair first, e.g. "
+        "networkx.DiGraph(G) (keeps the last edge's attributes) or a DiGraph whose weight is "
+        "the sum of each pair's weights"
     )
 
 

@@ -45,6 +45,7 @@ The paper's scenarios ship with the package: ``load_scenario("paper-uniform")`` 
 
 from __future__ import annotations
 
+import difflib
 import json
 import math
 import re
@@ -72,7 +73,7 @@ from pydantic import (
 
 from ._sizes import MAX_STEPS, RunSize, check_run_size
 from .edgespace import EdgeSpace, decompose
-from .errors import ArgumentTypeError, ConfigError, EdgeAgreeError
+from .errors import ArgumentTypeError, ConfigError, EdgeAgreeError, GraphError
 from .graph import Digraph
 from .integrators import METHODS
 from .models import AgentModel, resolve_model
@@ -147,7 +148,16 @@ class GraphConfig(_Section):
         if path.is_dir():
             raise ValueError(f"edge list {str(path)!r} is a folder; name a CSV file")
         if not path.is_file():
-            raise ValueError(f"edge list file {str(path)!r} does not exist")
+            rule = (
+                f"relative to the scenario file's folder {str(base)!r}"
+                if base is not None
+                else "relative to the current folder (the scenario has no file)"
+            )
+            where = "" if Path(v).is_absolute() else f", {rule}"
+            raise ValueError(
+                f"edge list file {v!r} does not exist: looked for {str(path.absolute())!r}"
+                f"{where}; check the name, or give an absolute path"
+            )
         return str(path)
 
     @model_validator(mode="after")
@@ -156,6 +166,7 @@ class GraphConfig(_Section):
             raise ValueError("give exactly one of 'edges' (with optional 'weights') or 'edge_list'")
         if self.edge_list is not None and self.weights is not None:
             raise ValueError("'weights' goes with 'edges'; an edge list carries its own weights")
+        _same_label_kind(self)
         n_edges = len(self.edges) if self.edges is not None else None
         if self.weights is not None and n_edges is not None and len(self.weights) != n_edges:
             raise ValueError(
@@ -168,7 +179,35 @@ class GraphConfig(_Section):
         if self.edge_list is not None:
             return Digraph.from_csv(self.edge_list)
         assert self.edges is not None
+        if not self.edges and not self.nodes:  # else "nodes: ... at least one node"
+            raise GraphError(
+                "edges: expected at least one [tail, head] pair, got []; list the edges, e.g. "
+                "edges = [[1, 2], [2, 1]]"
+            )
         return Digraph.from_edges(self.edges, self.weights, nodes=self.nodes)
+
+
+def _same_label_kind(graph: GraphConfig) -> None:
+    """Refuse labels that mix integers and strings: ``1`` and ``"1"`` would be two nodes.
+
+    An edge-list CSV cannot mix them (its labels are all integers or all strings)."""
+    first: dict[type, tuple[str, Any]] = {}
+    labelled = [
+        (f"edges[{k}][{e}]", x)
+        for k, pair in enumerate(graph.edges or ())
+        for e, x in enumerate(pair)
+    ]
+    labelled += [(f"nodes[{n}]", x) for n, x in enumerate(graph.nodes or ())]
+    labelled += [("root", graph.root)] if graph.root is not None else []
+    for where, label in labelled:
+        first.setdefault(type(label), (where, label))
+    if len(first) > 1:
+        (wi, i), (ws, s) = first[int], first[str]
+        twin = f" ({s!r} is not the node {int(s)})" if re.fullmatch(r"[+-]?\d+", s) else ""
+        raise ValueError(
+            f"node labels mix integers and strings: {wi} = {i!r} and {ws} = {s!r}{twin}; "
+            "write every label the same way (all integers, or all quoted strings)"
+        )
 
 
 class AgentsConfig(_Section):
@@ -610,7 +649,7 @@ def _explain(loc: str, err: Any) -> str:
     kind, value = err["type"], err.get("input")
     generic = _EXPECT.get(_shape(loc)) or _EXPECT.get(_shape(loc.rsplit("[", 1)[0]))
     if kind == "extra_forbidden":
-        return "unknown key; check its spelling against the documented fields"
+        return _unknown_key(loc)
     if kind == "missing":
         if loc.endswith("]") and generic:  # a tuple with too few items
             return f"expected {generic}, got too few values"
@@ -634,7 +673,10 @@ def _explain(loc: str, err: Any) -> str:
         ):
             limit = bound[key]
             limit = f"{limit:g}" if isinstance(limit, (int, float)) else limit
-            return f"expected a number {words} {limit}, got {_short_repr(value)}"
+            return (
+                f"expected a number {words} {limit}, got {_short_repr(value)}; "
+                f"{_bound_fix(loc, f'{words} {limit}')}"
+            )
     if kind.endswith(("_type", "_parsing", "_from_float")):
         want = generic or err["msg"].removeprefix("Input should be ")
         return f"expected {want}, got {_short_repr(value)}"
@@ -642,6 +684,46 @@ def _explain(loc: str, err: Any) -> str:
     if kind not in ("value_error", "assertion_error") and "input" in err:
         text += f" (got {_short_repr(value)})"
     return text
+
+
+#: Fixes for a number out of bounds where "give a number > 0" would not say enough.
+_BOUND_FIXES = {"graph.weights[]": "an edge of weight 0 is no edge: remove it instead"}
+
+
+def _bound_fix(loc: str, rule: str) -> str:
+    """What to write instead of a number out of bounds: one within them, or the default."""
+    if _shape(loc) in _BOUND_FIXES:
+        return f"give a number {rule}; {_BOUND_FIXES[_shape(loc)]}"
+    section, _, key = loc.rpartition(".")
+    model = _section_model(section)
+    field = model.model_fields.get(key) if model is not None else None
+    default = field.default if field is not None else None
+    if isinstance(default, int | float) and not isinstance(default, bool):
+        return f"give a number {rule}, or leave {key} out for its default {default:g}"
+    return f"give a number {rule}"
+
+
+def _unknown_key(loc: str) -> str:
+    """``unknown key; did you mean 'sigma'?``, or the valid fields where none is close."""
+    parent, _, key = loc.rpartition(".")
+    model = _section_model(parent)
+    fields = sorted(model.model_fields) if model is not None else []
+    close = difflib.get_close_matches(key, fields, n=1)
+    if close:
+        return f"unknown key; did you mean {close[0]!r}?"
+    if fields:
+        where = f"of [{parent}]" if parent else "at the top level"
+        return f"unknown key; the fields {where} are {', '.join(fields)}"
+    return "unknown key; check its spelling against the documented fields"
+
+
+def _section_model(section: str) -> type[BaseModel] | None:
+    """The model of ``section`` (``""``: the whole scenario), or None if it is not a section."""
+    if not section:
+        return Scenario
+    info = Scenario.model_fields.get(section)
+    model = info.annotation if info is not None else None
+    return model if isinstance(model, type) and issubclass(model, BaseModel) else None
 
 
 def _shape(loc: str) -> str:
@@ -687,6 +769,12 @@ def load_scenario(path_or_name: str | PathLike[str]) -> Scenario:
     if not path.is_file() and key in BUILTIN_SCENARIOS:
         text = resources.files("edgeagree.scenarios").joinpath(f"{key}.toml").read_text()
         return _parse(text, source=key, base_dir=None)
+    if path.is_dir():
+        raise ConfigError(
+            "is a folder; expected a scenario .toml file in it, or a built-in name "
+            f"{list(BUILTIN_SCENARIOS)}",
+            source=key,
+        )
     if not path.is_file():
         raise ConfigError(
             f"no such scenario file, and not a built-in scenario name; built-in names are "
