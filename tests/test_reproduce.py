@@ -215,3 +215,28 @@ def test_computing_the_reproduction_does_not_import_matplotlib() -> None:
     code = "import sys, edgeagree.reproduction; print('matplotlib' in sys.modules)"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "False"
+
+
+def test_terminal_summary_shows_both_table1_columns(quick_out: Path) -> None:
+    """The digest printed at the end puts the event engine's continuous-time Table 1 beside
+    the fixed-step one (the fixed step alone is about 100x off the printed row at small
+    ``delta_u``, a property of the step), and says which is which."""
+    from rich.console import Console
+
+    from edgeagree.cli.reproduce import print_summary
+
+    s = json.loads((quick_out / "summary.json").read_text())
+    con = Console(record=True, width=160)
+    print_summary(s, "out", con)
+    text = con.export_text()
+    assert "continuous time" in text and "fixed step" in text
+    for r in s["table1_limit"]["rows"]:
+        assert f"{r['error']['mean']:.4g}" in text
+    for r in s["table1"]["rows"]:
+        assert f"{r['error']['mean']:.4g}" in text
+    # without the event engine, only the fixed-step column, and the line says why
+    s.pop("table1_limit")
+    con = Console(record=True, width=160)
+    print_summary(s, "out", con)
+    text = con.export_text()
+    assert "continuous time" not in text and "--no-events" in text

@@ -119,8 +119,15 @@ def reproduce_cmd(
             bar.update(tasks[step], completed=frac)
 
         summary = reproduce(out, cfg, force=force, progress=progress)
+    print_summary(summary, out, console())
+
+
+def print_summary(summary: dict[str, Any], out: str, con: Any) -> None:
+    """The terminal's digest of a reproduction: the theory checks and Table 1, the fixed-step
+    figures beside the event engine's continuous-time ones where they were computed (the
+    fixed step's errors at small ``delta_u`` are a property of the step: the closed loop
+    chatters on the switching surfaces; docs/reproduction.md)."""
     pc = summary["theory"]["paper_checks"]
-    con = console()
     con.print(
         f"[bold]reproduced Sec. 4[/bold] into {out}/ (report.html, report.md, "
         "summary.json, table1.csv, figures)"
@@ -129,14 +136,35 @@ def reproduce_cmd(
         f"delta_l bound {pc['delta_l_max_printed_computed']:.4f} (paper < 0.0301), "
         f"pi {pc['pi_printed_computed']:.4f} (paper 0.5387)"
     )
-    table = Table(title="Table 1", show_edge=False)
-    for col in ("delta_u", "paper", "computed mean", "std"):
+    lim = summary.get("table1_limit")
+    events = {r["delta_u"]: r for r in lim["rows"]} if lim else {}
+    table = Table(title="Table 1 (mean |z| over the tail of each run)", show_edge=False)
+    columns = ["delta_u", "paper", "fixed step", "std"]
+    columns += ["continuous time", "std"] if events else []
+    for col in columns:
         table.add_column(col, justify="right")
     for r in summary["table1"]["rows"]:
-        table.add_row(
+        cells = [
             f"{r['delta_u']:g}",
             f"{r['paper_error']:g}",
             f"{r['error']['mean']:.4g}",
             f"{r['error']['std']:.3g}",
-        )
+        ]
+        if events:
+            e = events.get(r["delta_u"])
+            cells += [f"{e['error']['mean']:.4g}", f"{e['error']['std']:.3g}"] if e else ["", ""]
+        table.add_row(*cells)
     con.print(table)
+    if lim and events:
+        far = [lim["distance_to_paper"], lim["distance_to_paper_fixed_step"]]
+        a, b = ("n/a" if d is None else f"{d:.3g}" for d in far)
+        con.print(
+            f"mean |ln(computed / paper)| over delta_u: continuous time {a}, fixed step {b} "
+            '("continuous time": the Filippov solution, from the event engine; report.md '
+            "section 3b)"
+        )
+    else:
+        con.print(
+            "fixed-step figures only (--no-events): the continuous-time column needs the "
+            "event engine (report.md section 3)"
+        )
