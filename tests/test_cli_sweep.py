@@ -120,9 +120,11 @@ def test_table_shows_both_radii_untruncated(capsys, short: str, tmp_path: Path) 
                  "corrected bound", "paper-uniform"):  # fmt: skip
         assert word in text, word
     assert "…" not in text and "quantiz…" not in text
-    assert "not a valid bound (errata E3, https://edgeagree.readthedocs.io/errata/)" in " ".join(
-        text.split()
-    )
+    flat = " ".join(text.split())
+    assert "not a valid bound (errata E3, https://edgeagree.readthedocs.io/errata/)" in flat
+    # the default metric is on |z|: the footnote says these bounds are ||R^T|| times the radius
+    # on |z_T| that `edgeagree analyze` prints (it read as if they were analyze's figures)
+    assert "bounds on |z| (the radius on |z_T| that edgeagree analyze prints, times" in flat
     summary = pd.read_csv(tmp_path / "o" / "summary.csv")
     row = next(ln for ln in text.splitlines() if "paper-uniform" in ln and " 2 " in ln)
     assert f"{summary['bound_z'].iloc[1]:.4g}" in row

@@ -48,10 +48,15 @@ def _print_sweep(res: Any, metric: str, plots: Sequence[Any]) -> None:
         con.width = max(con.width, sum(widths) + 3 * len(cols))
     con.print(table)
     if bounds:
+        on = (
+            "on |z| (the radius on |z_T| that edgeagree analyze prints, times ||R^T||: "
+            "|z| <= ||R^T|| |z_T|, Eq. (xext))"
+            if bound == "bound_z"
+            else "on |z_T| (as edgeagree analyze prints it)"
+        )
         con.print(
-            "printed radius: Eq. (uccond) as printed, not a valid bound (errata E3, "
-            f"{DOCS_URL}errata/); "
-            "corrected bound: the radius the proof supports"
+            f"bounds {on}; printed radius: Eq. (uccond) as printed, not a valid bound "
+            f"(errata E3, {DOCS_URL}errata/); corrected bound: the radius the proof supports"
         )
     if len(res.diverged):
         con.print(f"[red]{len(res.diverged)} runs diverged[/red] (see runs.csv, column diverged)")
