@@ -115,6 +115,45 @@ def test_simulate_system_estimates_the_batch() -> None:
         simulate_system(g, m, q, x, x, t_end=1e4, dt=0.01, max_bytes=1e9)
 
 
+@pytest.mark.parametrize(
+    ("N", "extra", "dim", "B"), [(600, 1200, 3, 1), (3000, 0, 1, 1), (40, 20, 2, 30)]
+)
+def test_the_size_estimate_is_the_measured_peak(N: int, extra: int, dim: int, B: int) -> None:
+    """`RunSize.of` is within 15 % of the peak memory ``simulate_system`` allocates for its
+    result (tracemalloc sees numpy's buffers): the former estimate fell a third short where
+    ``L`` is about ``N``, so a run over the limit passed the check."""
+    import tracemalloc
+
+    from edgeagree._sizes import RunSize
+    from edgeagree.graph import Digraph
+    from edgeagree.models import resolve_model
+    from edgeagree.quantizers import make_quantizer
+    from edgeagree.simulation import simulate_system
+
+    rng = np.random.default_rng(N)
+    pairs = {(i, (i + 1) % N) for i in range(N)}  # a cycle, and random chords
+    while len(pairs) < N + extra:
+        a, b = (int(c) for c in rng.integers(0, N, 2))
+        if a != b:
+            pairs.add((a, b))
+    g = Digraph.from_edges(sorted(pairs))
+    m, q = resolve_model("double-integrator", {}, dim), make_quantizer("uniform", 0.1)
+    shape = (B, N, dim) if B > 1 else (N, dim)
+    x0, v0 = rng.uniform(-1, 1, shape), rng.uniform(-1, 1, shape)
+    steps = 200
+    run = lambda: simulate_system(g, m, q, x0, v0, t_end=steps * 0.01, dt=0.01)  # noqa: E731
+    run()  # compiled, cached: the measured call allocates only its own arrays
+    tracemalloc.start()
+    try:
+        ds = run()
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    del ds
+    est = RunSize.of(steps, 1, N, g.num_edges, dim, B).n_bytes
+    assert 0.85 * peak <= est <= 1.15 * peak, (est, peak)
+
+
 def test_huge_grid_axis_refused_before_expanding() -> None:
     from edgeagree.sweep import parse_values
 

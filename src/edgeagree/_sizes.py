@@ -1,9 +1,11 @@
 """Size estimates made before anything is allocated: steps, saved samples and bytes of a run.
 
 A run of ``n_steps = floor(t_end / dt)`` steps keeps ``S = ceil(n_steps / save_every) + 1``
-samples of the node states ``x, v`` (``(S, B, N, dim)`` each) and of the edge states
-``x_e, v_e`` (``(S, B, L, dim)`` each), in float64: about ``16 S B dim (N + L)`` bytes, held
-twice while the result is built. `check_run_size` refuses a
+samples per run. Building its dataset holds, in float64, the node states ``x, v`` (``(S, B,
+N, dim)`` each), the edge states ``x_e, v_e`` (``(S, B, L, dim)`` each), the spanning-tree
+states ``z_T``, the disagreement ``[x - 1 xbar; v - 1 vbar]`` and the temporaries of their
+norms: at its peak about ``8 S B dim (9 N + 3 L)`` bytes (`RunSize.of`, measured with
+``tracemalloc`` in ``tests/test_hardening.py``). `check_run_size` refuses a
 run whose estimate exceeds the limit (``simulation.max_bytes``, default
 `DEFAULT_MAX_BYTES`) with the estimate, the limit and the
 ways to change it. The checks use Python integers, so no horizon overflows them.
@@ -43,9 +45,12 @@ class RunSize:
         cls, n_steps: int, save_every: int, nodes: int, edges: int, dim: int, runs: int = 1
     ) -> RunSize:
         """The estimate for ``runs`` runs of ``n_steps`` steps on ``nodes`` agents of ``dim``
-        components and ``edges`` edges, keeping every ``save_every``-th step and the last."""
+        components and ``edges`` edges, keeping every ``save_every``-th step and the last:
+        the peak while the dataset is built, ``8 S B dim (9 N + 3 L)`` bytes (the module
+        docstring; the former ``32 S B dim (N + L)`` fell a third short where ``L`` is about
+        ``N``)."""
         n_saved = -(-n_steps // save_every) + 1
-        return cls(n_steps, n_saved, 2 * 16 * n_saved * runs * dim * (nodes + edges))
+        return cls(n_steps, n_saved, 8 * n_saved * runs * dim * (9 * nodes + 3 * edges))
 
 
 def format_bytes(n: float) -> str:
