@@ -80,6 +80,36 @@ def test_too_large_scenarios_are_refused_at_validation(tmp_path, body, words) ->
         assert w in msg
 
 
+def test_a_horizon_that_is_not_a_whole_number_of_steps_is_refused(tmp_path) -> None:
+    """``t_end = 1``, ``dt = 0.3`` ran 3 steps and reported ``t_end = 0.9`` without a word:
+    the API, the scenario and the CLI refuse it, naming both ends the user can choose; a
+    decimal horizon that is a whole number of steps up to rounding (``0.3 / 0.1``) runs."""
+    from edgeagree.graph import Digraph
+    from edgeagree.models import resolve_model
+    from edgeagree.quantizers import make_quantizer
+    from edgeagree.scenario import load_scenario
+    from edgeagree.simulation import simulate_system
+
+    g = Digraph.from_edges([(0, 1), (1, 0)])
+    m, q = resolve_model("double-integrator", {}, 1), make_quantizer("uniform", 0.1)
+    x = np.array([[1.0], [0.0]])
+    with pytest.raises(ConfigError, match=r"whole number of steps .* t_end = 0.9 or 1.2") as info:
+        simulate_system(g, m, q, x, x, t_end=1.0, dt=0.3)
+    assert info.value.field == "simulation.t_end"
+    assert simulate_system(g, m, q, x, x, t_end=0.3, dt=0.1)["time"].values[-1] == pytest.approx(
+        0.3
+    )
+    sc = load_scenario("paper-uniform")
+    with pytest.raises(ConfigError, match="t_end: expected a whole number of steps"):
+        sc.with_overrides({"simulation.t_end": 1.0, "simulation.dt": 0.3})
+    refused(
+        cli("simulate", "paper-uniform", "--t-end", "1", "--dt", "0.3", "--out", "x.nc",
+            cwd=tmp_path),
+        "paper-uniform", "simulation", "t_end = 0.9 or 1.2",
+    )  # fmt: skip
+    assert not (tmp_path / "x.nc").exists()
+
+
 def test_too_large_cli_runs_are_refused(tmp_path) -> None:
     path = scenario(tmp_path, "[simulation]\nt_end = 1e12\n")
     refused(cli("simulate", str(path), "--out", "x.nc", cwd=tmp_path), str(path), "PiB")

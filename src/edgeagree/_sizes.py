@@ -13,11 +13,19 @@ ways to change it. The checks use Python integers, so no horizon overflows them.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 from .errors import TooLargeError
 
-__all__ = ["DEFAULT_MAX_BYTES", "MAX_STEPS", "RunSize", "check_run_size", "format_bytes"]
+__all__ = [
+    "DEFAULT_MAX_BYTES",
+    "MAX_STEPS",
+    "RunSize",
+    "check_run_size",
+    "format_bytes",
+    "whole_steps",
+]
 
 #: Default limit on the estimated memory of one simulation call (4 GiB).
 DEFAULT_MAX_BYTES = 4 * 2**30
@@ -97,3 +105,19 @@ def check_run_size(
             f"horizon (simulation.t_end), or raise the limit ({raise_with})"
         )
     return size
+
+
+def whole_steps(t_end: float, dt: float) -> int:
+    """``t_end / dt`` as a whole number of steps (with a relative slack of ``1e-9`` for
+    decimal inputs, ``0.3 / 0.1``); ``ValueError`` (its message names no field: the caller
+    adds it) where the horizon is not a whole number of steps. A fixed-step run would end
+    at ``floor(t_end / dt) dt``, short of the ``t_end`` asked for, without a word."""
+    ratio = t_end / dt
+    n = math.floor(ratio + 1e-9)
+    if abs(ratio - round(ratio)) > 1e-9 * max(1.0, ratio):
+        raise ValueError(
+            f"expected a whole number of steps of dt = {dt:g}, got t_end = {t_end:g} "
+            f"({ratio:.6g} steps: the run would end at {n * dt:.6g}); give t_end = "
+            f"{n * dt:.6g} or {(n + 1) * dt:.6g}, or a dt that divides it"
+        )
+    return n

@@ -71,7 +71,7 @@ from pydantic import (
     model_validator,
 )
 
-from ._sizes import MAX_STEPS, RunSize, check_run_size
+from ._sizes import MAX_STEPS, RunSize, check_run_size, whole_steps
 from .edgespace import EdgeSpace, decompose
 from .errors import ArgumentTypeError, ConfigError, EdgeAgreeError, GraphError
 from .graph import Digraph
@@ -349,6 +349,11 @@ class SimulationConfig(_Section):
             )
         if self.sample_period is not None and self.sample_period < self.dt:
             raise ValueError(f"sample_period: expected >= dt={self.dt}, got {self.sample_period}")
+        if self.t_end / self.dt < MAX_STEPS:  # (beyond: n_steps refuses it)
+            try:
+                whole_steps(self.t_end, self.dt)
+            except ValueError as exc:
+                raise ValueError(f"t_end: {exc}") from None
         return self
 
 

@@ -10,7 +10,6 @@ engines trust them.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
@@ -18,6 +17,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from .._sizes import whole_steps
 from .._validate import not_bool, positive_number, real_array, real_scalar
 from ..errors import ConfigError
 from ..graph import Digraph
@@ -173,7 +173,8 @@ def quantizers_per_run(quantizer: Quantizer | Sequence[Quantizer], B: int) -> tu
 
 
 def steps(t_end: float, dt: float) -> int:
-    """``floor(t_end / dt)`` steps (with a relative slack of ``1e-9`` for decimal inputs)."""
+    """``t_end / dt`` steps, a whole number of them (with a relative slack of ``1e-9`` for
+    decimal inputs; `edgeagree._sizes.whole_steps`)."""
     if t_end < dt:
         raise ConfigError(
             f"expected t_end >= dt = {dt}, got {t_end}; lengthen the horizon or shorten the step",
@@ -186,7 +187,10 @@ def steps(t_end: float, dt: float) -> int:
             "horizon or lengthen the step",
             field="simulation.t_end",
         )
-    return math.floor(ratio + 1e-9)
+    try:
+        return whole_steps(t_end, dt)
+    except ValueError as exc:
+        raise ConfigError(str(exc), field="simulation.t_end") from None
 
 
 def sample_steps(sample_period: float | None, dt: float) -> int:

@@ -86,7 +86,8 @@ def simulate_system(
     x0, v0 : (N, dim) or (B, N, dim) array_like of float
         Initial states; a leading axis makes a batch of ``B`` runs.
     t_end, dt : float
-        Horizon and fixed step; ``round(t_end / dt)`` steps are taken.
+        Horizon and fixed step: ``t_end / dt`` steps, a whole number of them (else
+        ``ConfigError``).
     sigma : float or (B,) array_like, optional
         ``alpha = sigma^2``, ``beta = sigma^3`` unless given.
     alpha, beta : float or (B,) array_like, optional
