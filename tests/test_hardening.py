@@ -115,6 +115,55 @@ def test_simulate_system_estimates_the_batch() -> None:
         simulate_system(g, m, q, x, x, t_end=1e4, dt=0.01, max_bytes=1e9)
 
 
+def _cycle(n: int) -> str:
+    """A TOML graph section: the directed cycle on ``n`` agents (cheap to build and check)."""
+    return "[graph]\nedges = [" + ", ".join(f"[{i}, {i % n + 1}]" for i in range(1, n + 1)) + "]\n"
+
+
+def test_event_engine_refuses_a_graph_too_large_for_its_dense_matrices() -> None:
+    """The event engine holds ``8 (2 n^2 + 5 m n)`` bytes of dense matrices: a cycle of 3000
+    agents of dim 3 (n = m = 18000) needs about 16.9 GiB and is refused before anything is
+    allocated (unfixed: ``np.zeros((m, n))`` in ``build_system`` and a process of 20 GB+);
+    ``max_bytes`` moves the limit, and ``workers`` processes each hold one run."""
+    from edgeagree.graph import Digraph
+    from edgeagree.models import resolve_model
+    from edgeagree.quantizers import make_quantizer
+    from edgeagree.simulation import simulate_system
+
+    m, q = resolve_model("double-integrator", {}, 3), make_quantizer("uniform", 1.0)
+    big = Digraph.from_edges([(i, (i + 1) % 3000) for i in range(3000)])
+    x = np.zeros((3000, 3))
+    with pytest.raises(TooLargeError) as info:
+        simulate_system(big, m, q, x, x, t_end=0.1, dt=0.01, method="events")
+    msg = str(info.value)
+    for w in ("event engine", "3000 agents", "n = 18000", "16.9 GiB", "limit of 4 GiB",
+              "--method rk4", "max_bytes"):  # fmt: skip
+        assert w in msg, (w, msg)
+    small = Digraph.from_edges([(0, 1), (1, 2), (2, 0)])  # n = m = 18: 18144 bytes
+    xs = np.zeros((2, 3, 3))
+    with pytest.raises(TooLargeError, match=r"17\.7 KiB .* limit of 17\.6 KiB"):
+        simulate_system(small, m, q, xs[0], xs[0], t_end=0.1, dt=0.01, method="events",
+                        max_bytes=18000)  # fmt: skip
+    with pytest.raises(TooLargeError, match=r"35\.4 KiB .* each of 2 processes"):
+        simulate_system(small, m, q, xs, xs, t_end=0.1, dt=0.01, method="events",
+                        max_bytes=30000, workers=2)  # fmt: skip
+    ok = simulate_system(small, m, q, xs[0], xs[0], t_end=0.1, dt=0.01, method="events",
+                         max_bytes=30000)  # fmt: skip
+    assert str(ok.ds["status"].values) == "ok"
+
+
+def test_event_engine_size_refused_by_the_cli(tmp_path) -> None:
+    """`simulate --method events` on a too-large graph: one line, exit status 2, no traceback,
+    no file; the scenario is refused at validation, before the progress bar."""
+    path = tmp_path / "big.toml"
+    path.write_text(_cycle(3000) + "[agents]\ndim = 3\nmodel = 'double-integrator'\n")
+    res = cli("simulate", str(path), "--out", "b.nc", "--method", "events", "--t-end", "0.1",
+              cwd=tmp_path)  # fmt: skip
+    refused(res, str(path), "event engine", "16.9 GiB", "limit of 4 GiB", "--method rk4",
+            "--max-bytes")  # fmt: skip
+    assert not (tmp_path / "b.nc").exists()
+
+
 def test_huge_grid_axis_refused_before_expanding() -> None:
     from edgeagree.sweep import parse_values
 

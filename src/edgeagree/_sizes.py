@@ -15,7 +15,15 @@ from dataclasses import dataclass
 
 from .errors import TooLargeError
 
-__all__ = ["DEFAULT_MAX_BYTES", "MAX_STEPS", "RunSize", "check_run_size", "format_bytes"]
+__all__ = [
+    "DEFAULT_MAX_BYTES",
+    "MAX_STEPS",
+    "RunSize",
+    "check_event_size",
+    "check_run_size",
+    "event_bytes",
+    "format_bytes",
+]
 
 #: Default limit on the estimated memory of one simulation call (4 GiB).
 DEFAULT_MAX_BYTES = 4 * 2**30
@@ -92,3 +100,42 @@ def check_run_size(
             f"horizon (simulation.t_end), or raise the limit ({raise_with})"
         )
     return size
+
+
+def event_bytes(nodes: int, edges: int, dim: int) -> int:
+    """The dense matrices the event engine holds for one run: ``8 (2 n^2 + 5 m n)`` bytes with
+    ``n = 2 nodes dim`` states and ``m = 2 edges dim`` channels (see the module docstring)."""
+    n, m = 2 * nodes * dim, 2 * edges * dim
+    return 8 * (2 * n * n + 5 * m * n)
+
+
+def check_event_size(
+    nodes: int, edges: int, dim: int, max_bytes: float | None, *, processes: int = 1,
+    raise_with: str,
+) -> int:  # fmt: skip
+    """Refuse an event-engine run whose dense matrices (`event_bytes`, times the
+    ``processes`` that each hold one run) exceed ``max_bytes`` (``None``: the default).
+
+    Returns
+    -------
+    int
+        The estimate in bytes.
+
+    Raises
+    ------
+    TooLargeError
+        (a `MemoryError`) naming the graph's size, the estimate, the limit and the fixes.
+    """
+    limit = DEFAULT_MAX_BYTES if max_bytes is None else max_bytes
+    need = processes * event_bytes(nodes, edges, dim)
+    if need > limit:
+        n, m = 2 * nodes * dim, 2 * edges * dim
+        each = f" in each of {processes} processes (simulation.workers)" if processes > 1 else ""
+        raise TooLargeError(
+            f"the event engine (method = 'events') holds the loop as dense matrices: "
+            f"{nodes} agents, {edges} edges and dim = {dim} give n = {n} states and m = {m} "
+            f"channels, about {format_bytes(need)} (8 (2 n^2 + 5 m n) bytes{each}), more than "
+            f"the limit of {format_bytes(limit)}; use the fixed-step engine (--method rk4, "
+            f"simulation.method = 'rk4'), a smaller graph, or raise the limit ({raise_with})"
+        )
+    return need

@@ -70,7 +70,7 @@ from pydantic import (
     model_validator,
 )
 
-from ._sizes import MAX_STEPS, RunSize, check_run_size
+from ._sizes import MAX_STEPS, RunSize, check_event_size, check_run_size
 from .edgespace import EdgeSpace, decompose
 from .errors import ArgumentTypeError, ConfigError, EdgeAgreeError
 from .graph import Digraph
@@ -268,7 +268,8 @@ class SimulationConfig(_Section):
     agreement does not need bounded node states, but states near the float range make the edge
     states meaningless).
 
-    ``max_bytes``: the limit on the estimated memory of one run (default 4 GiB, see
+    ``max_bytes``: the limit on the estimated memory of one run (its result, and with
+    ``method = "events"`` the engine's dense matrices; default 4 GiB, see
     `edgeagree._sizes`); a scenario whose run would need more is refused
     at validation, before anything is allocated.
 
@@ -363,6 +364,14 @@ class Scenario(_Section):
             "simulation",
             lambda: check_run_size(size, sim.max_bytes, raise_with="simulation.max_bytes"),
         )
+        if sim.method == "events":  # and the engine's dense matrices, one run in this process
+            _wrap(
+                "simulation",
+                lambda: check_event_size(
+                    g.num_nodes, g.num_edges, self.agents.dim, sim.max_bytes,
+                    raise_with="simulation.max_bytes, --max-bytes",
+                ),
+            )  # fmt: skip
 
     def _check_initial(self, N: int) -> None:
         for key in ("x", "v"):

@@ -93,6 +93,19 @@ class Engine:
         """Dataset attributes that describe how this engine integrated ``problem``."""
         return {}
 
+    def check_size(
+        self, nodes: int, edges: int, dim: int, processes: int, max_bytes: float | None
+    ) -> None:
+        """Refuse, before anything is allocated, a graph whose working memory in this engine
+        exceeds ``max_bytes`` (``None``: the default limit of ``edgeagree._sizes``), with
+        ``processes`` runs held at once. The base checks nothing: the result's own size is
+        estimated by the caller for every engine.
+
+        Raises
+        ------
+        TooLargeError
+        """
+
 
 #: The registered engines by name (the fixed-step engine is found by its tableau names).
 ENGINES: dict[str, Engine] = {}

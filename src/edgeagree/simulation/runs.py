@@ -120,9 +120,9 @@ def simulate_system(
     progress : callable, optional
         Called with the finished fraction after each chunk of steps.
     max_bytes : float, optional
-        Limit on the estimated memory of the result (default 4 GiB, see
-        `edgeagree._sizes`); a larger call is refused before anything is
-        allocated.
+        Limit on the estimated memory of the result, and with ``method="events"`` of the
+        engine's dense matrices (default 4 GiB, see `edgeagree._sizes`); a larger call is
+        refused before anything is allocated.
     reorder : {"none", "rcm"}
         ``"rcm"``: integrate on the agents renumbered by reverse Cuthill-McKee
         ([rcm_order][edgeagree.reorder.rcm_order], memory locality on large graphs) and map
@@ -139,6 +139,10 @@ def simulate_system(
         Before any integration, for a non-positive ``dt``, ``t_end < dt``, initial states of
         the wrong shape or with NaN, bad gains or steps, booleans given as numbers, an
         unknown method or ordering, or ``reorder="rcm"`` with ``method="events"``.
+    TooLargeError
+        Before anything is allocated, when the estimated result exceeds ``max_bytes``, or
+        with ``method="events"`` the loop's dense matrices do (about ``8 (2 n^2 + 5 m n)``
+        bytes per process, ``n = 2 N dim``, ``m = 2 L dim``; see `edgeagree._sizes`).
 
     Notes
     -----
@@ -194,6 +198,8 @@ def simulate_system(
     engine = engine_for(name) if tableau is None else ENGINES["fixed-step"]
     if tableau is None and name in METHODS:
         tableau = get_method(name)
+    n_workers = positive_int("simulation.workers", workers)
+    engine.check_size(N, graph.num_edges, dim, min(n_workers, B), max_bytes)
     order = _ordering(reorder, engine)
     perm = rcm_order(graph)[0] if order == "rcm" else None
     p = Problem(
@@ -210,7 +216,7 @@ def simulate_system(
         {
             "event_tol": positive_number("simulation.event_tol", event_tol),
             "log_floor": positive_number("simulation.log_floor", log_floor),
-            "workers": positive_int("simulation.workers", workers),
+            "workers": n_workers,
         },
     )
     es = edge_space if edge_space is not None else decompose(graph)

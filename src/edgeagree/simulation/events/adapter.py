@@ -31,6 +31,7 @@ from typing import Any, ClassVar
 import numpy as np
 from numpy.typing import NDArray
 
+from ..._sizes import check_event_size
 from ...errors import ConfigError
 from ..engine import ENGINES, Engine, Progress, RawRun
 from ..problem import Gains, Problem
@@ -81,6 +82,16 @@ class EventEngine(Engine):
                 runs.append(integrate_events(problem.graph, problem.model, q, x, v, **k,
                                              progress=tick))  # fmt: skip
         return _raw(runs, t_save, problem, B)
+
+    def check_size(
+        self, nodes: int, edges: int, dim: int, processes: int, max_bytes: float | None
+    ) -> None:
+        """The loop's dense matrices, ``8 (2 n^2 + 5 m n)`` bytes per process (see
+        ``edgeagree._sizes.event_bytes``), against ``max_bytes``."""
+        check_event_size(
+            nodes, edges, dim, max_bytes, processes=processes,
+            raise_with="max_bytes, simulation.max_bytes in a scenario, --max-bytes",
+        )  # fmt: skip
 
     def attrs(self, problem: Problem) -> dict[str, Any]:
         """The event tolerance and the save grid's unit."""
