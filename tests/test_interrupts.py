@@ -74,6 +74,62 @@ REPORT_RUNNING = textwrap.dedent(
 )
 
 
+#: Runs ``edgeagree.cli.main(argv)`` (or, when the first argument is ``api``, the same run
+#: through the Python API: exit 130 on KeyboardInterrupt, any other exception a traceback) with
+#: the event engine's 100th step (``_roots.advance``) preceded by a compiled kernel that spins
+#: for a second or more and returns a tuple holding an array, as ``advance`` does. The kernel
+#: itself writes ``RUNNING`` (libc ``write`` on fd 1), so the signal lands while compiled code
+#: runs; numba's boxing of the array then calls back into Python (``_numba_unpickle``), where
+#: Python raises the KeyboardInterrupt, which the tuple's boxing does not check for. A real
+#: step is in compiled code only part of the time, so a Ctrl-C at a random moment meets this
+#: case in some runs and not others; the spin makes it every run.
+REPORT_EVENTS = textwrap.dedent(
+    """
+    import ctypes, math, sys
+    import numba
+    import numpy as np
+    from edgeagree.simulation.events import engine
+
+    write = ctypes.CDLL(None).write
+    write.argtypes = (ctypes.c_int, ctypes.c_void_p, ctypes.c_size_t)
+    write.restype = ctypes.c_ssize_t
+
+    @numba.njit
+    def spin(n, msg):
+        write(1, msg.ctypes, msg.size)
+        out = np.zeros(1)
+        for i in range(n):
+            out[0] = math.sin(out[0] + i)
+        return out[0], out
+
+    spin(1, np.zeros(0, dtype=np.uint8))  # compiled before the run starts
+    advance = engine.advance
+    calls = [0]
+
+    def step(*args):
+        calls[0] += 1
+        if calls[0] == 100:
+            engine.advance = advance  # the later steps call the kernel itself
+            spin(100_000_000, np.frombuffer(b"RUNNING\\n", dtype=np.uint8).copy())
+        return advance(*args)
+
+    engine.advance = step
+    if sys.argv[1] == "api":
+        from edgeagree.scenario import as_scenario
+        from edgeagree.simulation import simulate
+        sc = as_scenario("paper-uniform").with_overrides({"simulation.method": "events"})
+        try:
+            simulate(sc, t_end=1e6, save_every=1000000)
+        except KeyboardInterrupt:
+            print("interrupted", file=sys.stderr)
+            sys.exit(130)
+        sys.exit(0)
+    from edgeagree.cli import main
+    sys.exit(main(sys.argv[1:]))
+    """
+)
+
+
 def _env() -> dict[str, str]:
     return {**os.environ, "PYTHONPATH": SRC, "COLUMNS": "200"}
 
@@ -242,3 +298,61 @@ def test_interrupted_figure_write_leaves_no_temporary_file(tmp_path) -> None:
     assert not list((tmp_path / "sw").glob(".tmp-*"))
     assert not (tmp_path / "sw" / figure).exists()
     assert (tmp_path / "sw" / "results.nc").is_file()  # the results came before the figures
+
+
+EVENTS_LONG = ["simulate", "paper-uniform", "--out", "ev.nc", "--method", "events",
+               "--t-end", "1e6", "--save-every", "1000000", "--no-progress"]  # fmt: skip
+
+
+@pytest.mark.parametrize("argv", [EVENTS_LONG, ["api"]])
+def test_ctrl_c_stops_an_event_run_cleanly(tmp_path, argv) -> None:
+    """SIGINT while the event engine is in a compiled kernel: exit 130 and "interrupted", no
+    traceback. It used to end in ``SystemError: CPUDispatcher(<function ...>) returned a
+    result with an exception set`` and exit status 1 (in about half of the plain Ctrl-Cs of
+    an events run: see ``REPORT_EVENTS``)."""
+    proc = _start(REPORT_EVENTS, *argv, cwd=tmp_path)
+    _wait_for(proc, "RUNNING")
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130, err
+    assert "Traceback" not in err and "SystemError" not in err, err
+    assert err.strip().splitlines()[-1].endswith("interrupted"), err
+    if argv != ["api"]:
+        assert err.strip() == "edgeagree: interrupted"
+    assert list(tmp_path.iterdir()) == []
+
+
+def _numba_error(interrupt: bool) -> SystemError:
+    """``SystemError`` as numba raises it, caused by a KeyboardInterrupt or by nothing."""
+    msg = "CPUDispatcher(<function scan_rows>) returned a result with an exception set"
+    try:
+        raise KeyboardInterrupt
+    except KeyboardInterrupt as ki:
+        err = SystemError(msg)
+        err.__cause__ = ki if interrupt else None
+        err.__context__ = ki if interrupt else None
+        return err
+
+
+@pytest.mark.parametrize("interrupt", [True, False])
+def test_cli_treats_an_error_caused_by_ctrl_c_as_an_interruption(
+    tmp_path, monkeypatch, capsys, interrupt
+) -> None:
+    """Whatever kernel numba's ``SystemError`` comes from, a KeyboardInterrupt among its causes
+    makes it "interrupted" and status 130 (unfixed: the traceback, status 1); without one it
+    is a bug and propagates."""
+    from edgeagree import simulation
+    from edgeagree.cli import main
+
+    def run(*args: object, **kwargs: object) -> None:
+        raise _numba_error(interrupt)
+
+    monkeypatch.setattr(simulation, "simulate", run)
+    argv = ["simulate", "paper-uniform", "--out", str(tmp_path / "x.nc"), "--no-progress"]
+    if not interrupt:
+        with pytest.raises(SystemError):
+            main(argv)
+        return
+    assert main(argv) == 130
+    assert capsys.readouterr().err == "edgeagree: interrupted\n"
+    assert list(tmp_path.iterdir()) == []

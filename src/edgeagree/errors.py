@@ -6,6 +6,10 @@ also derives from the builtin that fits it (``ValueError``, ``MemoryError``, ...
 written against the builtins keeps working. Messages name the parameter (or the dotted config
 field), the expected and the actual value, and what to do next. The command line prints them in
 one line and exits with status 2.
+
+[`interrupt_in`][edgeagree.errors.interrupt_in] finds a Ctrl-C that another exception carries
+(numba reports one that arrives while it boxes a compiled function's result as a
+``SystemError``).
 """
 
 from __future__ import annotations
@@ -19,6 +23,7 @@ __all__ = [
     "SimulationError",
     "TooLargeError",
     "UnknownChoiceError",
+    "interrupt_in",
 ]
 
 
@@ -76,3 +81,37 @@ class TooLargeError(EdgeAgreeError, MemoryError):
 
 class SimulationError(EdgeAgreeError, RuntimeError):
     """A simulation could not be carried out (bad model output, failed integration)."""
+
+
+def interrupt_in(exc: BaseException) -> KeyboardInterrupt | None:
+    """The `KeyboardInterrupt` in ``exc`` or in its chain of causes and contexts, if any.
+
+    A Ctrl-C that arrives while a compiled (numba) function runs is handled by Python at the
+    next bytecode it executes, which is then inside the function's return: numba calls back
+    into Python (``numba.core.serialize._numba_unpickle``) to box an array it returns, the
+    `KeyboardInterrupt` is raised there, and where the array is part of a returned tuple
+    numba does not check for it and raises ``SystemError: CPUDispatcher(<function ...>)
+    returned a result with an exception set``, with the interrupt as its cause.
+
+    Examples
+    --------
+    >>> try:
+    ...     try:
+    ...         raise KeyboardInterrupt
+    ...     except KeyboardInterrupt as ki:
+    ...         raise SystemError("returned a result with an exception set") from ki
+    ... except SystemError as exc:
+    ...     print(type(interrupt_in(exc)).__name__, interrupt_in(ValueError()))
+    KeyboardInterrupt None
+    """
+    todo: list[BaseException] = [exc]
+    seen: set[int] = set()
+    while todo:
+        e = todo.pop()
+        if isinstance(e, KeyboardInterrupt):
+            return e
+        if id(e) in seen:
+            continue
+        seen.add(id(e))
+        todo.extend(x for x in (e.__context__, e.__cause__) if x is not None)
+    return None

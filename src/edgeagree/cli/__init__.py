@@ -15,7 +15,7 @@ from typing import Any
 
 import click
 
-from ..errors import EdgeAgreeError
+from ..errors import EdgeAgreeError, interrupt_in
 from . import graph, reproduce, simulate, sweep, theory
 from .app import cli
 
@@ -35,7 +35,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line; bad input gives one line on stderr and exit status 2.
 
     Ctrl-C (SIGINT) ends with status 130 and SIGTERM with 143, both after the cleanup: an
-    interrupted write leaves the old file as it was and no temporary file.
+    interrupted write leaves the old file as it was and no temporary file. An error that
+    carries a Ctrl-C in its causes (numba's ``SystemError`` for one that lands in a compiled
+    kernel's return, see [interrupt_in][edgeagree.errors.interrupt_in]) is an interruption too.
     """
     import signal
     import threading
@@ -70,7 +72,12 @@ def _run(argv: Sequence[str] | None) -> int:
     except click.ClickException as exc:
         exc.show()
         return exc.exit_code
-    except (EdgeAgreeError, OSError) as exc:
+    except Exception as exc:
+        if interrupt_in(exc) is not None:  # a Ctrl-C that another error carries
+            click.echo("edgeagree: interrupted", err=True)
+            return 130
+        if not isinstance(exc, EdgeAgreeError | OSError):
+            raise
         click.echo(f"edgeagree: error: {_one_line(exc)}", err=True)
         return 2
     return status if isinstance(status, int) else 0

@@ -21,7 +21,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.integrate import solve_ivp
 
-from ...errors import ConfigError
+from ...errors import ConfigError, interrupt_in
 from ...graph import Digraph
 from ...models import AgentModel
 from ...quantizers import Quantizer
@@ -169,6 +169,12 @@ def integrate_events(
         States at ``t_save`` (they are the exact trajectory evaluated there, whatever the
         event times), the event log, counts and sliding fractions.
 
+    Raises
+    ------
+    KeyboardInterrupt
+        On Ctrl-C, also where it lands in a compiled kernel (which numba would report as a
+        ``SystemError``, see [interrupt_in][edgeagree.errors.interrupt_in]).
+
     Notes
     -----
     Between events the loop is affine, $\\dot z = A z + b$, and is propagated by its Taylor
@@ -216,7 +222,15 @@ def integrate_events(
         progress,
         should_stop,
     )
-    return loop.run()
+    try:
+        return loop.run()
+    except SystemError as exc:
+        # Ctrl-C while numba boxed a kernel's result (see errors.interrupt_in): the interrupt
+        # it is, as anywhere else in the loop
+        interrupt = interrupt_in(exc)
+        if interrupt is None:
+            raise
+        raise interrupt.with_traceback(None) from None
 
 
 class _Loop:
