@@ -356,3 +356,58 @@ def test_cli_treats_an_error_caused_by_ctrl_c_as_an_interruption(
     assert main(argv) == 130
     assert capsys.readouterr().err == "edgeagree: interrupted\n"
     assert list(tmp_path.iterdir()) == []
+
+
+#: Runs ``edgeagree.cli.main(argv)`` with the sweep's third chunk write held: it prints
+#: ``STORED 2`` (two chunks are stored) and waits for a signal before writing the third.
+HOLD_THIRD_CHUNK = textwrap.dedent(
+    """
+    import sys, time
+    from edgeagree.sweep.store import SweepStore
+
+    write_chunk = SweepStore.write_chunk
+    calls = [0]
+
+    def holding(self, output):
+        calls[0] += 1
+        if calls[0] == 3:
+            print("STORED 2", flush=True)
+            while True:
+                time.sleep(0.01)
+        return write_chunk(self, output)
+
+    SweepStore.write_chunk = holding
+    from edgeagree.cli import main
+    sys.exit(main(sys.argv[1:]))
+    """
+)
+
+DASK_SWEEP = ["sweep", "paper-uniform", "--grid", "quantizer.delta=0.5,1", "--seeds", "3",
+              "--chunk-size", "1", "--set", "simulation.t_end=2", "--workers", "2",
+              "--no-plots", "--no-progress", "--out", "sw"]  # fmt: skip
+
+
+def test_ctrl_c_of_a_sweep_on_worker_processes_is_one_message(tmp_path) -> None:
+    """SIGINT to the process group (as a terminal's Ctrl-C, or ``timeout -s INT``) during a
+    sweep on the default local cluster of worker processes: exit 130, no traceback from the
+    workers (unfixed: each printed its interrupted event loop's KeyboardInterrupt and
+    CancelledError)."""
+    proc = subprocess.Popen(
+        [sys.executable, "-c", HOLD_THIRD_CHUNK, *DASK_SWEEP], cwd=tmp_path, env=_env(),
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+        preexec_fn=_own_group_default_sigint,
+    )  # fmt: skip
+    _wait_for(proc, "STORED 2")
+    os.killpg(proc.pid, signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130, err
+    assert "Traceback" not in err and "Error" not in err, err
+    assert err.strip().splitlines() == ["edgeagree: interrupted"], err
+    assert len(list((tmp_path / "sw" / "chunks").glob("*.parquet"))) == 2
+
+
+def _own_group_default_sigint() -> None:
+    """The child leads its own process group (its workers join it, as under a terminal),
+    with SIGINT as a terminal delivers it (see `_default_sigint`)."""
+    os.setpgid(0, 0)
+    _default_sigint()

@@ -205,14 +205,36 @@ def _remote_client(address: str, timeout: float) -> Iterator[Any]:
         client.close()
 
 
+def dask_setup(worker: Any) -> None:
+    """Run by Dask in each worker process of the local cluster (its ``preload``): ignore
+    SIGINT.
+
+    A Ctrl-C in a terminal (or ``timeout -s INT``) goes to the whole process group, worker
+    processes included; each would print the tracebacks of its interrupted event loop
+    (``KeyboardInterrupt``, ``CancelledError``). Only the driver handles it: it stops the
+    sweep and closes the cluster, which ends the workers.
+    """
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+#: The module whose ``dask_setup`` the local worker processes run (see `dask_setup`).
+_WORKER_PRELOAD = __name__
+
+
 @contextlib.contextmanager
 def _local_client(workers: int, processes: bool) -> Iterator[tuple[Any, int]]:
+    import dask
     from distributed import Client, LocalCluster
 
     dashboard = ":0"  # a free port: never the 'port 8787 in use' warning of a second cluster
     # the kernel is parallel over runs (numba prange): share the cores between the workers
-    # instead of running workers x cores threads
-    extra = {"env": {"NUMBA_NUM_THREADS": str(numba_threads(workers))}} if processes else {}
+    # instead of running workers x cores threads; the workers ignore Ctrl-C (dask_setup)
+    extra: dict[str, Any] = {}
+    if processes:
+        preload = [*(dask.config.get("distributed.worker.preload") or []), _WORKER_PRELOAD]
+        extra = {"env": {"NUMBA_NUM_THREADS": str(numba_threads(workers))}, "preload": preload}
     # CRITICAL: a chunk's error is raised again in the driver and printed there in one line;
     # the worker's own ERROR log ("Compute Failed") would add its traceback to stderr
     cluster = LocalCluster(
