@@ -391,7 +391,8 @@ def test_ctrl_c_of_a_sweep_on_worker_processes_is_one_message(tmp_path) -> None:
     """SIGINT to the process group (as a terminal's Ctrl-C, or ``timeout -s INT``) during a
     sweep on the default local cluster of worker processes: exit 130, no traceback from the
     workers (unfixed: each printed its interrupted event loop's KeyboardInterrupt and
-    CancelledError)."""
+    CancelledError), the line saying what is stored and the command that completes it; that
+    command then computes only the missing chunks."""
     proc = subprocess.Popen(
         [sys.executable, "-c", HOLD_THIRD_CHUNK, *DASK_SWEEP], cwd=tmp_path, env=_env(),
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
@@ -402,8 +403,20 @@ def test_ctrl_c_of_a_sweep_on_worker_processes_is_one_message(tmp_path) -> None:
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == 130, err
     assert "Traceback" not in err and "Error" not in err, err
-    assert err.strip().splitlines() == ["edgeagree: interrupted"], err
+    assert err.strip().splitlines() == [
+        "edgeagree: interrupted",
+        "edgeagree: 2 of 6 chunks (2 of 6 runs) stored in sw; complete the sweep with: "
+        "edgeagree sweep --resume --out sw",
+    ], err
     assert len(list((tmp_path / "sw" / "chunks").glob("*.parquet"))) == 2
+    done = subprocess.run(
+        [sys.executable, "-m", "edgeagree.cli", "sweep", "--resume", "--out", "sw",
+         "--scheduler", "synchronous", "--no-plots", "--no-progress"],
+        cwd=tmp_path, env=_env(), capture_output=True, text=True, timeout=300,
+    )  # fmt: skip
+    assert done.returncode == 0, done.stderr
+    assert "6 runs in 6 chunks (4 computed, 2 reused)" in done.stdout, done.stdout
+    assert (tmp_path / "sw" / "results.nc").is_file()
 
 
 def _own_group_default_sigint() -> None:

@@ -297,6 +297,33 @@ def test_resume_completes_with_nothing_recomputed(sc: Any, tmp_path: Path) -> No
     assert CALLS == [] and again.chunks_computed == 0
 
 
+def test_ctrl_c_says_what_is_stored_and_resume_completes(sc: Any, tmp_path: Path) -> None:
+    """A KeyboardInterrupt in the fourth chunk: `SweepInterrupted` (still a
+    KeyboardInterrupt) counts the three chunks stored, and resume computes the others."""
+    from edgeagree.sweep import SweepInterrupted
+
+    def interrupted_runner(*args: Any) -> xr.Dataset:
+        if len(CALLS) >= 3:
+            raise KeyboardInterrupt
+        return fake_runner(*args)
+
+    CALLS.clear()
+    with pytest.raises(SweepInterrupted) as info:
+        sweep(sc, tmp_path / "o", runner=interrupted_runner, chunk_size=4)
+    exc = info.value
+    assert isinstance(exc, KeyboardInterrupt)
+    total = -(-30 // 4)  # 6 points x 5 seeds, in chunks of 4 runs
+    assert (exc.chunks_kept, exc.chunks_total, exc.runs_kept, exc.runs_total) == (3, total, 12, 30)
+    assert str(exc) == (
+        f"sweep interrupted: 3 of {total} chunks (12 of 30 runs) stored in {tmp_path / 'o'}; "
+        "complete it with resume=True"
+    )
+    assert exc.cli_message.endswith(f"edgeagree sweep --resume --out {tmp_path / 'o'}")
+    assert len(SweepStore(tmp_path / "o").manifest()) == 3
+    res = sweep(sc, tmp_path / "o", runner=fake_runner, resume=True)
+    assert (res.chunks_reused, res.chunks_computed) == (3, total - 3)
+
+
 def test_corrupt_and_missing_chunks_are_recomputed(sc: Any, tmp_path: Path) -> None:
     ref = sweep(sc, tmp_path / "ref", runner=fake_runner, chunk_size=4)
     out = tmp_path / "o"

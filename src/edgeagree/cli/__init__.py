@@ -60,8 +60,8 @@ def _run(argv: Sequence[str] | None) -> int:
             prog_name="edgeagree",
             standalone_mode=False,
         )  # a command's click.exceptions.Exit(n) comes back as n (--check)
-    except click.exceptions.Abort:
-        click.echo("edgeagree: interrupted", err=True)
+    except click.exceptions.Abort as exc:  # click's KeyboardInterrupt
+        _interrupted(exc)
         return 130
     except SystemExit as exc:
         if exc.code == 128 + signal.SIGTERM:
@@ -74,13 +74,21 @@ def _run(argv: Sequence[str] | None) -> int:
         return exc.exit_code
     except Exception as exc:
         if interrupt_in(exc) is not None:  # a Ctrl-C that another error carries
-            click.echo("edgeagree: interrupted", err=True)
+            _interrupted(exc)
             return 130
         if not isinstance(exc, EdgeAgreeError | OSError):
             raise
         click.echo(f"edgeagree: error: {_one_line(exc)}", err=True)
         return 2
     return status if isinstance(status, int) else 0
+
+
+def _interrupted(exc: BaseException) -> None:
+    """Say so, and what the interrupted command kept (a sweep's stored chunks), if it says."""
+    click.echo("edgeagree: interrupted", err=True)
+    kept = getattr(interrupt_in(exc), "cli_message", None)
+    if kept:
+        click.echo(f"edgeagree: {kept}", err=True)
 
 
 def _one_line(exc: BaseException) -> str:

@@ -71,7 +71,7 @@ from .results import (
     theorem_bounds,
     to_dataset,
 )
-from .run import run_sweep
+from .run import SweepInterrupted, run_sweep
 from .store import SweepStore, parquet_bytes, write_results
 
 __all__ = [
@@ -88,6 +88,7 @@ __all__ = [
     "Runner",
     "ScenarioSpec",
     "Streams",
+    "SweepInterrupted",
     "SweepPlan",
     "SweepResult",
     "SweepStore",

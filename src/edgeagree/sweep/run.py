@@ -10,12 +10,14 @@ after the sweep returns).
 from __future__ import annotations
 
 import contextlib
+import shlex
 import time
 from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
 from typing import Any
 
 from .._validate import positive_int
+from ..errors import interrupt_in
 from ..integrators import METHODS
 from ..kernels import logcells
 from ..metrics import DEFAULT_TAIL, DEFAULT_WINDOW
@@ -35,7 +37,42 @@ from .plan import (
 from .results import SweepResult, assemble_runs, summarize, to_dataset
 from .store import SweepStore, write_results
 
-__all__ = ["run_sweep"]
+__all__ = ["SweepInterrupted", "run_sweep"]
+
+
+def _plural(n: int, word: str) -> str:
+    """``"1 chunk"``, ``"3 chunks"``."""
+    return f"{n} {word}" if n == 1 else f"{n} {word}s"
+
+
+class SweepInterrupted(KeyboardInterrupt):
+    """Ctrl-C stopped a sweep after its folder was set up: what is stored, and how to
+    complete it.
+
+    Every chunk written before the interruption is kept (each is written atomically), so
+    ``run_sweep(..., resume=True)`` (``edgeagree sweep --resume --out OUT``) computes only the
+    others.
+
+    Attributes
+    ----------
+    out : Path
+    chunks_kept, chunks_total, runs_kept, runs_total : int
+    cli_message : str
+        The same, with the command that completes the sweep.
+    """
+
+    def __init__(self, out: Path, chunks: tuple[int, int], runs: tuple[int, int]):
+        self.out = out
+        (self.chunks_kept, self.chunks_total), (self.runs_kept, self.runs_total) = chunks, runs
+        kept = (
+            f"{self.chunks_kept} of {_plural(self.chunks_total, 'chunk')} "
+            f"({self.runs_kept} of {_plural(self.runs_total, 'run')}) stored in {out}"
+        )
+        super().__init__(f"sweep interrupted: {kept}; complete it with resume=True")
+        self.cli_message = (
+            f"{kept}; complete the sweep with: edgeagree sweep --resume --out "
+            f"{shlex.quote(str(out))}"
+        )
 
 
 def _resolve_chunk_size(store: SweepStore, chunk_size: int | None, resume: bool) -> int:
@@ -123,6 +160,9 @@ def run_sweep(
     ConfigError
         Every check of the input (grid fields, counts, limits, the output folder, the
         scheduler) happens before anything runs.
+    SweepInterrupted
+        (a `KeyboardInterrupt`) on Ctrl-C once the folder is set up, saying how many chunks
+        are stored; ``resume=True`` completes the sweep.
     """
     store = SweepStore(out)
     size = _resolve_chunk_size(store, chunk_size, resume)
@@ -142,11 +182,25 @@ def run_sweep(
             done = store.intact_chunks([c.key for c in plan.chunks]) if resume else set()
             todo = [c for c in plan.chunks if c.key not in done]
             start = time.perf_counter()
-            if runner is None:
-                prepare_log_tables(todo)
-            _execute(ex, todo, runner, store, plan, progress)
+            written: list[int] = []  # the sizes of the chunks stored by this call
+            try:
+                if runner is None:
+                    prepare_log_tables(todo)
+                _execute(ex, todo, runner, store, plan, progress, written)
+            except BaseException as exc:  # Ctrl-C, or an error that carries one
+                if interrupt_in(exc) is None:
+                    raise
+                raise _interrupted(store, plan, todo, written) from exc
             seconds = time.perf_counter() - start
         return _finish(plan, store, ex.description, seconds, todo)
+
+
+def _interrupted(
+    store: SweepStore, plan: SweepPlan, todo: Sequence[ChunkTask], written: Sequence[int]
+) -> SweepInterrupted:
+    missing = sum(c.size for c in todo) - sum(written)
+    chunks = (len(plan.chunks) - len(todo) + len(written), len(plan.chunks))
+    return SweepInterrupted(store.out, chunks, (plan.num_runs - missing, plan.num_runs))
 
 
 def _log_evaluations(sc: dict[str, Any]) -> float:
@@ -184,11 +238,14 @@ def _execute(
     store: SweepStore,
     plan: SweepPlan,
     progress: bool,
+    written: list[int],
 ) -> None:
+    """Run ``todo`` and store each chunk as it comes; ``written`` gets the size of each."""
     reused = plan.num_runs - sum(c.size for c in todo)
     with _progress(progress, plan.num_runs, reused, ex) as advance:
         for output in ex.run(todo, runner):
             store.write_chunk(output)
+            written.append(len(output.table))
             advance(len(output.table))
 
 
