@@ -98,6 +98,24 @@ def test_messages_name_options_not_parameters(capsys, short: str, tmp_path: Path
     assert code == 2 and "complete it with --resume" in err and "resume=True" not in err
 
 
+@pytest.mark.parametrize("exists", [False, True])
+def test_resume_of_a_stored_sweep_needs_one(capsys, tmp_path: Path, exists: bool) -> None:
+    """`sweep --resume --out OUT` (the arguments read from OUT/sweep.json) without a sweep in
+    OUT: the option names and the command that starts one (it said "out: ... run without
+    resume", the Python parameter's words, and "holds no sweep.json" of a missing folder)."""
+    out = tmp_path / "o"
+    if exists:
+        out.mkdir()
+    code, _, err = run(capsys, "sweep", "--resume", "--out", str(out))
+    what = "holds no sweep.json" if exists else "is not there"
+    assert code == 2 and err.count("\n") == 1, err
+    assert err == (
+        f"edgeagree: error: --out: nothing to resume in {out}: it {what}; start the sweep with "
+        f"'edgeagree sweep SCENARIO --grid FIELD=VALUES --out {out}' (without --resume)\n"
+    )
+    assert out.exists() == exists
+
+
 def test_resume_needs_a_stored_sweep(capsys, short: str, tmp_path: Path) -> None:
     empty = tmp_path / "empty"
     empty.mkdir()

@@ -2,9 +2,10 @@
 
 from __future__ import annotations
 
+import contextlib
 import json
 import sys
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from typing import Any
 
 import click
@@ -75,6 +76,25 @@ _SWEEP_OPTIONS = {
 }  # fmt: skip
 
 
+@contextlib.contextmanager
+def _option_phrasing() -> Iterator[None]:
+    """The sweep's errors in the command line's words: its ``cli_message`` where it has one
+    (``--yes`` for ``yes=True``), else the option that sets the parameter it names."""
+    from ..errors import ConfigError
+
+    try:
+        yield
+    except ConfigError as exc:
+        cli_message = getattr(exc, "cli_message", None)
+        if cli_message is None:
+            if exc.field not in _SWEEP_OPTIONS:
+                raise
+            raise ConfigError(
+                exc.message, field=_SWEEP_OPTIONS[exc.field], source=exc.source
+            ) from None
+        raise ConfigError(cli_message, field=getattr(exc, "cli_field", exc.field)) from None
+
+
 @cli.command("sweep")
 @click.argument("scenarios", nargs=-1, required=False, metavar="SCENARIO...")
 @click.option("--grid", "grid", multiple=True, metavar="FIELD=VALUES",
@@ -140,7 +160,8 @@ def sweep_cmd(
     if resume and not scenarios and not grid:
         from ..sweep.store import SweepStore
 
-        stored = SweepStore(out).stored_arguments()
+        with _option_phrasing():
+            stored = SweepStore(out).stored_arguments()
         scenarios, grid, seeds = (), tuple(stored.pop("grid")), stored.pop("seeds")
         streams, save_trajectories = stored.pop("streams"), stored.pop("save_trajectories")
     elif not scenarios:
@@ -152,7 +173,7 @@ def sweep_cmd(
     if settings:
         over = parse_settings(settings)
         targets = [load(name).with_overrides(over) for name in scenarios]
-    try:
+    with _option_phrasing():
         res = run_sweep(
             targets, list(grid), seeds, out, scheduler=scheduler, workers=workers,
             processes=not threads, resume=resume, chunk_size=chunk_size, max_runs=max_runs,
@@ -160,15 +181,6 @@ def sweep_cmd(
             save_trajectories=save_trajectories, progress=not no_progress and not as_json,
             force=force, **stored,
         )  # fmt: skip
-    except ConfigError as exc:  # the sweep's Python phrasing (yes=True) becomes the options'
-        cli_message = getattr(exc, "cli_message", None)
-        if cli_message is None:
-            if exc.field not in _SWEEP_OPTIONS:
-                raise
-            raise ConfigError(
-                exc.message, field=_SWEEP_OPTIONS[exc.field], source=exc.source
-            ) from None
-        raise ConfigError(cli_message, field=getattr(exc, "cli_field", exc.field)) from None
     plots: list[Any] = []
     if not no_plots and axis is not None:
         from ..plots.sweep import plot_sweep

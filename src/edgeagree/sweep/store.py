@@ -88,10 +88,14 @@ class SweepStore:
 
         meta = self.stored_meta()
         if meta is None:
+            what = "is not there" if not self.out.exists() else "holds no sweep.json"
             raise option_error(
-                f"nothing to resume in {self.out}: it holds no sweep.json; run without resume",
+                f"nothing to resume in {self.out}: it {what}; start the sweep with "
+                "run_sweep(scenarios, grid, seeds, out) without resume=True",
                 "out",
-                f"nothing to resume in {self.out}: it holds no sweep.json; run without --resume",
+                f"nothing to resume in {self.out}: it {what}; start the sweep with "
+                f"'edgeagree sweep SCENARIO --grid FIELD=VALUES --out {self.out}' (without "
+                "--resume)",
                 "--out",
             )  # fmt: skip
         ident = meta["identity"]
