@@ -51,6 +51,17 @@ def test_sweep_writes_the_results(capsys, short: str, tmp_path: Path) -> None:
     assert code == 0 and "(0 computed, 1 reused)" in text
 
 
+def test_sweep_counts_are_pluralised(capsys, short: str, tmp_path: Path) -> None:
+    """One run in one chunk is said so (it said "1 runs in 1 chunks")."""
+    code, text, err = run(
+        capsys, "sweep", short, "--grid", "quantizer.delta=1", "--out", str(tmp_path / "o"),
+        "--scheduler", "synchronous", "--no-plots",
+    )  # fmt: skip
+    assert code == 0, err
+    assert "sweep: 1 run in 1 chunk (1 computed, 0 reused)" in text, text
+    assert "edgeagree sweep: 1 run on synchronous" in err, err
+
+
 def test_sweep_json(capsys, short: str, tmp_path: Path) -> None:
     code, text, _ = run(
         capsys, "sweep", short, "--grid", "quantizer.delta=1", "--seeds", "2",

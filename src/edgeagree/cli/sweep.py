@@ -25,11 +25,13 @@ __all__: list[str] = []
 
 def _print_sweep(res: Any, metric: str, plots: Sequence[Any]) -> None:
     from ..plots.sweep import bound_column
+    from ..sweep.run import plural
 
     con = console()
     rate = f"; {res.runs_per_second:.1f} runs/s" if res.chunks_computed else ""
     con.print(
-        f"[bold]sweep[/bold]: {len(res.runs)} runs in {res.chunks_total} chunks "
+        f"[bold]sweep[/bold]: {plural(len(res.runs), 'run')} in "
+        f"{plural(res.chunks_total, 'chunk')} "
         f"({res.chunks_computed} computed, {res.chunks_reused} reused) on {res.executor}{rate}"
     )
     dims = [a.dim for a in res.plan.axes]
@@ -55,7 +57,8 @@ def _print_sweep(res: Any, metric: str, plots: Sequence[Any]) -> None:
             "corrected bound: the radius the proof supports"
         )
     if len(res.diverged):
-        con.print(f"[red]{len(res.diverged)} runs diverged[/red] (see runs.csv, column diverged)")
+        n = plural(len(res.diverged), "run")
+        con.print(f"[red]{n} diverged[/red] (see runs.csv, column diverged)")
     con.print(f"results in {res.out}: " + ", ".join(p.name for p in (*res.files, *plots)))
 
 

@@ -40,8 +40,8 @@ from .store import SweepStore, write_results
 __all__ = ["SweepInterrupted", "run_sweep"]
 
 
-def _plural(n: int, word: str) -> str:
-    """``"1 chunk"``, ``"3 chunks"``."""
+def plural(n: int, word: str) -> str:
+    """``"1 chunk"``, ``"3 chunks"``: a count and its noun, for the sweep's messages."""
     return f"{n} {word}" if n == 1 else f"{n} {word}s"
 
 
@@ -65,8 +65,8 @@ class SweepInterrupted(KeyboardInterrupt):
         self.out = out
         (self.chunks_kept, self.chunks_total), (self.runs_kept, self.runs_total) = chunks, runs
         kept = (
-            f"{self.chunks_kept} of {_plural(self.chunks_total, 'chunk')} "
-            f"({self.runs_kept} of {_plural(self.runs_total, 'run')}) stored in {out}"
+            f"{self.chunks_kept} of {plural(self.chunks_total, 'chunk')} "
+            f"({self.runs_kept} of {plural(self.runs_total, 'run')}) stored in {out}"
         )
         super().__init__(f"sweep interrupted: {kept}; complete it with resume=True")
         self.cli_message = (
@@ -264,11 +264,11 @@ def _progress(show: bool, total: int, reused: int, ex: Executor) -> Iterator[Cal
     )
 
     console = Console(stderr=True, highlight=False)
-    console.print(f"edgeagree sweep: {total} runs on {ex.description}")
+    console.print(f"edgeagree sweep: {plural(total, 'run')} on {ex.description}")
     if ex.dashboard:
         console.print(f"Dask dashboard: {ex.dashboard}")
     if reused:
-        console.print(f"resuming: {reused} runs already stored")
+        console.print(f"resuming: {plural(reused, 'run')} already stored")
     columns = (
         TextColumn("runs"), BarColumn(), MofNCompleteColumn(),
         TextColumn("{task.fields[rate]}"), TextColumn("left"), TimeRemainingColumn(),
