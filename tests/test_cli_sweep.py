@@ -51,6 +51,17 @@ def test_sweep_writes_the_results(capsys, short: str, tmp_path: Path) -> None:
     assert code == 0 and "(0 computed, 1 reused)" in text
 
 
+def test_sweep_counts_are_pluralised(capsys, short: str, tmp_path: Path) -> None:
+    """One run in one chunk is said so (it said "1 runs in 1 chunks")."""
+    code, text, err = run(
+        capsys, "sweep", short, "--grid", "quantizer.delta=1", "--out", str(tmp_path / "o"),
+        "--scheduler", "synchronous", "--no-plots",
+    )  # fmt: skip
+    assert code == 0, err
+    assert "sweep: 1 run in 1 chunk (1 computed, 0 reused)" in text, text
+    assert "edgeagree sweep: 1 run on synchronous" in err, err
+
+
 def test_sweep_json(capsys, short: str, tmp_path: Path) -> None:
     code, text, _ = run(
         capsys, "sweep", short, "--grid", "quantizer.delta=1", "--seeds", "2",
@@ -96,6 +107,24 @@ def test_messages_name_options_not_parameters(capsys, short: str, tmp_path: Path
     assert run(capsys, *base)[0] == 0
     code, _, err = run(capsys, *base)
     assert code == 2 and "complete it with --resume" in err and "resume=True" not in err
+
+
+@pytest.mark.parametrize("exists", [False, True])
+def test_resume_of_a_stored_sweep_needs_one(capsys, tmp_path: Path, exists: bool) -> None:
+    """`sweep --resume --out OUT` (the arguments read from OUT/sweep.json) without a sweep in
+    OUT: the option names and the command that starts one (it said "out: ... run without
+    resume", the Python parameter's words, and "holds no sweep.json" of a missing folder)."""
+    out = tmp_path / "o"
+    if exists:
+        out.mkdir()
+    code, _, err = run(capsys, "sweep", "--resume", "--out", str(out))
+    what = "holds no sweep.json" if exists else "is not there"
+    assert code == 2 and err.count("\n") == 1, err
+    assert err == (
+        f"edgeagree: error: --out: nothing to resume in {out}: it {what}; start the sweep with "
+        f"'edgeagree sweep SCENARIO --grid FIELD=VALUES --out {out}' (without --resume)\n"
+    )
+    assert out.exists() == exists
 
 
 def test_resume_needs_a_stored_sweep(capsys, short: str, tmp_path: Path) -> None:

@@ -15,7 +15,7 @@ from typing import Any
 
 import click
 
-from ..errors import EdgeAgreeError
+from ..errors import EdgeAgreeError, interrupt_in
 from . import graph, reproduce, simulate, sweep, theory
 from .app import cli
 
@@ -39,7 +39,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line; bad input gives one line on stderr and exit status 2.
 
     Ctrl-C (SIGINT) ends with status 130 and SIGTERM with 143, both after the cleanup: an
-    interrupted write leaves the old file as it was and no temporary file.
+    interrupted write leaves the old file as it was and no temporary file. An error that
+    carries a Ctrl-C in its causes (numba's ``SystemError`` for one that lands in a compiled
+    kernel's return, see [interrupt_in][edgeagree.errors.interrupt_in]) is an interruption too.
     """
     import signal
     import threading
@@ -62,8 +64,8 @@ def _run(argv: Sequence[str] | None) -> int:
             prog_name="edgeagree",
             standalone_mode=False,
         )  # a command's click.exceptions.Exit(n) comes back as n (--check)
-    except click.exceptions.Abort:
-        click.echo("edgeagree: interrupted", err=True)
+    except click.exceptions.Abort as exc:  # click's KeyboardInterrupt
+        _interrupted(exc)
         return 130
     except SystemExit as exc:
         if exc.code == 128 + signal.SIGTERM:
@@ -83,10 +85,23 @@ def _run(argv: Sequence[str] | None) -> int:
     except click.ClickException as exc:
         exc.show()
         return exc.exit_code
-    except (EdgeAgreeError, OSError) as exc:
+    except Exception as exc:
+        if interrupt_in(exc) is not None:  # a Ctrl-C that another error carries
+            _interrupted(exc)
+            return 130
+        if not isinstance(exc, EdgeAgreeError | OSError):
+            raise
         click.echo(f"edgeagree: error: {_one_line(exc)}", err=True)
         return 2
     return status if isinstance(status, int) else 0
+
+
+def _interrupted(exc: BaseException) -> None:
+    """Say so, and what the interrupted command kept (a sweep's stored chunks), if it says."""
+    click.echo("edgeagree: interrupted", err=True)
+    kept = getattr(interrupt_in(exc), "cli_message", None)
+    if kept:
+        click.echo(f"edgeagree: {kept}", err=True)
 
 
 def _one_line(exc: BaseException | str) -> str:

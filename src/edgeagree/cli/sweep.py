@@ -2,9 +2,10 @@
 
 from __future__ import annotations
 
+import contextlib
 import json
 import sys
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from typing import Any
 
 import click
@@ -24,11 +25,13 @@ __all__: list[str] = []
 
 def _print_sweep(res: Any, metric: str, plots: Sequence[Any]) -> None:
     from ..plots.sweep import bound_column
+    from ..sweep.run import plural
 
     con = console()
     rate = f"; {res.runs_per_second:.1f} runs/s" if res.chunks_computed else ""
     con.print(
-        f"[bold]sweep[/bold]: {len(res.runs)} runs in {res.chunks_total} chunks "
+        f"[bold]sweep[/bold]: {plural(len(res.runs), 'run')} in "
+        f"{plural(res.chunks_total, 'chunk')} "
         f"({res.chunks_computed} computed, {res.chunks_reused} reused) on {res.executor}{rate}"
     )
     dims = [a.dim for a in res.plan.axes]
@@ -59,7 +62,8 @@ def _print_sweep(res: Any, metric: str, plots: Sequence[Any]) -> None:
             f"(errata E3, {DOCS_URL}errata/); corrected bound: the radius the proof supports"
         )
     if len(res.diverged):
-        con.print(f"[red]{len(res.diverged)} runs diverged[/red] (see runs.csv, column diverged)")
+        n = plural(len(res.diverged), "run")
+        con.print(f"[red]{n} diverged[/red] (see runs.csv, column diverged)")
     con.print(f"results in {res.out}: " + ", ".join(p.name for p in (*res.files, *plots)))
 
 
@@ -78,6 +82,25 @@ _SWEEP_OPTIONS = {
     "chunk_size": "--chunk-size", "save_trajectories": "--save-trajectories",
     "seeds": "--seeds", "streams": "--streams", "resume": "--resume", "max_runs": "--max-runs",
 }  # fmt: skip
+
+
+@contextlib.contextmanager
+def _option_phrasing() -> Iterator[None]:
+    """The sweep's errors in the command line's words: its ``cli_message`` where it has one
+    (``--yes`` for ``yes=True``), else the option that sets the parameter it names."""
+    from ..errors import ConfigError
+
+    try:
+        yield
+    except ConfigError as exc:
+        cli_message = getattr(exc, "cli_message", None)
+        if cli_message is None:
+            if exc.field not in _SWEEP_OPTIONS:
+                raise
+            raise ConfigError(
+                exc.message, field=_SWEEP_OPTIONS[exc.field], source=exc.source
+            ) from None
+        raise ConfigError(cli_message, field=getattr(exc, "cli_field", exc.field)) from None
 
 
 @cli.command("sweep")
@@ -145,7 +168,8 @@ def sweep_cmd(
     if resume and not scenarios and not grid:
         from ..sweep.store import SweepStore
 
-        stored = SweepStore(out).stored_arguments()
+        with _option_phrasing():
+            stored = SweepStore(out).stored_arguments()
         scenarios, grid, seeds = (), tuple(stored.pop("grid")), stored.pop("seeds")
         streams, save_trajectories = stored.pop("streams"), stored.pop("save_trajectories")
     elif not scenarios:
@@ -157,7 +181,7 @@ def sweep_cmd(
     if settings:
         over = parse_settings(settings)
         targets = [load(name).with_overrides(over) for name in scenarios]
-    try:
+    with _option_phrasing():
         res = run_sweep(
             targets, list(grid), seeds, out, scheduler=scheduler, workers=workers,
             processes=not threads, resume=resume, chunk_size=chunk_size, max_runs=max_runs,
@@ -165,15 +189,6 @@ def sweep_cmd(
             save_trajectories=save_trajectories, progress=not no_progress and not as_json,
             force=force, **stored,
         )  # fmt: skip
-    except ConfigError as exc:  # the sweep's Python phrasing (yes=True) becomes the options'
-        cli_message = getattr(exc, "cli_message", None)
-        if cli_message is None:
-            if exc.field not in _SWEEP_OPTIONS:
-                raise
-            raise ConfigError(
-                exc.message, field=_SWEEP_OPTIONS[exc.field], source=exc.source
-            ) from None
-        raise ConfigError(cli_message, field=getattr(exc, "cli_field", exc.field)) from None
     plots: list[Any] = []
     if not no_plots and axis is not None:
         from ..plots.sweep import plot_sweep
