@@ -26,6 +26,7 @@ __all__ = [
     "check_run_size",
     "event_bytes",
     "format_bytes",
+    "is_whole",
     "whole_steps",
 ]
 
@@ -109,6 +110,12 @@ def check_run_size(
     return size
 
 
+def is_whole(ratio: float) -> bool:
+    """Whether ``ratio`` (a length over ``dt``) is a whole number up to a relative ``1e-9``
+    (decimal inputs: ``0.3 / 0.1`` is ``2.9999999999999996``)."""
+    return abs(ratio - round(ratio)) <= 1e-9 * max(1.0, ratio)
+
+
 def whole_steps(t_end: float, dt: float) -> int:
     """``t_end / dt`` as a whole number of steps (with a relative slack of ``1e-9`` for
     decimal inputs, ``0.3 / 0.1``); ``ValueError`` (its message names no field: the caller
@@ -116,7 +123,7 @@ def whole_steps(t_end: float, dt: float) -> int:
     at ``floor(t_end / dt) dt``, short of the ``t_end`` asked for, without a word."""
     ratio = t_end / dt
     n = math.floor(ratio + 1e-9)
-    if abs(ratio - round(ratio)) > 1e-9 * max(1.0, ratio):
+    if not is_whole(ratio):
         raise ValueError(
             f"expected a whole number of steps of dt = {dt:g}, got t_end = {t_end:g} "
             f"({ratio:.6g} steps: the run would end at {n * dt:.6g}); give t_end = "

@@ -23,6 +23,7 @@ __all__ = [
     "fraction",
     "nonnegative_int",
     "not_bool",
+    "not_real",
     "one_of",
     "positive_int",
     "positive_number",
@@ -45,8 +46,9 @@ def not_bool(name: str, value: Any, kind: str = "a number") -> None:
 _NOT_REAL = (bool, np.bool_, str, bytes, complex, np.complexfloating)
 
 
-def _not_real(a: Any) -> str | None:
-    """Why ``a`` is not a real number that numpy would convert faithfully, or None."""
+def not_real(a: Any) -> str | None:
+    """Why ``a`` is not a real number that numpy would convert faithfully (``"a boolean"``,
+    ``"a string"``, ``"a complex number"``), or None."""
     if isinstance(a, bool | np.bool_):
         return "a boolean"
     if isinstance(a, str | bytes):
@@ -72,7 +74,7 @@ _ARRAY_FIXES = {
 def real_scalar(name: str, value: Any, kind: str = "a number") -> Any:
     """``value`` unchanged unless it is a boolean, a string or a complex number, which are
     refused where ``kind`` is meant (``float()`` would take ``True`` and ``"0.01"``)."""
-    why = _not_real(value)
+    why = not_real(value)
     if why is not None:
         item = value.item() if isinstance(value, np.generic) else value
         the = why.replace("a ", "the ", 1)
@@ -114,7 +116,7 @@ def _refuse_not_real(name: str, value: Any, arr: NDArray[Any], what: str) -> Non
     if cells is None or not any(issubclass(t, _NOT_REAL) for t in set(map(type, cells.flat))):
         return  # the set of types is built at C speed: a million floats take milliseconds
     for n, a in enumerate(cells.flat):
-        why = _not_real(a)
+        why = not_real(a)
         if why is not None:
             item = a.item() if isinstance(a, np.generic) else a
             idx = [int(i) for i in np.unravel_index(n, cells.shape)]

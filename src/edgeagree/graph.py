@@ -31,7 +31,7 @@ from typing import TYPE_CHECKING, Any, TypeAlias
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ._validate import real_array
+from ._validate import not_real, real_array
 from .errors import (
     ArgumentTypeError,
     ConfigError,
@@ -421,7 +421,7 @@ def _check_duplicates(nodes: tuple[Hashable, ...], tails: Any, heads: Any) -> No
 def _check_networkx_weights(edges: list[tuple[Any, Any, Any]], weight: str) -> None:
     """Refuse the first edge whose ``weight`` attribute is a boolean, a string or complex."""
     for u, v, w in edges:
-        if isinstance(w, bool | np.bool_ | str | bytes | complex | np.complexfloating):
+        if not_real(w) is not None:
             raise GraphError(
                 f"G: edge ({u!r}, {v!r}) has {weight}={w!r} ({type(w).__name__}); an edge "
                 f"weight must be a positive number: set G.edges[{u!r}, {v!r}][{weight!r}] to a "

@@ -331,7 +331,7 @@ class SimulationConfig(_Section):
     reorder: str = "none"
 
     def n_steps(self) -> int:
-        """``floor(t_end / dt)``, refused beyond what the kernels can count."""
+        """``t_end / dt``, a whole number of steps, refused beyond what the kernels can count."""
         ratio = self.t_end / self.dt
         if not ratio < MAX_STEPS:
             raise ValueError(
@@ -339,7 +339,7 @@ class SimulationConfig(_Section):
                 f"{MAX_STEPS:.3g} the kernels can count; shorten the horizon or lengthen "
                 "the step (simulation.dt)"
             )
-        return math.floor(ratio + 1e-9)
+        return whole_steps(self.t_end, self.dt)  # (a whole number: the validator checked)
 
     @model_validator(mode="after")
     def _check(self) -> SimulationConfig:

@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .._sizes import whole_steps
+from .._sizes import is_whole, whole_steps
 from .._validate import not_bool, positive_number, real_array, real_scalar
 from ..errors import ConfigError
 from ..graph import Digraph
@@ -199,7 +199,7 @@ def sample_steps(sample_period: float | None, dt: float) -> int:
         return 0
     h = positive_number("simulation.sample_period", sample_period)
     m = round(h / dt)
-    if m < 1 or abs(h / dt - m) > 1e-9 * max(1.0, h / dt):
+    if m < 1 or not is_whole(h / dt):
         raise ConfigError(
             f"expected a multiple of dt = {dt}, got {h}; choose dt so that sample_period/dt "
             "is an integer",
