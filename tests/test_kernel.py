@@ -99,6 +99,29 @@ def test_single_run_kernels_equal_a_batch_member_bitwise(monkeypatch, method, ki
     assert np.allclose(serial["x"][-1], xr, rtol=0, atol=1e-12)
 
 
+def test_uniform_batch_with_shared_and_per_run_gains_equals_single_runs_bitwise():
+    # the uniform coupling reads the gains as numbers where every run of a block shares
+    # them and per run otherwise: both give each run's single-run bits
+    model = resolve_model("chua", {}, 3)
+    inits = [_initial(3, seed=s) for s in (1, 2, 3)]
+    X, V = np.stack([x for x, _ in inits]), np.stack([v for _, v in inits])
+    kw = {"t_end": 0.2, "dt": 0.01}
+    cases = [  # (sigma per run, delta per run): shared, then per-run gains and steps
+        ([1.3, 1.3, 1.3], [0.2, 0.2, 0.2]),
+        ([1.3, 1.7, 1.3], [0.2, 0.2, 0.2]),
+        ([1.3, 1.3, 1.3], [0.2, 0.05, 0.2]),
+    ]
+    for sigmas, deltas in cases:
+        qs = [make_quantizer("uniform", d) for d in deltas]
+        batch = S.simulate_system(G, model, qs, X, V, sigma=np.array(sigmas), **kw)
+        for r, (x0, v0) in enumerate(inits):
+            alone = S.simulate_system(G, model, qs[r], x0, v0, sigma=sigmas[r], **kw)
+            for name in ("x", "v"):
+                assert np.array_equal(
+                    _bits(alone[name].values), _bits(batch[name].isel(run=r).values)
+                ), (sigmas, deltas, r, name)
+
+
 def _bits(a):
     """The float64 bit patterns of ``a`` (``-0.0`` differs from ``0.0``, NaN equals NaN)."""
     return np.ascontiguousarray(a, dtype=np.float64).view(np.int64)

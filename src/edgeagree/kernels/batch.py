@@ -8,7 +8,8 @@ the whole horizon by one thread with its own scratch arrays.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit, prange
+from numba import njit, prange, types
+from numba.extending import overload
 
 from .logcells import term8
 from .scalar import (
@@ -64,30 +65,60 @@ def _model_block(mcode, mp, X, V, KV):
         KV[:] = 0.0
 
 
+def _at(a, b):
+    """``a[b]`` for an array ``a``, ``a`` itself for a number (compiled only)."""
+    raise NotImplementedError("_at is compiled into the kernels only")
+
+
+@overload(_at, inline="always")
+def _at_compiled(a, b):
+    if isinstance(a, types.Array):
+        return lambda a, b: a[b]
+    return lambda a, b: a
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _uniform_row(xj, xi, vj, vi, kv, T, wk, al, be, de, hd, r1, r2):
+    """One edge component's terms for every run of the block by `q_uniform_r`, the sums
+    before them kept in ``T``; whether every entry was sure. The gains and the map's data
+    are ``(nb,)`` arrays, or numbers where every run of the block has the same (the loop
+    then loads six arrays fewer: 1.08x on the paper's uniform batch)."""
+    sure = True
+    for b in range(T.size):
+        d, h, s1, s2 = _at(de, b), _at(hd, b), _at(r1, b), _at(r2, b)
+        qx, sx = q_uniform_r(xj[b] - xi[b], d, h, s1, s2)
+        qv, sv = q_uniform_r(vj[b] - vi[b], d, h, s1, s2)
+        T[b] = kv[b]
+        kv[b] = kv[b] + wk * (_at(al, b) * qx + _at(be, b) * qv)
+        sure = sure & sx & sv
+    return sure
+
+
 @njit(cache=True, error_model="numpy")
 def _couple_uniform(X, V, KV, tails, heads, w, al, be, de, ur, T):
     """`couple_block()` for the uniform quantizer (its own function: compiled inside the
     one for every quantizer it ran about 10 % slower), ``T`` ``(nb,)`` scratch.
 
-    ``ur = (de / 2, r1, r2, fast)`` (`recip()`): with ``fast`` the map multiplies by
+    ``ur = (de / 2, r1, r2, fast, same)`` (`recip()`): with ``fast`` the map multiplies by
     brackets of ``1 / de`` instead of dividing (`q_uniform_r`), and a row with an entry it is
     not sure of (a few in 10^15) is quantized again with the division (`q_uniform`) and added
-    to the sums it had before, kept in ``T``, so the bits are `q_uniform`'s either way."""
+    to the sums it had before, kept in ``T``, so the bits are `q_uniform`'s either way;
+    ``same``: every run has the gains and step of the first."""
     dim, nb = X.shape[1], X.shape[2]
-    hd, r1, r2, fast = ur
+    hd, r1, r2, fast, same = ur
+    one = same and nb > 0
+    a0, e0, d0 = (al[0], be[0], de[0]) if one else (0.0, 0.0, 0.0)
+    h0, p0, q0 = (hd[0], r1[0], r2[0]) if one else (0.0, 0.0, 0.0)
     for k in range(tails.size):
         j, i, wk = tails[k], heads[k], w[k]
         for c in range(dim):
             xj, xi, vj, vi, kv = X[j, c], X[i, c], V[j, c], V[i, c], KV[i, c]
-            sure = fast
-            if fast:  # T keeps the sums before the terms, for the rows it is not sure of
-                for b in range(nb):
-                    qx, sx = q_uniform_r(xj[b] - xi[b], de[b], hd[b], r1[b], r2[b])
-                    qv, sv = q_uniform_r(vj[b] - vi[b], de[b], hd[b], r1[b], r2[b])
-                    T[b] = kv[b]
-                    kv[b] = kv[b] + wk * (al[b] * qx + be[b] * qv)
-                    sure = sure & sx & sv
+            if fast and one:  # T keeps the sums before the terms, for the rows not sure
+                sure = _uniform_row(xj, xi, vj, vi, kv, T, wk, a0, e0, d0, h0, p0, q0)
+            elif fast:
+                sure = _uniform_row(xj, xi, vj, vi, kv, T, wk, al, be, de, hd, r1, r2)
             else:
+                sure = False
                 for b in range(nb):
                     T[b] = kv[b]
             if not sure:
@@ -97,16 +128,18 @@ def _couple_uniform(X, V, KV, tails, heads, w, al, be, de, ur, T):
 
 
 @njit(cache=True, error_model="numpy")
-def recip(de):
+def recip(de, al, be):
     """The uniform map's multiplication data for the steps ``de`` (`_couple_uniform`):
-    ``(de / 2, r1, r2, fast)`` (`qu_brackets` of each step), ``fast`` when every step lies in
-    the range its proof covers."""
+    ``(de / 2, r1, r2, fast, same)`` (`qu_brackets` of each step), ``fast`` when every step
+    lies in the range its proof covers, ``same`` when every run has the first's step and
+    gains ``al``, ``be`` (all ``(nb,)``)."""
     hd, r1, r2 = np.empty(de.size), np.empty(de.size), np.empty(de.size)
-    fast = True
+    fast, same = True, True
     for b in range(de.size):
         hd[b], r1[b], r2[b], ok = qu_brackets(de[b])
         fast = fast and ok
-    return hd, r1, r2, fast
+        same = same and de[b] == de[0] and al[b] == al[0] and be[b] == be[0]
+    return hd, r1, r2, fast, same
 
 
 @njit(cache=True, error_model="numpy")
@@ -182,7 +215,8 @@ def couple_block(X, V, KV, tails, heads, w, al, be, de, qcode):
     nb = X.shape[2] if qcode == 1 or qcode == 3 else 0  # scratch only these couplings use
     i0 = np.empty(0, dtype=np.int64)
     cells = (i0, i0, np.empty(0), i0, i0)  # no tables: ln/exp
-    ur = recip(de if qcode == 1 else de[:0])  # the multiplication data only the uniform uses
+    n = de.size if qcode == 1 else 0  # the multiplication data only the uniform uses
+    ur = recip(de[:n], al[:n], be[:n])
     _couple_any(X, V, KV, tails, heads, w, al, be, de, ur, qcode, np.empty(nb), np.empty(nb), cells)
 
 
@@ -248,7 +282,7 @@ def _block(
     U = np.zeros((N, dim, nb))
     AX, AV = np.empty(M), np.empty(M)
     QX, QV = np.empty(nb), np.empty(nb)  # scratch of the couplings
-    ur = recip(de)
+    ur = recip(de, al, be)
     ok = np.ones(nb, dtype=np.bool_)
     alive = np.ones(nb, dtype=np.bool_)
     x, v, xs = X.reshape(M), V.reshape(M), XS.reshape(M)

@@ -68,20 +68,15 @@ class FixedStepEngine(Engine):
         al = np.ascontiguousarray(gains.alpha)
         be = np.ascontiguousarray(gains.beta)
         de = np.ascontiguousarray(gains.delta)
-        et = np.array([q.eta for q in gains.quantizers])
+        et = gains.of_quantizers("eta")
         xs, vs, status, stop_step, stop_agent, _ = _integrate(
             problem, X, V, al, be, de, progress, et
         )
         # the kernels save no state of the step a run stops at (it is out of bounds): its
         # last state is that of the last saved step before it
         steps = problem.save_steps()
-        last = np.array(
-            [
-                len(steps) - 1 if s == 0 else int(np.searchsorted(steps, st, "left")) - 1
-                for s, st in zip(status, stop_step, strict=True)
-            ],
-            dtype=np.int64,
-        )
+        stopped_at = np.searchsorted(steps, stop_step, "left") - 1
+        last = np.where(status == 0, len(steps) - 1, stopped_at).astype(np.int64)
         stop_time = np.where(status != 0, stop_step * problem.dt, np.nan)
         return RawRun(xs, vs, status, stop_time, stop_agent, last)
 

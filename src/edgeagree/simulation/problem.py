@@ -113,7 +113,16 @@ class Gains:
     @property
     def delta(self) -> Array:
         """The quantizer step of each run ``(B,)``."""
-        return np.array([q.delta for q in self.quantizers], dtype=np.float64)
+        return self.of_quantizers("delta")
+
+    def of_quantizers(self, attr: str) -> Array:
+        """The float attribute ``attr`` of each run's quantizer ``(B,)``; read once where
+        every run has the same quantizer (the common batch: a loop over 1,000 objects is a
+        few hundred microseconds of a call)."""
+        qs = self.quantizers
+        if qs.count(qs[0]) == len(qs):  # identical or equal, in C
+            return np.full(len(qs), getattr(qs[0], attr), dtype=np.float64)
+        return np.array([getattr(q, attr) for q in qs], dtype=np.float64)
 
     @property
     def size(self) -> int:
@@ -155,7 +164,9 @@ def per_run(name: str, value: ArrayLike, B: int) -> Array:
 
 def quantizers_per_run(quantizer: Quantizer | Sequence[Quantizer], B: int) -> tuple[Quantizer, ...]:
     """One [Quantizer][edgeagree.quantizers.Quantizer] per run, all of one kind."""
-    qs = (quantizer,) * B if isinstance(quantizer, Quantizer) else tuple(quantizer)
+    if isinstance(quantizer, Quantizer):
+        return (quantizer,) * B
+    qs = tuple(quantizer)
     if len(qs) != B or not all(isinstance(q, Quantizer) for q in qs):
         raise ConfigError(
             f"expected a Quantizer or a sequence of {B} Quantizers (one per run), got "

@@ -8,7 +8,7 @@ describe what the runs share (graph, model, quantizer kind, engine, horizon).
 from __future__ import annotations
 
 import json
-from collections.abc import Hashable, Mapping
+from collections.abc import Callable, Hashable, Mapping
 from dataclasses import dataclass
 from functools import cache
 from os import PathLike
@@ -177,6 +177,7 @@ def build_dataset(
     dis = np.concatenate(
         [xs - xs.mean(axis=2, keepdims=True), vs - vs.mean(axis=2, keepdims=True)], axis=2
     )
+    nx, nv = nrm(x_e, (2, 3)), nrm(v_e, (2, 3))
     T, R = ("time", "run")
     data = {
         "x": ((T, R, "agent", "component"), xs, {"long_name": "position x_i", "units": "1"}),
@@ -198,12 +199,12 @@ def build_dataset(
         ),
         "z_norm": (
             (T, R),
-            np.sqrt(nrm(x_e, (2, 3)) ** 2 + nrm(v_e, (2, 3)) ** 2),
+            np.sqrt(nx**2 + nv**2),
             {"long_name": "|z| = |[x_e; v_e]|"},
         ),
         "z_T_norm": ((T, R), nrm(z_T, (2, 3, 4)), {"long_name": "|z_T|"}),
-        "x_e_norm": ((T, R), nrm(x_e, (2, 3)), {"long_name": "|x_e|"}),
-        "v_e_norm": ((T, R), nrm(v_e, (2, 3)), {"long_name": "|v_e|"}),
+        "x_e_norm": ((T, R), nx, {"long_name": "|x_e|"}),
+        "v_e_norm": ((T, R), nv, {"long_name": "|v_e|"}),
         "disagreement": ((T, R), nrm(dis, (2, 3)), {"long_name": "|[x - 1 xbar; v - 1 vbar]|"}),
     }
     per_run: dict[str, tuple[Any, Mapping[str, Any]]] = {
@@ -216,7 +217,7 @@ def build_dataset(
         ),
         "stop_time": (raw.stop_time, {"long_name": "time the run stopped", "units": "s"}),
         "stop_agent": (
-            np.array([str(g.nodes[a]) if a >= 0 else "" for a in stop_agent]),
+            _per_value(stop_agent, lambda a: str(g.nodes[a]) if a >= 0 else ""),
             {"long_name": "agent that stopped the run"},
         ),
         "last_index": (last, {"long_name": "index of the last saved time", "units": "1"}),
@@ -228,11 +229,11 @@ def build_dataset(
             {"long_name": "sigma (alpha = sigma^2, beta = sigma^3)", "units": "s-1"},
         ),
         "quantizer_abs_bound": (
-            np.array([q.abs_bound for q in gains.quantizers]),
+            gains.of_quantizers("abs_bound"),
             {"long_name": "sup |q(a) - a| of the run's quantizer"},
         ),
         "quantizer_rel_bound": (
-            np.array([q.rel_bound for q in gains.quantizers]),
+            gains.of_quantizers("rel_bound"),
             {"long_name": "sup |q(a) - a| / |a| of the run's quantizer"},
         ),
     }
@@ -374,14 +375,23 @@ def _direct_available() -> bool:
 def _status_names(status: NDArray[np.int64], engine: Engine) -> NDArray[np.str_]:
     """Per run: ``"ok"``, ``"diverged"`` (a ``STOP_REASONS`` code) or the engine's name."""
     names = {0: "ok", **dict.fromkeys(STOP_REASONS, "diverged"), **engine.status_names}
-    return np.array([names.get(int(c), "stopped") for c in status], dtype=str)
+    return _per_value(status, lambda c: names.get(c, "stopped"))
 
 
 def _stop_reasons(status: NDArray[np.int64], thr: float, engine: Engine) -> NDArray[np.str_]:
     """Per run: ``""`` if it finished, else what stopped it (``kernels.STOP_REASONS``)."""
     text = {c: r.replace("max_state", f"max_state = {thr:g}") for c, r in STOP_REASONS.items()}
     text.update(engine.status_names)
-    return np.array([text.get(int(c), "") for c in status], dtype=str)
+    return _per_value(status, lambda c: text.get(c, ""))
+
+
+def _per_value(codes: NDArray[np.int64], name: Callable[[int], str]) -> NDArray[np.str_]:
+    """``name(c)`` of each entry of the integer array ``codes``, a string array; called once
+    per distinct value in a batch (a loop over 1,000 runs cost about 0.2 ms per variable)."""
+    if codes.size <= 16:
+        return np.array([name(int(c)) for c in codes], dtype=str)
+    values, where = np.unique(codes, return_inverse=True)
+    return np.array([name(int(c)) for c in values], dtype=str)[where.reshape(codes.shape)]
 
 
 _DIVERGENCE_RULE = (
