@@ -23,6 +23,7 @@ from .scalar import (
 )
 
 __all__ = [
+    "block_start",
     "chain_tableau",
     "couple_block",
     "couple_hysteretic",
@@ -437,6 +438,18 @@ def _save(X, V, alive, out_x, out_v, s, b0):
                     out_v[s, n, c, b0 + b] = V[n, c, b]
 
 
+@njit(cache=True, error_model="numpy", inline="always")
+def block_start(ib, B, nblocks):
+    """The first run of block ``ib`` of ``nblocks`` over ``B`` runs (``B`` for ``ib =
+    nblocks``): the blocks as even as they can be, each starting on a multiple of 8 where they
+    hold at least 8 runs, so that the vector loops over a block's runs have no remainder
+    but the last block's (blocks of 62 and 63 runs were 1.1x slower than 64 and 56)."""
+    b = ib * B // nblocks
+    if ib < nblocks and 8 * nblocks <= B:
+        b = b // 8 * 8
+    return b
+
+
 @njit(cache=True, error_model="numpy", parallel=True)
 def integrate_batch(
     X0,
@@ -457,7 +470,7 @@ def integrate_batch(
     save_every,
     sample_steps,
     thr,
-    block,
+    nblocks,
     out_x,
     out_v,
     status,
@@ -485,8 +498,9 @@ def integrate_batch(
         Steps, thinning, zero-order-hold period in steps (0: measure at every stage).
     thr : float
         Divergence threshold on ``|x|``, ``|v|``.
-    block : int
-        Runs per thread task.
+    nblocks : int
+        Thread tasks, each a block of runs (`block_start`): a multiple of the threads gives
+        each thread as many runs.
     out_x, out_v : (S, N, dim, B) float64, preset to NaN
         Saved states (written in place).
     status, stop_step, stop_agent : (B,) int64, preset to 0, -1, -1
@@ -499,10 +513,8 @@ def integrate_batch(
         (``NO_CELLS``: none, the ``ln``/``exp`` map).
     """
     B = X0.shape[2]
-    nblocks = (B + block - 1) // block
     for ib in prange(nblocks):
-        b0 = ib * block
-        b1 = min(B, b0 + block)
+        b0, b1 = block_start(ib, B, nblocks), block_start(ib + 1, B, nblocks)
         X = X0[:, :, b0:b1].copy()
         V = V0[:, :, b0:b1].copy()
         _block(

@@ -23,6 +23,7 @@ import time
 from collections.abc import Callable
 from typing import Any
 
+import numba
 import numpy as np
 from numpy.typing import NDArray
 
@@ -45,8 +46,7 @@ Array = NDArray[np.float64]
 #: 2.3-2.7x from 600).
 CSR_MIN_NODES = 500
 
-#: Runs per thread task of the batch kernel (at most; fewer when the batch is small, so that
-#: both threads get work).
+#: Runs per thread task of the batch kernel, at most (`batch_blocks`).
 BATCH_BLOCK = 64
 
 #: Wall-clock length aimed at for one call of a compiled kernel. A kernel call cannot be
@@ -93,6 +93,18 @@ def _tableau(p: Problem) -> ButcherTableau:
     return p.tableau
 
 
+def batch_blocks(B: int, threads: int) -> int:
+    """How many blocks the batch kernel cuts ``B`` runs into for ``threads`` threads: a
+    multiple of the threads, each block at most `BATCH_BLOCK` runs, so that every thread gets
+    as many runs (16 blocks of 56-64 for 1,000 runs on 2 threads: 504 and 496 runs, where
+    blocks of 64 gave 512 and 488), and no more blocks than runs.
+
+    >>> batch_blocks(1000, 2), batch_blocks(100, 16), batch_blocks(3, 2)
+    (16, 16, 2)
+    """
+    return max(1, min(B, threads * -(-B // (threads * BATCH_BLOCK))))
+
+
 def _is_chain(tab: ButcherTableau) -> bool:
     """Whether the CSR kernels take ``tab``: only a sub-diagonal, every entry of it nonzero
     (`edgeagree.kernels.chain_tableau`, the batch kernel's own test). A zero there goes to
@@ -127,7 +139,7 @@ def _integrate(
     out_v = np.full((S, N, dim, B), np.nan)
     X0 = np.moveaxis(X, 0, -1).copy(order="C")  # the kernel overwrites it: never the caller's
     V0 = np.moveaxis(V, 0, -1).copy(order="C")
-    block = max(1, min(BATCH_BLOCK, -(-B // 2)))
+    nblocks = batch_blocks(B, numba.get_num_threads())
     slices = _TimeSlices(p)
     nq = logcells.evaluations(g.tails.size, dim, tab.b.size * p.n_steps)  # per run
     cells = logcells.batch_cells(de, nq) if qcode == 3 else logcells.NO_CELLS
@@ -156,7 +168,7 @@ def _integrate(
             p.save_every,
             p.sample_steps,
             p.max_state,
-            block,
+            nblocks,
             ox,
             ov,
             status,
