@@ -30,6 +30,7 @@ from __future__ import annotations
 import argparse
 import os
 import sys
+import time
 
 import numpy as np
 from common import (  # same directory
@@ -150,12 +151,23 @@ def same_system(kind):
     return float(max(np.abs(xe - np.asarray(xj)).max(), np.abs(ve - np.asarray(vj)).max()))
 
 
+#: Seconds of untimed rounds after the first calls (JAX's compiles): for about a second
+#: after an XLA compile the first contender timed measured up to 1.4x slower (the first of
+#: three batch comparisons in one process: edgeagree 97-112 ns per run-step, then 68-70).
+SETTLE_S = 2.0
+
+
 def _interleaved(fns, repeat):
-    """Best seconds of each callable (each called once first), the repeats interleaved so
-    that a busy moment of the shared machine hits every contender alike (back to back, with
-    no pause: a pause lets the cores clock down, and the next call starts slow)."""
+    """Best seconds of each callable (each called once first, then untimed rounds of all for
+    `SETTLE_S`), the repeats interleaved so that a busy moment of the shared machine hits
+    every contender alike (back to back, with no pause: a pause lets the cores clock down,
+    and the next call starts slow)."""
     for f in fns.values():
         f()
+    t0 = time.perf_counter()
+    while time.perf_counter() - t0 < SETTLE_S:
+        for f in fns.values():
+            f()
     best = dict.fromkeys(fns, np.inf)
     for _ in range(repeat):
         for k, f in fns.items():
