@@ -16,6 +16,11 @@ Run ``python benchmarks/bench_events.py [--quick]``. Prints, for the initial sta
 3. the fixed-step RK4 step (edgeagree.simulation) needed to come within 1 % of the engine's
    |x_e(300)| at delta_u = 1, and its time.
 
+``--sizes`` prints instead how a run's cost grows with the graph: random quasi-strongly
+connected digraphs of 5-80 Chua agents (a path plus as many random edges as agents), uniform
+delta = 0.1, initial states uniform in [-3, 3], a short horizon from the transient (the
+busiest part of a run): events, CPU seconds, CPU per event and per simulated second.
+
 CPU seconds (``time.process_time``) are given beside wall seconds because the machine is
 shared: the wall time of a run depends on the load, its CPU time much less. The first run of a
 process includes numba's load of the cached kernels (compiled on first use, then cached).
@@ -27,6 +32,8 @@ import argparse
 import sys
 import time
 from pathlib import Path
+
+import numpy as np
 
 import edgeagree as ea
 from edgeagree.quantizers import make_quantizer
@@ -149,6 +156,35 @@ def rk4_needed(dts: list[float]) -> None:
             break
 
 
+def _random_qsc(n: int, rng: np.random.Generator) -> ea.Digraph:
+    """A path 0 -> 1 -> ... -> n-1 (so quasi-strongly connected) plus ``n`` random edges."""
+    extra = [tuple(int(a) for a in rng.choice(n, 2, replace=False)) for _ in range(n)]
+    return ea.Digraph.from_edges(list(dict.fromkeys([(i, i + 1) for i in range(n - 1)] + extra)))
+
+
+def sizes() -> None:
+    m = ea.resolve_model("chua", {}, 3)
+    q = make_quantizer("uniform", 0.1)
+    print("\nhow the cost grows with the graph (uniform delta = 0.1, from the transient)")
+    print(
+        f"{'agents':>6} {'edges':>6} {'t_end':>6} {'events':>7} {'cpu s':>7} "
+        f"{'us/event':>9} {'cpu s per s':>11}"
+    )
+    for n, t_end in [(5, 1.0), (10, 0.5), (20, 0.2), (40, 0.1), (80, 0.05)]:
+        rng = np.random.default_rng(0)
+        g = _random_qsc(n, rng)
+        x0, v0 = rng.uniform(-3, 3, (n, 3)), rng.uniform(-3, 3, (n, 3))
+        integrate_events(g, m, q, x0, v0, t_save=[0.01], **GAINS)  # the kernels' load
+        t0 = _clock()
+        r = integrate_events(g, m, q, x0, v0, t_save=[t_end], **GAINS)
+        cpu = _since(t0)[1]
+        print(
+            f"{n:>6d} {g.num_edges:>6d} {t_end:>6g} {r.n_events:>7d} {cpu:>7.2f} "
+            f"{cpu / max(r.n_events, 1) * 1e6:>9.0f} {cpu / t_end:>11.1f}",
+            flush=True,
+        )
+
+
 def main(argv: list[str] | None = None) -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--quick", action="store_true", help="fewer runs and a shorter RK4 ladder")
@@ -159,7 +195,13 @@ def main(argv: list[str] | None = None) -> None:
         help="also time the Table 1 limit as `edgeagree reproduce` runs it, with this many "
         "processes (0: skip)",
     )
+    p.add_argument(
+        "--sizes", action="store_true", help="only how a run's cost grows with the graph"
+    )
     a = p.parse_args(argv)
+    if a.sizes:
+        sizes()
+        return
     single_runs(1000.0, 50_000 if a.quick else 2_000_000)
     table1(4 if a.quick else 100, 1000.0)
     if a.workers > 0:

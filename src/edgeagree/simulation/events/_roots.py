@@ -315,7 +315,6 @@ def advance(
     a_ptr: NDArray[np.int64],
     a_col: NDArray[np.int64],
     a_val: NDArray[np.float64],
-    A: NDArray[np.float64],
     b: NDArray[np.float64],
     z: NDArray[np.float64],
     G: NDArray[np.float64],
@@ -323,6 +322,9 @@ def advance(
     kind: NDArray[np.int64],
     g_cols: NDArray[np.int64],
     g_vals: NDArray[np.float64],
+    g_ptr: NDArray[np.int64],
+    g_col: NDArray[np.int64],
+    g_val: NDArray[np.float64],
     K: int,
     h: float,
     depart: NDArray[np.bool_],
@@ -342,7 +344,8 @@ def advance(
     one or two entries ``+-1`` (no sliding set), ``g_cols`` and ``g_vals`` (``(rows, 2)``,
     ``rows_pairs``) give them, and the rows' coefficients are the differences of two Taylor
     coefficients: one rounding, so the same as the matrix product's; else they are empty and
-    the product is taken. Returns
+    the product is taken. ``g_ptr``, ``g_col``, ``g_val``: ``G`` in compressed rows, for the
+    scan. Returns
     ``(s, row, z(t + s), within max_state, rows on their bound)`` (0 without a zero).
     """
     rtol, atol, eps, max_state = tols[0], tols[1], tols[2], tols[3]
@@ -359,29 +362,47 @@ def advance(
     n_near = 0
     if row >= 0:
         xt = max(atol, rtol * abs(t + s))
-        n_near = scan_rows(G, g0, A, b, out, xt, eps, kind, row)[1]
+        n_near = scan_rows(
+            a_ptr, a_col, a_val, b, g_ptr, g_col, g_val, g0, out, xt, eps, kind, row
+        )[1]
     return s, row, out, True, n_near
 
 
 @numba.njit(cache=True)
 def switch_values(
-    G: NDArray[np.float64],
-    g0: NDArray[np.float64],
-    A: NDArray[np.float64],
+    a_ptr: NDArray[np.int64],
+    a_col: NDArray[np.int64],
+    a_val: NDArray[np.float64],
     b: NDArray[np.float64],
+    g_ptr: NDArray[np.int64],
+    g_col: NDArray[np.int64],
+    g_val: NDArray[np.float64],
+    g0: NDArray[np.float64],
     z: NDArray[np.float64],
     xtol: float,
     eps: float,
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """The switching functions ``g = G z + g0`` at ``z`` and their rounding tolerance
-    ``4 |G (A z + b)| xtol + eps (|g0| + |G| |z|)`` (the engine's ``_vtol``)."""
+    ``4 |G (A z + b)| xtol + eps (|g0| + |G| |z|)`` (the engine's ``_vtol``), with ``A`` and
+    ``G`` in compressed rows (`rows_of`).
+
+    The sums run over the nonzeros in column order, as the dense loops that skip zeros did:
+    ``g`` and the tolerance have the same bits (``A z + b`` may differ from a dense product
+    in the sign of a zero, which the absolute value removes). The cost is the nonzeros'
+    (about ``4 n`` and ``2 m``), not ``n (n + m)``: at 80 agents a dense evaluation was most
+    of an event."""
     n = z.size
-    rate = np.empty(n)
+    need = np.zeros(n, dtype=np.bool_)  # the columns of G: the rates the tolerance needs
+    for r in range(g0.size):
+        for p in range(g_ptr[r], g_ptr[r + 1]):
+            need[g_col[p]] = True
+    rate = np.zeros(n)
     for i in range(n):
-        acc = b[i]
-        for j in range(n):
-            acc += A[i, j] * z[j]
-        rate[i] = acc
+        if need[i]:
+            acc = b[i]
+            for p in range(a_ptr[i], a_ptr[i + 1]):
+                acc += a_val[p] * z[a_col[p]]
+            rate[i] = acc
     m = g0.size
     g = np.empty(m)
     tol = np.empty(m)
@@ -389,12 +410,11 @@ def switch_values(
         gv = g0[r]
         dr = 0.0
         sc = abs(g0[r])
-        for j in range(n):
-            c = G[r, j]
-            if c != 0.0:
-                gv += c * z[j]
-                dr += c * rate[j]
-                sc += abs(c) * abs(z[j])
+        for p in range(g_ptr[r], g_ptr[r + 1]):
+            c, j = g_val[p], g_col[p]
+            gv += c * z[j]
+            dr += c * rate[j]
+            sc += abs(c) * abs(z[j])
         g[r] = gv
         tol[r] = 4.0 * abs(dr) * xtol + eps * sc
     return g, tol
@@ -402,10 +422,14 @@ def switch_values(
 
 @numba.njit(cache=True)
 def scan_rows(
-    G: NDArray[np.float64],
-    g0: NDArray[np.float64],
-    A: NDArray[np.float64],
+    a_ptr: NDArray[np.int64],
+    a_col: NDArray[np.int64],
+    a_val: NDArray[np.float64],
     b: NDArray[np.float64],
+    g_ptr: NDArray[np.int64],
+    g_col: NDArray[np.int64],
+    g_val: NDArray[np.float64],
+    g0: NDArray[np.float64],
     z: NDArray[np.float64],
     xtol: float,
     eps: float,
@@ -416,7 +440,7 @@ def scan_rows(
     [switch_values][edgeagree.simulation.events._roots.switch_values], and row ``force``
     if ``>= 0``), how many there are, and how many channel rows (kinds 0 and 1) lie beyond
     their bound (``g < -tol``): ``(near, n_near, n_over)``."""
-    g, tol = switch_values(G, g0, A, b, z, xtol, eps)
+    g, tol = switch_values(a_ptr, a_col, a_val, b, g_ptr, g_col, g_val, g0, z, xtol, eps)
     m = g.size
     near = np.empty(m, dtype=np.bool_)
     n_near = 0

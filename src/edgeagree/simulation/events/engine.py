@@ -315,15 +315,19 @@ class _Loop:
                 h = min(STEP_NORM / max(mode.norm, 1e-300), stop - t)
                 if eng.user is None:
                     assert mode.csr is not None and mode.g_pairs is not None
+                    assert mode.g_csr is not None
+                    g_ptr, g_col, g_val = mode.g_csr
                     s, row, z_new, within, n_near = advance(
                         *mode.csr,
-                        mode.A,
                         mode.b,
                         self.z,
                         mode.G,
                         mode.g0,
                         mode.kind,
                         *mode.g_pairs,
+                        g_ptr,
+                        g_col,
+                        g_val,
                         TAYLOR_DEGREE,
                         h,
                         depart,
@@ -444,9 +448,7 @@ class _Loop:
         self._count_events(1, t)
         self.idle = 0
         mode = eng.cache.get(eng.sys, grid, st, eng.sampled)
-        near, _, n_over = scan_rows(
-            mode.G, mode.g0, mode.A, mode.b, z, eng.xtol(t), EPS16, mode.kind, -1
-        )
+        near, _, n_over = scan_rows(*_sparse(mode), z, eng.xtol(t), EPS16, mode.kind, -1)
         if n_over:
             return self._relocate(st, mode, t)
         return mode, near
@@ -525,7 +527,7 @@ class _Loop:
         on its bound: ``4 |g'| xtol(t) + EPS16 (|g0| + |G| |z|)``."""
         eng = self.eng
         if eng.user is None:
-            return switch_values(mode.G, mode.g0, mode.A, mode.b, z, eng.xtol(t), EPS16)
+            return switch_values(*_sparse(mode), z, eng.xtol(t), EPS16)
         g = eng.gvals(mode, z, t)
         rate = np.abs(mode.G @ eng.rate(mode, z, t))
         scale = np.abs(mode.g0) + np.abs(mode.G) @ np.abs(z)
@@ -627,6 +629,25 @@ class _Loop:
             channel_sliding=(self.slide_time[L * d :] / span).reshape(L, d),
             steps=self.steps,
         )
+
+
+def _sparse(
+    mode: Mode,
+) -> tuple[
+    NDArray[np.int64],
+    NDArray[np.int64],
+    Array,
+    Array,
+    NDArray[np.int64],
+    NDArray[np.int64],
+    Array,
+    Array,
+]:
+    """``A``, ``b``, ``G`` and ``g0`` of ``mode`` as `switch_values` and `scan_rows` take
+    them (``A`` and ``G`` in compressed rows)."""
+    assert mode.csr is not None and mode.g_csr is not None
+    (a_ptr, a_col, a_val), (g_ptr, g_col, g_val) = mode.csr, mode.g_csr
+    return a_ptr, a_col, a_val, mode.b, g_ptr, g_col, g_val, mode.g0
 
 
 def _channel_ends(C: Array) -> tuple[NDArray[np.int64], NDArray[np.int64]]:

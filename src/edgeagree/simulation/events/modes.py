@@ -78,6 +78,8 @@ class Mode:
     csr: tuple[NDArray[np.int64], NDArray[np.int64], Array] | None = None
     # the entries +-1 of the rows of G (``_roots.rows_pairs``; empty on a sliding set)
     g_pairs: tuple[NDArray[np.int64], Array] | None = None
+    # G in compressed rows (``_roots.rows_of``), for the switching values at a point
+    g_csr: tuple[NDArray[np.int64], NDArray[np.int64], Array] | None = None
 
 
 @dataclass
@@ -230,6 +232,7 @@ def _derived(parent: Mode, st: State, b: Array, b0: Array, q_h: Array, g0: Array
         parent.box_row,
         parent.csr,
         parent.g_pairs,
+        parent.g_csr,
     )
 
 
@@ -310,6 +313,7 @@ def build_mode(sys_: LoopSystem, grid: CellGrid, st: State, sampled: bool) -> Mo
         box_row,
         rows_of(A),
         rows_pairs(G),
+        rows_of(np.ascontiguousarray(G)),
     )
 
 
