@@ -387,24 +387,30 @@ DASK_SWEEP = ["sweep", "paper-uniform", "--grid", "quantizer.delta=0.5,1", "--se
               "--no-plots", "--no-progress", "--out", "sw"]  # fmt: skip
 
 
-def test_ctrl_c_of_a_sweep_on_worker_processes_is_one_message(tmp_path) -> None:
+@pytest.mark.parametrize(
+    ("sig", "code", "word"),
+    [(signal.SIGINT, 130, "interrupted"), (signal.SIGTERM, 143, "terminated")],
+)
+def test_ctrl_c_of_a_sweep_on_worker_processes_is_one_message(tmp_path, sig, code, word) -> None:
     """SIGINT to the process group (as a terminal's Ctrl-C, or ``timeout -s INT``) during a
     sweep on the default local cluster of worker processes: exit 130, no traceback from the
     workers (unfixed: each printed its interrupted event loop's KeyboardInterrupt and
     CancelledError), the line saying what is stored and the command that completes it; that
-    command then computes only the missing chunks."""
+    command then computes only the missing chunks. SIGTERM to the group (a batch system's
+    time limit) the same, with exit 143 (unfixed: "terminated" alone, nothing on what was
+    stored)."""
     proc = subprocess.Popen(
         [sys.executable, "-c", HOLD_THIRD_CHUNK, *DASK_SWEEP], cwd=tmp_path, env=_env(),
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
         preexec_fn=_own_group_default_sigint,
     )  # fmt: skip
     _wait_for(proc, "STORED 2")
-    os.killpg(proc.pid, signal.SIGINT)
+    os.killpg(proc.pid, sig)
     _, err = proc.communicate(timeout=60)
-    assert proc.returncode == 130, err
+    assert proc.returncode == code, err
     assert "Traceback" not in err and "Error" not in err, err
     assert err.strip().splitlines() == [
-        "edgeagree: interrupted",
+        f"edgeagree: {word}",
         "edgeagree: 2 of 6 chunks (2 of 6 runs) stored in sw; complete the sweep with: "
         "edgeagree sweep --resume --out sw",
     ], err

@@ -21,6 +21,7 @@ __all__ = [
     "GraphError",
     "NotQuasiStronglyConnectedError",
     "SimulationError",
+    "Terminated",
     "TooLargeError",
     "UnknownChoiceError",
     "interrupt_in",
@@ -81,6 +82,20 @@ class TooLargeError(EdgeAgreeError, MemoryError):
 
 class SimulationError(EdgeAgreeError, RuntimeError):
     """A simulation could not be carried out (bad model output, failed integration)."""
+
+
+class Terminated(SystemExit):
+    """SIGTERM, as the command line's handler raises it (exit status ``128 + SIGTERM``), so
+    that every cleanup runs (a write's temporary file, the Dask cluster).
+
+    Attributes
+    ----------
+    cli_message : str or None
+        What the terminated command kept, where it says (a sweep's stored chunks and the
+        command that completes it); the command line prints it after "terminated".
+    """
+
+    cli_message: str | None = None
 
 
 def interrupt_in(exc: BaseException) -> KeyboardInterrupt | None:

@@ -15,7 +15,7 @@ from typing import Any
 
 import click
 
-from ..errors import EdgeAgreeError, interrupt_in
+from ..errors import EdgeAgreeError, Terminated, interrupt_in
 from . import graph, reproduce, simulate, sweep, theory
 from .app import cli
 
@@ -30,9 +30,10 @@ _NO_ARGS_IS_HELP: Any = getattr(click.exceptions, "NoArgsIsHelpError", ())
 
 
 def _terminated(signum: int, frame: Any) -> None:
-    """SIGTERM becomes an exception, so that the cleanup of every write (``except
-    BaseException``: remove the temporary file) and of the Dask cluster runs."""
-    raise SystemExit(128 + signum)
+    """SIGTERM becomes an exception (`Terminated`, a `SystemExit`), so that the cleanup of
+    every write (``except BaseException``: remove the temporary file) and of the Dask cluster
+    runs."""
+    raise Terminated(128 + signum)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -70,6 +71,9 @@ def _run(argv: Sequence[str] | None) -> int:
     except SystemExit as exc:
         if exc.code == 128 + signal.SIGTERM:
             click.echo("edgeagree: terminated", err=True)
+            kept = getattr(exc, "cli_message", None)  # a sweep's stored chunks
+            if kept:
+                click.echo(f"edgeagree: {kept}", err=True)
         raise
     except click.exceptions.Exit as exc:
         return int(exc.exit_code)

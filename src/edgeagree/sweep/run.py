@@ -17,7 +17,7 @@ from pathlib import Path
 from typing import Any
 
 from .._validate import positive_int
-from ..errors import interrupt_in
+from ..errors import Terminated, interrupt_in
 from ..integrators import METHODS
 from ..kernels import logcells
 from ..metrics import DEFAULT_TAIL, DEFAULT_WINDOW
@@ -187,6 +187,9 @@ def run_sweep(
                 if runner is None:
                     prepare_log_tables(todo)
                 _execute(ex, todo, runner, store, plan, progress, written)
+            except Terminated as exc:  # SIGTERM in the command line: say what is kept
+                exc.cli_message = _interrupted(store, plan, todo, written).cli_message
+                raise
             except BaseException as exc:  # Ctrl-C, or an error that carries one
                 if interrupt_in(exc) is None:
                     raise
