@@ -430,3 +430,84 @@ def _own_group_default_sigint() -> None:
     with SIGINT as a terminal delivers it (see `_default_sigint`)."""
     os.setpgid(0, 0)
     _default_sigint()
+
+
+SLOW_MARKING = textwrap.dedent(
+    """
+    import os
+
+    _seen = [False]
+
+
+    def marking(x, v, t, **params):
+        # -0.01 v; a file RUN-<pid> in MARK_DIR at the first evaluation in each process
+        if not _seen[0]:
+            _seen[0] = True
+            open(os.path.join(os.environ["MARK_DIR"], f"RUN-{os.getpid()}"), "w").close()
+        return -0.01 * v
+    """
+)
+
+EVENTS_POOL = textwrap.dedent(
+    """
+    import sys
+    from edgeagree.scenario import load_scenario
+    from edgeagree.simulation import simulate_batch
+
+    if __name__ == "__main__":
+        sc = load_scenario("paper-uniform").with_overrides({
+            "agents.model": "slowmark:marking", "agents.params": {},
+            "simulation.method": "events", "simulation.t_end": 1e6,
+            "simulation.save_every": 1000000, "simulation.workers": 2})
+        try:
+            simulate_batch(sc, seeds=range(4))
+        except KeyboardInterrupt:
+            print("interrupted", file=sys.stderr)
+            sys.exit(130)
+    """
+)
+
+
+def _alive(pid: int) -> bool:
+    """Whether ``pid`` runs (a zombie, exited but not yet reaped, does not)."""
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    try:
+        return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0] != "Z"
+    except OSError:
+        return True
+
+
+def test_ctrl_c_of_an_events_batch_on_worker_processes_stops_them(tmp_path) -> None:
+    """SIGINT to the process alone (``kill -INT``) while an events batch runs on
+    ``simulation.workers = 2``: exit 130 at once, and the workers are gone (unfixed: the
+    pool's shutdown waited for the runs under way and those queued behind them, hours here)."""
+    (tmp_path / "slowmark.py").write_text(SLOW_MARKING)
+    env = {**_env(), "PYTHONPATH": f"{tmp_path}{os.pathsep}{SRC}", "MARK_DIR": str(tmp_path)}
+    proc = subprocess.Popen(
+        [sys.executable, "-c", EVENTS_POOL], cwd=tmp_path, env=env, stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE, text=True, preexec_fn=_default_sigint,
+    )  # fmt: skip
+    workers: list[int] = []
+    try:
+        deadline = time.monotonic() + 120
+        while time.monotonic() < deadline and proc.poll() is None and len(workers) < 2:
+            time.sleep(0.1)  # the model marks its first call: the validation's, then a worker's
+            marks = (int(p.name[4:]) for p in tmp_path.glob("RUN-*"))
+            workers = [pid for pid in marks if pid != proc.pid]
+        assert len(workers) == 2, proc.communicate(timeout=60)
+        start = time.monotonic()
+        proc.send_signal(signal.SIGINT)
+        _, err = proc.communicate(timeout=60)
+        assert proc.returncode == 130 and "interrupted" in err, err
+        assert time.monotonic() - start < 30
+        deadline = time.monotonic() + 10
+        while time.monotonic() < deadline and any(_alive(pid) for pid in workers):
+            time.sleep(0.1)
+        assert not any(_alive(pid) for pid in workers)
+    finally:
+        for pid in [*workers, proc.pid]:
+            if _alive(pid):
+                os.kill(pid, signal.SIGKILL)

@@ -146,8 +146,24 @@ def _in_pool(
             if progress is not None:
                 progress(min(1.0, (i + 1) * size / B))
         return out
+    except BaseException:  # Ctrl-C, an error: the runs under way are not waited for
+        _stop_workers(pool)
+        raise
     finally:
         pool.shutdown(wait=True, cancel_futures=True)
+
+
+def _stop_workers(pool: ProcessPoolExecutor) -> None:
+    """Terminate the pool's processes. ``shutdown(cancel_futures=True)`` cancels the tasks
+    not yet sent, but a worker whose own run a Ctrl-C of the whole process group did not reach
+    (or a Ctrl-C sent to this process alone) went on with its run, and its queued ones, for
+    as long as they took: hours for a long horizon. ``terminate_workers`` from Python 3.14."""
+    stop = getattr(pool, "terminate_workers", None)
+    if stop is not None:
+        stop()
+        return
+    for proc in list((getattr(pool, "_processes", None) or {}).values()):
+        proc.terminate()
 
 
 def _scaled(progress: Any, b: int, B: int) -> Any:
