@@ -8,6 +8,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 import edgeagree as ea
 from edgeagree.cli import main
@@ -190,3 +192,31 @@ def test_the_scenario_carries_log_floor_to_the_engine():
     assert float(coarse.attrs["log_floor"]) == 1e-2 and float(fine.attrs["log_floor"]) == 1e-6
     # a larger fine zone: fewer cells near 0, so fewer crossings
     assert coarse["event_kind"].size < fine["event_kind"].size
+
+
+@settings(deadline=None)  # the first example loads the compiled rows_of
+@given(
+    st.integers(1, 12),
+    st.integers(2, 9),
+    st.integers(0, 2**32 - 1),
+    st.booleans(),
+)
+def test_switching_rows_compressed_from_their_pairs_equal_rows_of(rows, cols, seed, dense_row):
+    # the compressed rows of G the scan uses: from its +-1 pairs, as rows_of(G) gives them;
+    # a row with other entries (a sliding set's) has no pairs, and rows_of(G) is taken
+    from edgeagree.simulation.events._roots import rows_of, rows_of_pairs, rows_pairs
+
+    rng = np.random.default_rng(seed)
+    G = np.zeros((rows, cols))
+    for r in range(rows):
+        j = rng.choice(cols, int(rng.integers(1, 3)), replace=False)
+        G[r, j] = rng.choice([-1.0, 1.0], j.size)
+    if dense_row:
+        G[0] = rng.uniform(-2, 2, cols)
+    pairs = rows_pairs(G)
+    assert (pairs[0].shape[0] == rows) is not dense_row
+    (ptr, col, val), (ptr0, col0, val0) = rows_of_pairs(G, pairs), rows_of(G)
+    nnz = int(ptr0[-1])  # rows_of's column and value arrays hold rows x cols slots
+    assert np.array_equal(ptr, ptr0) and ptr.dtype == ptr0.dtype
+    assert np.array_equal(col[:nnz], col0[:nnz]) and col.dtype == np.int64
+    assert np.array_equal(val[:nnz], val0[:nnz]) and val.dtype == np.float64

@@ -7,13 +7,14 @@ from __future__ import annotations
 
 import itertools
 
-from hypothesis import given
+from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from edgeagree.kernels.batch import block_start
 from edgeagree.simulation.fixed_step import BATCH_BLOCK, batch_blocks
 
 
+@settings(deadline=None)  # the first example loads the compiled block_start
 @given(st.integers(1, 20_000), st.integers(1, 64))
 def test_blocks_partition_the_runs_evenly(B, threads):
     nb = batch_blocks(B, threads)

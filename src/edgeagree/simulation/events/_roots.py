@@ -23,6 +23,7 @@ __all__ = [
     "derive_levels",
     "first_zero",
     "rows_of",
+    "rows_of_pairs",
     "rows_pairs",
     "scan_rows",
     "switch_values",
@@ -292,6 +293,21 @@ def _finish_step(
             acc += sk[k] * Zc[k, i]
         out[i] = acc
     return s, row, out
+
+
+def rows_of_pairs(
+    G: NDArray[np.float64], pairs: tuple[NDArray[np.int64], NDArray[np.float64]]
+) -> tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.float64]]:
+    """`rows_of` ``(G)`` from its `rows_pairs` where it has them (a pass over the rows, not
+    over the ``rows x columns`` entries), else `rows_of` itself: the same arrays."""
+    cols, vals = pairs
+    if cols.shape[0] != G.shape[0]:
+        return rows_of(G)
+    second = vals[:, 1] != 0.0
+    ptr = np.zeros(G.shape[0] + 1, dtype=np.int64)
+    np.cumsum(1 + second, out=ptr[1:])
+    keep = np.stack([np.ones(G.shape[0], dtype=bool), second], axis=1).ravel()
+    return ptr, cols.ravel()[keep].astype(np.int64), vals.ravel()[keep].astype(np.float64)
 
 
 def rows_pairs(G: NDArray[np.float64]) -> tuple[NDArray[np.int64], NDArray[np.float64]]:

@@ -8,7 +8,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
-from ._roots import derive_levels, rows_of, rows_pairs
+from ._roots import derive_levels, rows_of, rows_of_pairs, rows_pairs
 from .cells import CellGrid
 from .system import LoopSystem
 
@@ -292,12 +292,14 @@ def build_mode(sys_: LoopSystem, grid: CellGrid, st: State, sampled: bool) -> Mo
     lo_row[index[lo_sel]] = lo_sel
     hi_row[index[hi_sel]] = hi_sel
     box_row = np.flatnonzero(kind == BOX_LO)  # each followed by its BOX_HI row
+    G = np.ascontiguousarray(G)
+    pairs = rows_pairs(G)
     return Mode(
         A,
         b,
         q_G,
         q_h,
-        np.ascontiguousarray(G),
+        G,
         g0,
         kind,
         index,
@@ -312,8 +314,8 @@ def build_mode(sys_: LoopSystem, grid: CellGrid, st: State, sampled: bool) -> Mo
         hi_row,
         box_row,
         rows_of(A),
-        rows_pairs(G),
-        rows_of(np.ascontiguousarray(G)),
+        pairs,
+        rows_of_pairs(G, pairs),
     )
 
 
