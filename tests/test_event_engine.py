@@ -220,3 +220,14 @@ def test_switching_rows_compressed_from_their_pairs_equal_rows_of(rows, cols, se
     assert np.array_equal(ptr, ptr0) and ptr.dtype == ptr0.dtype
     assert np.array_equal(col[:nnz], col0[:nnz]) and col.dtype == np.int64
     assert np.array_equal(val[:nnz], val0[:nnz]) and val.dtype == np.float64
+
+
+@pytest.mark.parametrize("bad", [np.inf, np.nan, 0.0, -1.0])
+def test_integrate_events_refuses_a_max_state_that_is_not_positive_and_finite(bad):
+    # the switching scans assume finite states: an infinite bound let inf reach them
+    g = ea.Digraph.from_edges([(0, 1)])
+    model = ea.resolve_model("double-integrator", {}, 1)
+    with pytest.raises(ea.ConfigError, match="max_state"):
+        integrate_events(g, model, ea.make_quantizer("uniform", 1.0), [[0.0], [1.0]],
+                         [[0.0], [0.0]], alpha=0.5, beta=1.0, t_save=[1.0],
+                         max_state=bad)  # fmt: skip

@@ -358,6 +358,50 @@ def test_cli_treats_an_error_caused_by_ctrl_c_as_an_interruption(
     assert list(tmp_path.iterdir()) == []
 
 
+def _numba_error_from_sigterm() -> SystemError:
+    """numba's ``SystemError`` for a SIGTERM (the CLI's `Terminated`) that lands in a compiled
+    function's return, the `Terminated` as its cause."""
+    from edgeagree.errors import Terminated
+
+    try:
+        raise Terminated(143)
+    except Terminated as term:
+        err = SystemError("CPUDispatcher(<function advance>) returned a result with an "
+                          "exception set")  # fmt: skip
+        err.__cause__ = err.__context__ = term
+        return err
+
+
+def test_cli_treats_an_error_caused_by_sigterm_as_termination(tmp_path, monkeypatch, capsys):
+    """A SIGTERM inside a compiled call (numba's ``SystemError`` with the `Terminated` as its
+    cause): "terminated" and status 143 for a run (unfixed: the traceback, status 1), and for
+    a synchronous sweep also what it stored and how to complete it."""
+    from edgeagree import simulation
+    from edgeagree.cli import main
+    from edgeagree.sweep import run as sweep_run
+
+    def run(*args: object, **kwargs: object) -> None:
+        raise _numba_error_from_sigterm()
+
+    monkeypatch.setattr(simulation, "simulate", run)
+    argv = ["simulate", "paper-uniform", "--out", str(tmp_path / "x.nc"), "--no-progress"]
+    assert main(argv) == 143
+    assert capsys.readouterr().err == "edgeagree: terminated\n"
+    monkeypatch.setattr(sweep_run, "_execute", run)
+    monkeypatch.chdir(tmp_path)
+    sweep = ["sweep", "paper-uniform", "--grid", "quantizer.delta=0.5,1", "--seeds", "1",
+             "--scheduler", "synchronous", "--no-plots", "--no-progress",
+             "--out", "sw"]  # fmt: skip
+    with pytest.raises(SystemExit) as stop:
+        main(sweep)
+    assert stop.value.code == 143
+    assert capsys.readouterr().err.splitlines()[-2:] == [
+        "edgeagree: terminated",
+        "edgeagree: 0 of 1 chunk (0 of 2 runs) stored in sw; complete the sweep with: "
+        "edgeagree sweep --resume --out sw",
+    ]
+
+
 #: Runs ``edgeagree.cli.main(argv)`` with the sweep's third chunk write held: it prints
 #: ``STORED 2`` (two chunks are stored) and waits for a signal before writing the third.
 HOLD_THIRD_CHUNK = textwrap.dedent(

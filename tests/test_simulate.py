@@ -442,3 +442,16 @@ def test_the_dask_stand_in_is_not_installed_where_xarray_changed(monkeypatch):
     monkeypatch.delattr(pycompat, "DuckArrayModule")
     monkeypatch.setattr(pycompat, "_cached_duck_array_modules", {})
     assert defer_dask_array() is False
+
+
+def test_a_batch_keeps_each_quantizer_s_own_step_bits():
+    # equal quantizers that are not the same object are read one by one: "none" with
+    # delta 0.0 and -0.0 compare equal, and the shared-value shortcut gave [0.0, 0.0]
+    from edgeagree.models import resolve_model
+    from edgeagree.quantizers import make_quantizer
+
+    g = load_scenario("paper-uniform").digraph()
+    qs = [make_quantizer("none", 0.0), make_quantizer("none", -0.0)]
+    x0 = np.zeros((2, g.num_nodes, 3))
+    r = S.simulate_system(g, resolve_model("chua", {}, 3), qs, x0, x0, t_end=0.02, dt=0.01)
+    assert np.signbit(r["delta"].values).tolist() == [False, True]

@@ -25,6 +25,7 @@ __all__ = [
     "TooLargeError",
     "UnknownChoiceError",
     "interrupt_in",
+    "terminated_in",
 ]
 
 
@@ -119,11 +120,27 @@ def interrupt_in(exc: BaseException) -> KeyboardInterrupt | None:
     ...     print(type(interrupt_in(exc)).__name__, interrupt_in(ValueError()))
     KeyboardInterrupt None
     """
+    found = _in_chain(exc, KeyboardInterrupt)
+    assert found is None or isinstance(found, KeyboardInterrupt)
+    return found
+
+
+def terminated_in(exc: BaseException) -> Terminated | None:
+    """The [Terminated][edgeagree.errors.Terminated] (SIGTERM in the command line) in
+    ``exc`` or its chain of causes and contexts, if any: a SIGTERM that lands in a compiled
+    function's return reaches Python as numba's ``SystemError``, as a Ctrl-C does (see
+    [interrupt_in][edgeagree.errors.interrupt_in])."""
+    found = _in_chain(exc, Terminated)
+    assert found is None or isinstance(found, Terminated)
+    return found
+
+
+def _in_chain(exc: BaseException, kind: type[BaseException]) -> BaseException | None:
     todo: list[BaseException] = [exc]
     seen: set[int] = set()
     while todo:
         e = todo.pop()
-        if isinstance(e, KeyboardInterrupt):
+        if isinstance(e, kind):
             return e
         if id(e) in seen:
             continue

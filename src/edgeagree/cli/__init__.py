@@ -15,7 +15,7 @@ from typing import Any
 
 import click
 
-from ..errors import EdgeAgreeError, Terminated, interrupt_in
+from ..errors import EdgeAgreeError, Terminated, interrupt_in, terminated_in
 from . import graph, reproduce, simulate, sweep, theory
 from .app import cli
 
@@ -70,10 +70,7 @@ def _run(argv: Sequence[str] | None) -> int:
         return 130
     except SystemExit as exc:
         if exc.code == 128 + signal.SIGTERM:
-            click.echo("edgeagree: terminated", err=True)
-            kept = getattr(exc, "cli_message", None)  # a sweep's stored chunks
-            if kept:
-                click.echo(f"edgeagree: {kept}", err=True)
+            _terminated_message(exc)
         raise
     except click.exceptions.Exit as exc:
         return int(exc.exit_code)
@@ -90,6 +87,10 @@ def _run(argv: Sequence[str] | None) -> int:
         exc.show()
         return exc.exit_code
     except Exception as exc:
+        term = terminated_in(exc)  # a SIGTERM that another error carries (numba's)
+        if term is not None:
+            _terminated_message(term)
+            return 128 + signal.SIGTERM
         if interrupt_in(exc) is not None:  # a Ctrl-C that another error carries
             _interrupted(exc)
             return 130
@@ -98,6 +99,14 @@ def _run(argv: Sequence[str] | None) -> int:
         click.echo(f"edgeagree: error: {_one_line(exc)}", err=True)
         return 2
     return status if isinstance(status, int) else 0
+
+
+def _terminated_message(exc: BaseException) -> None:
+    """Say so, and what the terminated command kept (a sweep's stored chunks), if it says."""
+    click.echo("edgeagree: terminated", err=True)
+    kept = getattr(exc, "cli_message", None)
+    if kept:
+        click.echo(f"edgeagree: {kept}", err=True)
 
 
 def _interrupted(exc: BaseException) -> None:

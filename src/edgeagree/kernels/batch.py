@@ -441,12 +441,14 @@ def _save(X, V, alive, out_x, out_v, s, b0):
 @njit(cache=True, error_model="numpy", inline="always")
 def block_start(ib, B, nblocks):
     """The first run of block ``ib`` of ``nblocks`` over ``B`` runs (``B`` for ``ib =
-    nblocks``): the blocks as even as they can be, each starting on a multiple of 8 where they
-    hold at least 8 runs, so that the vector loops over a block's runs have no remainder
-    but the last block's (blocks of 62 and 63 runs were 1.1x slower than 64 and 56)."""
+    nblocks``): the even split ``ib B / nblocks``, moved to the nearest multiple of 8 where the
+    blocks hold at least 32 runs, so that the vector loops over a block's runs have no scalar
+    remainder (blocks of 62 and 63 runs were 1.1x slower than 64 and 56). Each start moves by
+    at most 4, so each thread's share stays within 8 runs of ``B / threads``; smaller blocks
+    are not moved (aligning them would pile the rest onto the last block)."""
     b = ib * B // nblocks
-    if ib < nblocks and 8 * nblocks <= B:
-        b = b // 8 * 8
+    if 0 < ib < nblocks and 32 * nblocks <= B:
+        b = (b + 4) // 8 * 8
     return b
 
 

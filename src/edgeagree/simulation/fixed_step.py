@@ -95,9 +95,10 @@ def _tableau(p: Problem) -> ButcherTableau:
 
 def batch_blocks(B: int, threads: int) -> int:
     """How many blocks the batch kernel cuts ``B`` runs into for ``threads`` threads: a
-    multiple of the threads, each block at most `BATCH_BLOCK` runs, so that every thread gets
-    as many runs (16 blocks of 56-64 for 1,000 runs on 2 threads: 504 and 496 runs, where
-    blocks of 64 gave 512 and 488), and no more blocks than runs.
+    multiple of the threads, of about `BATCH_BLOCK` runs at most (`kernels.batch.block_start`
+    moves their starts to multiples of 8), so that every thread gets as many runs, within 8
+    (16 blocks of 56-64 for 1,000 runs on 2 threads: 504 and 496 runs, where blocks of 64
+    gave 512 and 488), and no more blocks than runs.
 
     >>> batch_blocks(1000, 2), batch_blocks(100, 16), batch_blocks(3, 2)
     (16, 16, 2)

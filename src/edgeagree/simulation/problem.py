@@ -120,8 +120,9 @@ class Gains:
         every run has the same quantizer (the common batch: a loop over 1,000 objects is a
         few hundred microseconds of a call)."""
         qs = self.quantizers
-        if qs.count(qs[0]) == len(qs):  # identical or equal, in C
-            return np.full(len(qs), getattr(qs[0], attr), dtype=np.float64)
+        first = qs[0]
+        if all(q is first for q in qs):  # the same object (equal ones may differ in -0.0)
+            return np.full(len(qs), getattr(first, attr), dtype=np.float64)
         return np.array([getattr(q, attr) for q in qs], dtype=np.float64)
 
     @property

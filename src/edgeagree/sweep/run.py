@@ -17,7 +17,7 @@ from pathlib import Path
 from typing import Any
 
 from .._validate import positive_int
-from ..errors import Terminated, interrupt_in
+from ..errors import Terminated, interrupt_in, terminated_in
 from ..integrators import METHODS
 from ..kernels import logcells
 from ..metrics import DEFAULT_TAIL, DEFAULT_WINDOW
@@ -187,10 +187,12 @@ def run_sweep(
                 if runner is None:
                     prepare_log_tables(todo)
                 _execute(ex, todo, runner, store, plan, progress, written)
-            except Terminated as exc:  # SIGTERM in the command line: say what is kept
-                exc.cli_message = _interrupted(store, plan, todo, written).cli_message
-                raise
-            except BaseException as exc:  # Ctrl-C, or an error that carries one
+            except BaseException as exc:  # Ctrl-C or SIGTERM, or an error that carries one
+                term = terminated_in(exc)  # SIGTERM in the command line: say what is kept
+                if term is not None:
+                    kept = Terminated(term.code)
+                    kept.cli_message = _interrupted(store, plan, todo, written).cli_message
+                    raise kept from exc
                 if interrupt_in(exc) is None:
                     raise
                 raise _interrupted(store, plan, todo, written) from exc

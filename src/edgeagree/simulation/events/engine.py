@@ -21,6 +21,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.integrate import solve_ivp
 
+from ..._validate import positive_number
 from ...errors import ConfigError, interrupt_in
 from ...graph import Digraph
 from ...models import AgentModel
@@ -197,6 +198,7 @@ def integrate_events(
     ('ok', 0.333333333)
     """
     rtol, atol = (float(e) for e in event_tol)
+    max_state = positive_number("max_state", max_state)  # finite: the scans assume it
     ts = _check_times(t_save)
     N, d = graph.num_nodes, model.dim
     X = _states("x0", x0, N, d)
