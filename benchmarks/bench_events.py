@@ -17,7 +17,8 @@ Run ``python benchmarks/bench_events.py [--quick]``. Prints, for the initial sta
    |x_e(300)| at delta_u = 1, and its time.
 
 ``--sizes`` prints instead how a run's cost grows with the graph: random quasi-strongly
-connected digraphs of 5-80 Chua agents (a path plus as many random edges as agents), uniform
+connected digraphs of 5-80 Chua agents (``theory.audit.random_qsc_digraph``: a random
+spanning arborescence plus as many random edges as agents, weights 1), uniform
 delta = 0.1, initial states uniform in [-3, 3], a short horizon from the transient (the
 busiest part of a run): events, CPU seconds, CPU per event and per simulated second.
 
@@ -39,6 +40,7 @@ import edgeagree as ea
 from edgeagree.quantizers import make_quantizer
 from edgeagree.simulation import simulate_system
 from edgeagree.simulation.events import integrate_events
+from edgeagree.theory.audit import random_qsc_digraph
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 from test_events import V0, X0
@@ -156,12 +158,6 @@ def rk4_needed(dts: list[float]) -> None:
             break
 
 
-def _random_qsc(n: int, rng: np.random.Generator) -> ea.Digraph:
-    """A path 0 -> 1 -> ... -> n-1 (so quasi-strongly connected) plus ``n`` random edges."""
-    extra = [tuple(int(a) for a in rng.choice(n, 2, replace=False)) for _ in range(n)]
-    return ea.Digraph.from_edges(list(dict.fromkeys([(i, i + 1) for i in range(n - 1)] + extra)))
-
-
 def sizes() -> None:
     m = ea.resolve_model("chua", {}, 3)
     q = make_quantizer("uniform", 0.1)
@@ -172,7 +168,7 @@ def sizes() -> None:
     )
     for n, t_end in [(5, 1.0), (10, 0.5), (20, 0.2), (40, 0.1), (80, 0.05)]:
         rng = np.random.default_rng(0)
-        g = _random_qsc(n, rng)
+        g, _ = random_qsc_digraph(rng, n, extra_edges=n, weight_range=(1.0, 1.0))
         x0, v0 = rng.uniform(-3, 3, (n, 3)), rng.uniform(-3, 3, (n, 3))
         integrate_events(g, m, q, x0, v0, t_save=[0.01], **GAINS)  # the kernels' load
         t0 = _clock()
