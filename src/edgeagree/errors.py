@@ -14,6 +14,8 @@ one line and exits with status 2.
 
 from __future__ import annotations
 
+from typing import TypeVar
+
 __all__ = [
     "ArgumentTypeError",
     "ConfigError",
@@ -27,6 +29,9 @@ __all__ = [
     "interrupt_in",
     "terminated_in",
 ]
+
+
+_E = TypeVar("_E", bound=BaseException)
 
 
 class EdgeAgreeError(Exception):
@@ -120,9 +125,7 @@ def interrupt_in(exc: BaseException) -> KeyboardInterrupt | None:
     ...     print(type(interrupt_in(exc)).__name__, interrupt_in(ValueError()))
     KeyboardInterrupt None
     """
-    found = _in_chain(exc, KeyboardInterrupt)
-    assert found is None or isinstance(found, KeyboardInterrupt)
-    return found
+    return _in_chain(exc, KeyboardInterrupt)
 
 
 def terminated_in(exc: BaseException) -> Terminated | None:
@@ -130,12 +133,11 @@ def terminated_in(exc: BaseException) -> Terminated | None:
     ``exc`` or its chain of causes and contexts, if any: a SIGTERM that lands in a compiled
     function's return reaches Python as numba's ``SystemError``, as a Ctrl-C does (see
     [interrupt_in][edgeagree.errors.interrupt_in])."""
-    found = _in_chain(exc, Terminated)
-    assert found is None or isinstance(found, Terminated)
-    return found
+    return _in_chain(exc, Terminated)
 
 
-def _in_chain(exc: BaseException, kind: type[BaseException]) -> BaseException | None:
+def _in_chain(exc: BaseException, kind: type[_E]) -> _E | None:
+    """The first exception of type ``kind`` in ``exc``'s chain of causes and contexts."""
     todo: list[BaseException] = [exc]
     seen: set[int] = set()
     while todo:

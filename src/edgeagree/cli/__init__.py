@@ -66,11 +66,11 @@ def _run(argv: Sequence[str] | None) -> int:
             standalone_mode=False,
         )  # a command's click.exceptions.Exit(n) comes back as n (--check)
     except click.exceptions.Abort as exc:  # click's KeyboardInterrupt
-        _interrupted(exc)
+        _stopped("interrupted", interrupt_in(exc))
         return 130
     except SystemExit as exc:
         if exc.code == 128 + signal.SIGTERM:
-            _terminated_message(exc)
+            _stopped("terminated", exc)
         raise
     except click.exceptions.Exit as exc:
         return int(exc.exit_code)
@@ -89,10 +89,11 @@ def _run(argv: Sequence[str] | None) -> int:
     except Exception as exc:
         term = terminated_in(exc)  # a SIGTERM that another error carries (numba's)
         if term is not None:
-            _terminated_message(term)
+            _stopped("terminated", term)
             return 128 + signal.SIGTERM
-        if interrupt_in(exc) is not None:  # a Ctrl-C that another error carries
-            _interrupted(exc)
+        ki = interrupt_in(exc)  # a Ctrl-C that another error carries
+        if ki is not None:
+            _stopped("interrupted", ki)
             return 130
         if not isinstance(exc, EdgeAgreeError | OSError):
             raise
@@ -101,18 +102,11 @@ def _run(argv: Sequence[str] | None) -> int:
     return status if isinstance(status, int) else 0
 
 
-def _terminated_message(exc: BaseException) -> None:
-    """Say so, and what the terminated command kept (a sweep's stored chunks), if it says."""
-    click.echo("edgeagree: terminated", err=True)
-    kept = getattr(exc, "cli_message", None)
-    if kept:
-        click.echo(f"edgeagree: {kept}", err=True)
-
-
-def _interrupted(exc: BaseException) -> None:
-    """Say so, and what the interrupted command kept (a sweep's stored chunks), if it says."""
-    click.echo("edgeagree: interrupted", err=True)
-    kept = getattr(interrupt_in(exc), "cli_message", None)
+def _stopped(how: str, signal_exc: BaseException | None) -> None:
+    """Say how the command stopped, and what it kept (a sweep's stored chunks) where the
+    exception of the signal says (its ``cli_message``)."""
+    click.echo(f"edgeagree: {how}", err=True)
+    kept = getattr(signal_exc, "cli_message", None)
     if kept:
         click.echo(f"edgeagree: {kept}", err=True)
 
